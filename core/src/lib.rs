@@ -1,0 +1,37 @@
+//! # td-transfer
+//!
+//! The `no_std`, allocation-free core of td-transfer, a reference implementation of
+//! **Value-Addition** transfer for temporal-difference learners (Fachantidis, Partalas,
+//! Taylor & Vlahavas, "An autonomous transfer learning algorithm for TD-learners",
+//! SETN 2014).
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`tiles`] | tiles3-compatible tile coding, the fixed tile hash, tiles3's IHT, collision tables |
+//! | [`qfunction`] | linear action values over tiles |
+//! | [`traces`] | sparse replacing eligibility traces |
+//! | [`policy`] | ε-greedy selection with random tie-breaking |
+//! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs |
+//! | [`mountain_car`] | Mountain Car 2D and 3D |
+//! | [`rng`] | the specified PRNG (xoshiro256++ seeded by SplitMix64) |
+//! | [`error`] | the crate's one error type |
+//!
+//! The crate never allocates and never panics on bad input: tables and traces live in
+//! storage the caller provides, and every fallible call returns [`Error`]. All
+//! transcendental maths goes through `libm`, so a seed gives the same run bit for bit on
+//! every target.
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod error;
+pub mod mountain_car;
+pub mod policy;
+pub mod qfunction;
+pub mod rng;
+pub mod sarsa;
+pub mod tiles;
+pub mod traces;
+
+pub use error::Error;
+pub use rng::Xoshiro256PlusPlus;
+pub use sarsa::{Observation, SarsaConfig, SarsaLambda};

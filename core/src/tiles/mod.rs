@@ -1,0 +1,267 @@
+//! Tile coding (CMAC): tiles3-compatible coordinates, fixed-width hashing, tiles3's
+//! index hash table, Sutton-style collision tables, and the two tiling layouts the
+//! paper's domains use.
+//!
+//! The pieces compose: [`for_each_tiling`] computes coordinate vectors, a
+//! [`TileIndexer`] turns each into a table index, and a layout ([`JointTiling`] or
+//! [`PerVariableTiling`]) decides which floats are tiled together.
+//!
+//! # References
+//! - R. S. Sutton, Tile Coding Software v3.0beta (`tiles3.py`) and v2 (`tiles2.cc`).
+//! - J. S. Albus, "A new approach to manipulator control: the cerebellar model
+//!   articulation controller (CMAC)", 1975.
+
+mod collision;
+mod coords;
+mod hash;
+mod iht;
+
+pub use collision::{CollisionPolicy, CollisionTable};
+pub use coords::{MAX_COORDINATES, for_each_tiling, quantize, tiling_coordinates};
+pub use hash::{
+    CHECK_SEED, HASH_SEED, hash_coordinates, hash_coordinates_seeded, python_int_hash,
+    python_mod_index, python_tuple_hash, table_index,
+};
+pub use iht::IndexHashTable;
+
+use crate::error::Error;
+
+/// Turns one tiling's coordinate vector into an index of a weight table.
+pub trait TileIndexer {
+    /// The number of weights an index may address: every returned index is below it.
+    fn table_size(&self) -> usize;
+
+    /// The index of `coords`.
+    ///
+    /// # Errors
+    /// Implementation-specific; see each implementor.
+    fn index(&mut self, coords: &[i64]) -> Result<u32, Error>;
+}
+
+/// Hashing into `2^bits` entries with the version-1 tile hash and no memory: the fast
+/// default. Collisions are silent, as with tiles2's `GetTiles(…, int memory, …)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HashedTiles {
+    bits: u32,
+}
+
+impl HashedTiles {
+    /// A table of `2^bits` entries.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if `bits` is not in `1..=32`.
+    pub fn new(bits: u32) -> Result<Self, Error> {
+        if (1..=32).contains(&bits) {
+            Ok(Self { bits })
+        } else {
+            Err(Error::InvalidParameter {
+                name: "bits",
+                expected: "1..=32",
+            })
+        }
+    }
+
+    /// log2 of the table size.
+    pub fn bits(&self) -> u32 {
+        self.bits
+    }
+}
+
+impl TileIndexer for HashedTiles {
+    fn table_size(&self) -> usize {
+        1usize << self.bits
+    }
+
+    /// Never fails.
+    #[inline]
+    fn index(&mut self, coords: &[i64]) -> Result<u32, Error> {
+        Ok(table_index(hash_coordinates(coords), self.bits))
+    }
+}
+
+/// tiles3 with an integer table size: CPython's tuple hash modulo `m`. Only for exact
+/// comparisons with tiles3; it is slower than [`HashedTiles`] and any `m` is allowed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PythonModTiles {
+    /// The table size `m`, at least 1.
+    pub m: u32,
+}
+
+impl TileIndexer for PythonModTiles {
+    fn table_size(&self) -> usize {
+        self.m.max(1) as usize
+    }
+
+    fn index(&mut self, coords: &[i64]) -> Result<u32, Error> {
+        Ok(python_mod_index(coords, self.m))
+    }
+}
+
+impl<K, S> TileIndexer for IndexHashTable<K, S>
+where
+    K: AsRef<[i64]> + AsMut<[i64]>,
+    S: AsRef<[u32]> + AsMut<[u32]>,
+{
+    fn table_size(&self) -> usize {
+        self.capacity() as usize
+    }
+
+    /// # Errors
+    /// [`Error::LengthMismatch`] for a vector longer than the table's `max_len`.
+    fn index(&mut self, coords: &[i64]) -> Result<u32, Error> {
+        IndexHashTable::index(self, coords)
+    }
+}
+
+impl<S: AsRef<[u64]> + AsMut<[u64]>> TileIndexer for CollisionTable<S> {
+    fn table_size(&self) -> usize {
+        self.size()
+    }
+
+    /// # Errors
+    /// [`Error::TableFull`] under [`CollisionPolicy::Resolve`] when the table is full.
+    fn index(&mut self, coords: &[i64]) -> Result<u32, Error> {
+        CollisionTable::index(self, coords)
+    }
+}
+
+/// All floats tiled together by `num_tilings` tilings (Mountain Car: 14 tilings of the
+/// 2-D or 4-D state, with the action as an int). One index per tiling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JointTiling {
+    num_tilings: u32,
+}
+
+impl JointTiling {
+    /// `num_tilings` overlapping tilings.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if `num_tilings` is 0.
+    pub fn new(num_tilings: u32) -> Result<Self, Error> {
+        if num_tilings == 0 {
+            return Err(Error::InvalidParameter {
+                name: "num_tilings",
+                expected: "at least 1",
+            });
+        }
+        Ok(Self { num_tilings })
+    }
+
+    /// The number of tilings, which is the number of active tiles.
+    pub fn num_tilings(&self) -> u32 {
+        self.num_tilings
+    }
+
+    /// Writes one index per tiling into `out` (tiles3's `tiles(table, n, floats, ints)`).
+    ///
+    /// `floats` are already scaled so that one unit is one tile width.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] when `out.len() != num_tilings`, and the errors of
+    /// [`for_each_tiling`] and of the indexer.
+    pub fn tiles<I: TileIndexer + ?Sized>(
+        &self,
+        indexer: &mut I,
+        floats: &[f64],
+        ints: &[i64],
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        crate::error::check_len("tile output", self.num_tilings as usize, out.len())?;
+        for_each_tiling(self.num_tilings, floats, ints, |t, coords| {
+            out[t as usize] = indexer.index(coords)?;
+            Ok(())
+        })
+    }
+
+    /// The features of every action for a learner: for action `a` in `0..num_actions`,
+    /// the tiles of `floats` with the int `a`, written to
+    /// `out[a · num_tilings .. (a + 1) · num_tilings]` (the layout of
+    /// [`crate::sarsa::Observation::features`] and of Sutton's Mountain Car code).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`, and the
+    /// errors of [`JointTiling::tiles`].
+    pub fn action_tiles<I: TileIndexer + ?Sized>(
+        &self,
+        indexer: &mut I,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        let n = self.num_tilings as usize;
+        crate::error::check_len("feature output", num_actions * n, out.len())?;
+        for (a, chunk) in out.chunks_exact_mut(n).enumerate() {
+            self.tiles(indexer, floats, &[a as i64], chunk)?;
+        }
+        Ok(())
+    }
+}
+
+/// Each float tiled alone by `num_tilings` one-dimensional tilings, with the variable's
+/// index appended to the ints (Keepaway: 32 tilings per state variable, ints
+/// `[action, variable]` as in the keepaway framework's learner). `num_tilings` indices per
+/// variable, variable-major.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PerVariableTiling {
+    num_tilings: u32,
+}
+
+/// The most ints a [`PerVariableTiling`] call may carry besides the variable index.
+pub const MAX_PER_VARIABLE_INTS: usize = 8;
+
+impl PerVariableTiling {
+    /// `num_tilings` one-dimensional tilings per variable.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if `num_tilings` is 0.
+    pub fn new(num_tilings: u32) -> Result<Self, Error> {
+        JointTiling::new(num_tilings).map(|j| Self {
+            num_tilings: j.num_tilings,
+        })
+    }
+
+    /// The number of tilings per variable.
+    pub fn num_tilings(&self) -> u32 {
+        self.num_tilings
+    }
+
+    /// The number of active tiles per call: `num_tilings · num_floats`.
+    pub fn active_tiles(&self, num_floats: usize) -> usize {
+        self.num_tilings as usize * num_floats
+    }
+
+    /// Writes `num_tilings` indices for each float in turn into `out`; float `i` is tiled
+    /// with the coordinates `[t, q, ints…, i]`.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] when `out.len() != num_tilings · floats.len()`,
+    /// [`Error::InvalidParameter`] for more than [`MAX_PER_VARIABLE_INTS`] ints, and the
+    /// errors of [`for_each_tiling`] and of the indexer.
+    pub fn tiles<I: TileIndexer + ?Sized>(
+        &self,
+        indexer: &mut I,
+        floats: &[f64],
+        ints: &[i64],
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        let n = self.num_tilings as usize;
+        crate::error::check_len("tile output", n * floats.len(), out.len())?;
+        if ints.len() > MAX_PER_VARIABLE_INTS {
+            return Err(Error::InvalidParameter {
+                name: "ints",
+                expected: "at most MAX_PER_VARIABLE_INTS values",
+            });
+        }
+        let mut all_ints = [0i64; MAX_PER_VARIABLE_INTS + 1];
+        all_ints[..ints.len()].copy_from_slice(ints);
+        let all_ints = &mut all_ints[..=ints.len()];
+        for (v, (&x, chunk)) in floats.iter().zip(out.chunks_exact_mut(n)).enumerate() {
+            all_ints[ints.len()] = v as i64;
+            for_each_tiling(self.num_tilings, &[x], all_ints, |t, coords| {
+                chunk[t as usize] = indexer.index(coords)?;
+                Ok(())
+            })?;
+        }
+        Ok(())
+    }
+}
