@@ -1,0 +1,264 @@
+//! Mountain Car learning runs: a heap-backed Sarsa(λ) agent over joint tilings, driven
+//! episode by episode, with the settings of Sutton's 2000 code and of the paper (§5.1).
+
+use rand_core::{Rng, SeedableRng};
+use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, Transition};
+use td_transfer::tiles::{HashedTiles, IndexHashTable, JointTiling, PythonModTiles, TileIndexer};
+use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+
+/// Live-trace capacity of the heap agents. With λ = 0.95 and a minimum trace of 0.01 about
+/// 14 · 90 = 1260 traces are live; 2048 leaves room, and [`RunResult::evictions`] reports
+/// whether it ever did not.
+pub const TRACE_CAP: usize = 2048;
+
+/// A Sarsa(λ) agent whose weights and trace map live on the heap.
+pub type HeapSarsa = SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
+
+/// A zero-initialised [`HeapSarsa`] over `table_size` weights.
+///
+/// # Errors
+/// The errors of [`SarsaLambda::new`].
+pub fn heap_agent(config: SarsaConfig, table_size: usize) -> Result<HeapSarsa, Error> {
+    SarsaLambda::new(config, vec![0.0; table_size], vec![0; table_size])
+}
+
+/// How tile coordinates become weight indices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Memory {
+    /// The fixed version-1 hash into `2^bits` weights (the default).
+    Hashed {
+        /// log2 of the table size.
+        bits: u32,
+    },
+    /// tiles3 with an integer table size: CPython's tuple hash modulo `m`, with silent
+    /// collisions (the memory model of Sutton's 2000 code, `hash % MEMORY_SIZE`).
+    Modulo {
+        /// The table's size.
+        m: u32,
+    },
+    /// tiles3's index hash table with this many indices (no collisions until it fills).
+    Iht {
+        /// The table's size.
+        capacity: u32,
+    },
+}
+
+/// Settings of one learning run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LearningRun {
+    /// Tilings of the joint state.
+    pub num_tilings: u32,
+    /// The learner; `tiles_per_action` must equal `num_tilings`.
+    pub config: SarsaConfig,
+    /// Tile memory.
+    pub memory: Memory,
+    /// Step cap per episode.
+    pub max_steps: u32,
+    /// Episodes to run.
+    pub episodes: usize,
+}
+
+impl LearningRun {
+    /// Sutton's 2000 Mountain Car code: 10 tilings of 9 × 9, a memory of 10000, α = 0.5,
+    /// λ = 0.9, ε = 0, γ = 1, no step cap (a cap of 10^6 is never reached).
+    pub fn sutton_2000(episodes: usize) -> Self {
+        let mut config = SarsaConfig::new(MountainCar2D::ACTIONS, 10);
+        config.lambda = 0.9;
+        config.epsilon = 0.0;
+        config.epsilon_decay = 1.0;
+        Self {
+            num_tilings: 10,
+            config,
+            memory: Memory::Iht { capacity: 10_000 },
+            max_steps: 1_000_000,
+            episodes,
+        }
+    }
+
+    /// The paper's source task (§5.1): MC2D with 14 tilings, α = 0.5, ε = 0.1 ×0.99 per
+    /// episode, λ = 0.95, a 5000-step cap, 2^20 hashed weights.
+    pub fn paper_mc2d(episodes: usize) -> Self {
+        Self {
+            num_tilings: 14,
+            config: SarsaConfig::new(MountainCar2D::ACTIONS, 14),
+            memory: Memory::Hashed { bits: 20 },
+            max_steps: PAPER_MAX_STEPS,
+            episodes,
+        }
+    }
+
+    /// The paper's target task without transfer (§5.1): MC3D with 14 tilings of the 4-D
+    /// state and α = 0.2, otherwise as [`LearningRun::paper_mc2d`].
+    pub fn paper_mc3d(episodes: usize) -> Self {
+        let mut config = SarsaConfig::new(MountainCar3D::ACTIONS, 14);
+        config.alpha = 0.2;
+        Self {
+            num_tilings: 14,
+            config,
+            memory: Memory::Hashed { bits: 20 },
+            max_steps: PAPER_MAX_STEPS,
+            episodes,
+        }
+    }
+}
+
+/// What one run measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// Steps of every episode, in order (a truncated episode counts `max_steps`).
+    pub steps: Vec<u32>,
+    /// Times the trace list was full and evicted its smallest trace.
+    pub evictions: u64,
+}
+
+/// The two Mountain Car tasks seen through one interface.
+pub trait Task {
+    /// The observation array.
+    type Obs: AsRef<[f64]> + Copy;
+    /// Number of actions.
+    const ACTIONS: usize;
+    /// A task with this step cap.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a cap of 0.
+    fn with_cap(max_steps: u32) -> Result<Self, Error>
+    where
+        Self: Sized;
+    /// Starts an episode.
+    fn reset(&mut self) -> Self::Obs;
+    /// One step.
+    ///
+    /// # Errors
+    /// The task's step errors.
+    fn step(&mut self, action: usize) -> Result<TransitionOf<Self>, Error>;
+    /// The observation in tile units.
+    fn tile_inputs(obs: Self::Obs) -> Self::Obs;
+}
+
+/// A task's transition type.
+pub type TransitionOf<T> = (<T as Task>::Obs, f64, bool, bool);
+
+fn split<const N: usize>(t: Transition<N>) -> ([f64; N], f64, bool, bool) {
+    (t.observation, t.reward, t.terminated, t.truncated)
+}
+
+impl Task for MountainCar2D {
+    type Obs = [f64; 2];
+    const ACTIONS: usize = MountainCar2D::ACTIONS;
+    fn with_cap(max_steps: u32) -> Result<Self, Error> {
+        MountainCar2D::new(max_steps)
+    }
+    fn reset(&mut self) -> [f64; 2] {
+        MountainCar2D::reset(self)
+    }
+    fn step(&mut self, action: usize) -> Result<TransitionOf<Self>, Error> {
+        MountainCar2D::step(self, action).map(split)
+    }
+    fn tile_inputs(obs: [f64; 2]) -> [f64; 2] {
+        MountainCar2D::tile_inputs(obs)
+    }
+}
+
+impl Task for MountainCar3D {
+    type Obs = [f64; 4];
+    const ACTIONS: usize = MountainCar3D::ACTIONS;
+    fn with_cap(max_steps: u32) -> Result<Self, Error> {
+        MountainCar3D::new(max_steps)
+    }
+    fn reset(&mut self) -> [f64; 4] {
+        MountainCar3D::reset(self)
+    }
+    fn step(&mut self, action: usize) -> Result<TransitionOf<Self>, Error> {
+        MountainCar3D::step(self, action).map(split)
+    }
+    fn tile_inputs(obs: [f64; 4]) -> [f64; 4] {
+        MountainCar3D::tile_inputs(obs)
+    }
+}
+
+/// Runs one episode and returns its length in steps.
+///
+/// # Errors
+/// Any error of the task, the tiling or the agent.
+pub fn run_episode<T, I, R>(
+    env: &mut T,
+    agent: &mut HeapSarsa,
+    tiling: &JointTiling,
+    indexer: &mut I,
+    rng: &mut R,
+) -> Result<u32, Error>
+where
+    T: Task,
+    I: TileIndexer + ?Sized,
+    R: Rng + ?Sized,
+{
+    let mut features = vec![0u32; T::ACTIONS * tiling.num_tilings() as usize];
+    let obs = env.reset();
+    tiling.action_tiles(
+        indexer,
+        T::tile_inputs(obs).as_ref(),
+        T::ACTIONS,
+        &mut features,
+    )?;
+    let mut action = agent.start_episode(Observation::new(&features), rng)?;
+    let mut steps = 0u32;
+    loop {
+        let (obs, reward, terminated, truncated) = env.step(action)?;
+        steps += 1;
+        if terminated {
+            agent.end_episode(reward)?;
+            return Ok(steps);
+        }
+        tiling.action_tiles(
+            indexer,
+            T::tile_inputs(obs).as_ref(),
+            T::ACTIONS,
+            &mut features,
+        )?;
+        if truncated {
+            agent.truncate_episode(reward, 1, Observation::new(&features), rng)?;
+            return Ok(steps);
+        }
+        action = agent.step(reward, 1, Observation::new(&features), rng)?;
+    }
+}
+
+/// One independent learning run of `settings.episodes` episodes from `seed`.
+///
+/// # Errors
+/// Any error of the task, the tiling or the agent (none for the presets).
+pub fn learn<T: Task>(settings: &LearningRun, seed: u64) -> Result<RunResult, Error> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let tiling = JointTiling::new(settings.num_tilings)?;
+    let mut env = T::with_cap(settings.max_steps)?;
+    let mut hashed;
+    let mut modulo;
+    let mut iht;
+    let indexer: &mut dyn TileIndexer = match settings.memory {
+        Memory::Hashed { bits } => {
+            hashed = HashedTiles::new(bits)?;
+            &mut hashed
+        }
+        Memory::Modulo { m } => {
+            modulo = PythonModTiles { m };
+            &mut modulo
+        }
+        Memory::Iht { capacity } => {
+            let max_len = 2 + core::mem::size_of::<T::Obs>() / core::mem::size_of::<f64>();
+            let (k, s) = IndexHashTable::<Vec<i64>, Vec<u32>>::storage_lengths(capacity, max_len);
+            iht = IndexHashTable::new(capacity, max_len, vec![0; k], vec![0; s])?;
+            &mut iht
+        }
+    };
+    let mut agent = heap_agent(settings.config, indexer.table_size())?;
+    let mut steps = Vec::with_capacity(settings.episodes);
+    for _ in 0..settings.episodes {
+        steps.push(run_episode(
+            &mut env, &mut agent, &tiling, indexer, &mut rng,
+        )?);
+    }
+    Ok(RunResult {
+        steps,
+        evictions: agent.traces().evictions(),
+    })
+}
