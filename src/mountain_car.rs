@@ -109,6 +109,19 @@ pub struct RunResult {
     pub steps: Vec<u32>,
     /// Times the trace list was full and evicted its smallest trace.
     pub evictions: u64,
+    /// [`weight_digest`] of the final weights, so two runs can be compared bit for bit.
+    pub weight_digest: u64,
+}
+
+/// FNV-1a over the IEEE-754 bit patterns of `weights`, in order: equal digests mean
+/// (barring a 2^-64 accident) bit-identical weights.
+pub fn weight_digest(weights: &[f64]) -> u64 {
+    weights.iter().fold(0xCBF2_9CE4_8422_2325, |h, w| {
+        w.to_bits()
+            .to_le_bytes()
+            .iter()
+            .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3))
+    })
 }
 
 /// The two Mountain Car tasks seen through one interface.
@@ -260,5 +273,6 @@ pub fn learn<T: Task>(settings: &LearningRun, seed: u64) -> Result<RunResult, Er
     Ok(RunResult {
         steps,
         evictions: agent.traces().evictions(),
+        weight_digest: weight_digest(agent.q_function().weights()),
     })
 }

@@ -1,0 +1,156 @@
+//! The Sarsa(λ) update on small hand-computed cases.
+
+use rand_core::SeedableRng;
+use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+
+type Tiny = SarsaLambda<[f64; 8], [u32; 8], 16>;
+
+/// 2 actions × 2 tiles, α = 0.5 (so α/n = 0.25), λ = 0.5, γ = 0.9, ε = 0.
+fn config() -> SarsaConfig {
+    let mut c = SarsaConfig::new(2, 2);
+    c.alpha = 0.5;
+    c.lambda = 0.5;
+    c.gamma = 0.9;
+    c.epsilon = 0.0;
+    c.epsilon_decay = 0.5;
+    c
+}
+
+fn agent(weights: [f64; 8]) -> Tiny {
+    SarsaLambda::with_weights(config(), weights, [0; 8]).unwrap()
+}
+
+#[test]
+fn one_step_and_terminal_end_by_hand() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut w = [0.0; 8];
+    w[0] = 1.0;
+    w[5] = 0.5;
+    let mut a = agent(w);
+    // s0: action 0 has tiles {0, 1}, action 1 has {2, 3}. Q = [1, 0] -> action 0.
+    let s0 = [0, 1, 2, 3];
+    assert_eq!(a.start_episode(Observation::new(&s0), &mut rng).unwrap(), 0);
+    assert_eq!((a.traces().get(0), a.traces().get(1)), (1.0, 1.0));
+
+    // s1: action 0 {1, 4}, action 1 {5, 6}. Q = [0, 0.5] -> action 1.
+    // δ = 2 + 0.9·0.5 − 1 = 1.45; each traced weight moves by 0.25·1.45 = 0.3625.
+    let s1 = [1, 4, 5, 6];
+    assert_eq!(a.step(2.0, 1, Observation::new(&s1), &mut rng).unwrap(), 1);
+    let w = a.q_function().weights();
+    assert!((w[0] - 1.3625).abs() < 1e-15);
+    assert!((w[1] - 0.3625).abs() < 1e-15);
+    // Traces decay by γλ = 0.45; tile 1 is an active tile of the unchosen action 0 at s1
+    // and is cleared; the chosen action's tiles are set to 1.
+    assert!((a.traces().get(0) - 0.45).abs() < 1e-15);
+    assert_eq!(a.traces().get(1), 0.0);
+    assert_eq!((a.traces().get(5), a.traces().get(6)), (1.0, 1.0));
+
+    // Terminal: δ = −1 − Q(s1, 1) = −1 − 0.5 = −1.5, step 0.25·(−1.5) = −0.375.
+    a.end_episode(-1.0).unwrap();
+    let w = a.q_function().weights();
+    assert!((w[0] - (1.3625 - 0.375 * 0.45)).abs() < 1e-15);
+    assert!((w[1] - 0.3625).abs() < 1e-15);
+    assert!((w[5] - 0.125).abs() < 1e-15);
+    assert!((w[6] + 0.375).abs() < 1e-15);
+    assert_eq!(a.traces().live(), 0);
+    assert_eq!(a.epsilon(), 0.0);
+    assert_eq!(a.episodes(), 1);
+}
+
+#[test]
+fn smdp_step_discounts_by_gamma_to_the_duration() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut w = [0.0; 8];
+    w[0] = 1.0;
+    w[5] = 0.5;
+    let mut a = agent(w);
+    a.start_episode(Observation::new(&[0, 1, 2, 3]), &mut rng)
+        .unwrap();
+    // τ = 3: δ = 2 + 0.9³·0.5 − 1 = 1.3645, and traces decay by 0.9³·0.5 = 0.3645.
+    a.step(2.0, 3, Observation::new(&[1, 4, 5, 6]), &mut rng)
+        .unwrap();
+    let w = a.q_function().weights();
+    assert!((w[0] - (1.0 + 0.25 * 1.3645)).abs() < 1e-14);
+    assert!((a.traces().get(0) - 0.3645).abs() < 1e-15);
+}
+
+#[test]
+fn truncation_bootstraps_and_offsets_enter_the_td_error() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut a = agent([0.0; 8]);
+    // Offsets make action 1 greedy at s0: Q = [0, 2].
+    let off0 = [0.0, 2.0];
+    assert_eq!(
+        a.start_episode(Observation::new(&[0, 1, 2, 3]).with_offset(&off0), &mut rng)
+            .unwrap(),
+        1
+    );
+    // Truncated at s1 with offsets [3, 0]: a' = 0, δ = −1 + 0.9·3 − 2 = −0.3.
+    let off1 = [3.0, 0.0];
+    a.truncate_episode(
+        -1.0,
+        1,
+        Observation::new(&[4, 5, 6, 7]).with_offset(&off1),
+        &mut rng,
+    )
+    .unwrap();
+    let w = a.q_function().weights();
+    assert!((w[2] - 0.25 * -0.3).abs() < 1e-15);
+    assert!((w[3] - 0.25 * -0.3).abs() < 1e-15);
+    // Offsets never learn and the other weights are untouched.
+    assert_eq!(w[0] + w[1] + w[4] + w[5] + w[6] + w[7], 0.0);
+    assert_eq!(a.episodes(), 1);
+    assert_eq!(a.epsilon(), 0.0);
+}
+
+#[test]
+fn bad_input_is_a_typed_error_and_changes_nothing() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut a = agent([0.0; 8]);
+    let ok = [0, 1, 2, 3];
+    assert!(matches!(
+        a.step(0.0, 1, Observation::new(&ok), &mut rng),
+        Err(Error::EpisodeState { .. })
+    ));
+    assert!(matches!(
+        a.start_episode(Observation::new(&[0, 1, 2]), &mut rng),
+        Err(Error::LengthMismatch { .. })
+    ));
+    assert!(matches!(
+        a.start_episode(Observation::new(&[0, 1, 2, 8]), &mut rng),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        a.start_episode(
+            Observation::new(&ok).with_offset(&[f64::NAN, 0.0]),
+            &mut rng
+        ),
+        Err(Error::NonFinite { .. })
+    ));
+    a.start_episode(Observation::new(&ok), &mut rng).unwrap();
+    let before: Vec<(u32, f64)> = a.traces().iter().collect();
+    assert!(matches!(
+        a.step(f64::NAN, 1, Observation::new(&ok), &mut rng),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        a.step(0.0, 0, Observation::new(&ok), &mut rng),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert_eq!(a.traces().iter().collect::<Vec<_>>(), before);
+    assert_eq!(a.q_function().weights(), &[0.0; 8]);
+    assert!(a.in_episode());
+    assert!(
+        SarsaLambda::<[f64; 8], [u32; 8], 16>::with_weights(config(), [f64::INFINITY; 8], [0; 8])
+            .is_err()
+    );
+    let mut bad = config();
+    bad.lambda = 1.5;
+    assert_eq!(
+        SarsaLambda::<[f64; 8], [u32; 8], 16>::new(bad, [0.0; 8], [0; 8]).unwrap_err(),
+        Error::InvalidParameter {
+            name: "lambda",
+            expected: "0 <= lambda <= 1"
+        }
+    );
+}
