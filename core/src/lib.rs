@@ -13,6 +13,7 @@
 //! | [`policy`] | ε-greedy selection with random tie-breaking |
 //! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs |
 //! | [`mountain_car`] | Mountain Car 2D and 3D |
+//! | [`snapshot`] | frozen Q-functions as versioned bytes |
 //! | [`rng`] | the specified PRNG (xoshiro256++ seeded by SplitMix64) |
 //! | [`error`] | the crate's one error type |
 //!
@@ -29,6 +30,7 @@ pub mod policy;
 pub mod qfunction;
 pub mod rng;
 pub mod sarsa;
+pub mod snapshot;
 pub mod tiles;
 pub mod traces;
 
