@@ -14,6 +14,8 @@
 //! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs |
 //! | [`mountain_car`] | Mountain Car 2D and 3D |
 //! | [`snapshot`] | frozen Q-functions as versioned bytes |
+//! | [`mapping`] | inter-task mappings ⟨X^S, X^A⟩ |
+//! | [`transfer`] | frozen source Q, Q-value reuse, Value-Addition, mapping usage |
 //! | [`rng`] | the specified PRNG (xoshiro256++ seeded by SplitMix64) |
 //! | [`error`] | the crate's one error type |
 //!
@@ -25,6 +27,7 @@
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod mapping;
 pub mod mountain_car;
 pub mod policy;
 pub mod qfunction;
@@ -33,6 +36,7 @@ pub mod sarsa;
 pub mod snapshot;
 pub mod tiles;
 pub mod traces;
+pub mod transfer;
 
 pub use error::Error;
 pub use rng::Xoshiro256PlusPlus;

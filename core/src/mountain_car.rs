@@ -63,12 +63,17 @@
 //! **Episode end.** *Terminated* when x' ≥ 0.5 and y' ≥ 0.5. *Truncated* after `max_steps`
 //! steps without the goal.
 //!
+//! # Mappings
+//! [`mapping_pool`] is the paper's pool of seven MC3D → MC2D mappings, with a table of
+//! what each maps.
+//!
 //! # Tile coding
 //! [`POSITION_TILE_WIDTH`] and [`VELOCITY_TILE_WIDTH`] are the widths of Sutton's code (a
 //! 9 × 9 grid per tiling); [`MountainCar2D::tile_inputs`] and
 //! [`MountainCar3D::tile_inputs`] scale a state to tile units for [`crate::tiles`].
 
 use crate::error::{Error, check_finite};
+use crate::mapping::{ActionMapping, IndexStateMapping, InterTaskMapping};
 
 /// Lower bound of every position, in position units.
 pub const MIN_POSITION: f64 = -1.2;
@@ -449,3 +454,73 @@ mod tests {
         assert!(MountainCar3D::new(0).is_err());
     }
 }
+
+/// The paper's pool of seven MC3D → MC2D mappings (§5.1), in Table 2's order.
+///
+/// Target state `[x, y, ẋ, ẏ]` (indices 0–3), target actions Neutral, West, East, South,
+/// North; source state `[x, ẋ]`, source actions Left, Neutral, Right. "—" is an unmapped
+/// target action (it receives no source value).
+///
+/// | # | kind | source x ← | source ẋ ← | Neutral | West | East | South | North |
+/// |---|---|---|---|---|---|---|---|---|
+/// | 0 | intuitive (Table 1) | x | ẋ | Neutral | Left | Right | — | — |
+/// | 1 | intuitive | y | ẏ | Neutral | — | — | Left | Right |
+/// | 2 | intuitive | x | ẏ | Neutral | Left | Right | — | — |
+/// | 3 | intuitive | y | ẋ | Neutral | — | — | Left | Right |
+/// | 4 | intuitive actions, not states | ẋ | x | Neutral | Left | Right | — | — |
+/// | 5 | intuitive states, not actions | x | ẋ | Left | Right | Neutral | — | — |
+/// | 6 | neither | ẏ | x | Right | Neutral | — | — | Left |
+///
+/// The paper describes the pool only by kind ("four intuitive ones that map positions to
+/// positions and velocities to velocities", one of each other kind, with "Neutral of MC2D
+/// to East in MC3D" as the example of non-intuitive actions); the exact variables of
+/// mappings 2–6 are our reading of that description.
+pub fn mapping_pool() -> [InterTaskMapping<IndexStateMapping>; 7] {
+    use Mc2dAction::{Left, Neutral, Right};
+    const X: usize = 0;
+    const Y: usize = 1;
+    const VX: usize = 2;
+    const VY: usize = 3;
+    let s = |from: [usize; 2]| match IndexStateMapping::new(4, &from) {
+        Ok(m) => m,
+        Err(_) => unreachable!("indices are below 4"),
+    };
+    let a = |to: [Option<Mc2dAction>; 5]| {
+        let to = to.map(|t| t.map(|t| t as usize));
+        match ActionMapping::new(MountainCar3D::ACTIONS, MountainCar2D::ACTIONS, &to) {
+            Ok(m) => m,
+            Err(_) => unreachable!("source actions are below 3"),
+        }
+    };
+    let x_axis = a([Some(Neutral), Some(Left), Some(Right), None, None]);
+    let y_axis = a([Some(Neutral), None, None, Some(Left), Some(Right)]);
+    [
+        InterTaskMapping::new(s([X, VX]), x_axis),
+        InterTaskMapping::new(s([Y, VY]), y_axis),
+        InterTaskMapping::new(s([X, VY]), x_axis),
+        InterTaskMapping::new(s([Y, VX]), y_axis),
+        InterTaskMapping::new(s([VX, X]), x_axis),
+        InterTaskMapping::new(
+            s([X, VX]),
+            a([Some(Left), Some(Right), Some(Neutral), None, None]),
+        ),
+        InterTaskMapping::new(
+            s([VY, X]),
+            a([Some(Right), Some(Neutral), None, None, Some(Left)]),
+        ),
+    ]
+}
+
+/// The kind of each mapping of [`mapping_pool`], as the paper classifies them.
+pub const MAPPING_KINDS: [&str; 7] = [
+    "intuitive",
+    "intuitive",
+    "intuitive",
+    "intuitive",
+    "intuitive actions",
+    "intuitive states",
+    "not intuitive",
+];
+
+/// The mapping Q-value reuse is given: Table 1's (pool entry 0).
+pub const TABLE_1_MAPPING: usize = 0;

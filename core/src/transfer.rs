@@ -1,0 +1,457 @@
+//! Value-based transfer from a frozen source task: no transfer, Q-value reuse with one
+//! mapping, Value-Addition with the mean-Q or max-Q criterion, and a random mapping per
+//! decision, behind one interface.
+//!
+//! Every method produces per-action *offsets* that are added to the target learner's own
+//! values ([`crate::sarsa::Observation::with_offset`]): the combined Q drives both action
+//! selection and the TD error, and only the target weights learn.
+//!
+//! # References
+//! - Fachantidis, Partalas, Taylor & Vlahavas, SETN 2014, §3 and Algorithm 1.
+//! - Taylor, Stone & Liu, JMLR 8, 2007 (Q-value reuse).
+
+use crate::error::{Error, check_finite, check_len};
+use crate::mapping::{InterTaskMapping, StateMapping};
+use crate::qfunction::LinearQ;
+use crate::rng::uniform_below;
+use crate::sarsa::MAX_ACTIONS;
+use crate::snapshot::{MAX_INPUTS, QMeta, TileLayout};
+use crate::tiles::{HashedTiles, JointTiling, PerVariableTiling};
+use core::marker::PhantomData;
+use rand_core::Rng;
+
+/// The most active tiles per action a [`FrozenQ`] can evaluate (Keepaway 6v5 has
+/// 32 × 23 = 736).
+pub const MAX_SOURCE_TILES: usize = 1024;
+
+/// The most mappings a pool may hold (Keepaway 6v5 from 3v2 has 100).
+pub const MAX_MAPPINGS: usize = 128;
+
+/// A source-task action-value function that can be queried but does not learn.
+pub trait SourceQ {
+    /// Number of source actions.
+    fn num_actions(&self) -> usize;
+    /// Number of source state variables.
+    fn num_inputs(&self) -> usize;
+    /// Writes `Q_source(state, a)` for every source action `a` into `out`.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] for wrong lengths, [`Error::NonFinite`] for a NaN state.
+    fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), Error>;
+}
+
+impl<T: SourceQ + ?Sized> SourceQ for &T {
+    fn num_actions(&self) -> usize {
+        (**self).num_actions()
+    }
+    fn num_inputs(&self) -> usize {
+        (**self).num_inputs()
+    }
+    fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        (**self).values(state, out)
+    }
+}
+
+/// A trained linear Q-function over hashed tiles, frozen: the form in which a source task
+/// is transferred (usually loaded from a [`crate::snapshot`]).
+#[derive(Debug, Clone)]
+pub struct FrozenQ<W> {
+    meta: QMeta,
+    q: LinearQ<W>,
+}
+
+impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
+    /// Freezes `weights` described by `meta`.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `weights.len() == meta.num_weights()`;
+    /// [`Error::InvalidParameter`] for a shape outside the documented ranges or more than
+    /// [`MAX_SOURCE_TILES`] tiles per action; [`Error::NonFinite`] for a NaN weight.
+    pub fn new(meta: QMeta, weights: W) -> Result<Self, Error> {
+        let shape_ok = (1..=MAX_ACTIONS).contains(&(meta.num_actions as usize))
+            && (1..=MAX_INPUTS).contains(&(meta.num_inputs as usize))
+            && meta.num_tilings >= 1
+            && (1..=32).contains(&meta.hash_bits)
+            && meta.tiles_per_action() <= MAX_SOURCE_TILES
+            && meta.tile_widths[..meta.num_inputs as usize]
+                .iter()
+                .all(|w| w.is_finite() && *w > 0.0);
+        if !shape_ok {
+            return Err(Error::InvalidParameter {
+                name: "source Q shape",
+                expected: "actions, inputs, tilings, hash bits and tile widths in range",
+            });
+        }
+        check_len("source weights", meta.num_weights(), weights.as_ref().len())?;
+        Ok(Self {
+            meta,
+            q: LinearQ::from_weights(weights)?,
+        })
+    }
+
+    /// The description of the tile coder.
+    pub fn meta(&self) -> &QMeta {
+        &self.meta
+    }
+
+    /// The weights.
+    pub fn weights(&self) -> &[f64] {
+        self.q.weights()
+    }
+}
+
+impl<W: AsRef<[f64]> + AsMut<[f64]>> SourceQ for FrozenQ<W> {
+    fn num_actions(&self) -> usize {
+        self.meta.num_actions as usize
+    }
+
+    fn num_inputs(&self) -> usize {
+        self.meta.num_inputs as usize
+    }
+
+    fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        let n_in = self.num_inputs();
+        check_len("source state", n_in, state.len())?;
+        check_len("source values", self.num_actions(), out.len())?;
+        check_finite("source state", state)?;
+        let mut scaled = [0.0; MAX_INPUTS];
+        for ((s, x), w) in scaled.iter_mut().zip(state).zip(&self.meta.tile_widths) {
+            *s = x / w;
+        }
+        let scaled = &scaled[..n_in];
+        let mut hasher = HashedTiles::new(self.meta.hash_bits)?;
+        let mut tiles = [0u32; MAX_SOURCE_TILES];
+        let tiles = &mut tiles[..self.meta.tiles_per_action()];
+        for (a, v) in out.iter_mut().enumerate() {
+            let ints = [a as i64];
+            match self.meta.layout {
+                TileLayout::Joint => JointTiling::new(self.meta.num_tilings)?.tiles(
+                    &mut hasher,
+                    scaled,
+                    &ints,
+                    tiles,
+                )?,
+                TileLayout::PerVariable => PerVariableTiling::new(self.meta.num_tilings)?.tiles(
+                    &mut hasher,
+                    scaled,
+                    &ints,
+                    tiles,
+                )?,
+            }
+            *v = self.q.value(tiles)?;
+        }
+        Ok(())
+    }
+}
+
+/// How Value-Addition scores a mapping from its mapped source state's values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Criterion {
+    /// The mean over source actions, `V` under a random next step (the paper's choice, §3,
+    /// Eq. 1).
+    MeanQ,
+    /// The maximum over source actions (the paper's ablation iv).
+    MaxQ,
+}
+
+/// A transfer method, selectable by name for experiments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TransferMethod {
+    /// Plain Sarsa(λ): all offsets 0.
+    NoTransfer,
+    /// Q-value reuse with pool entry `mapping` in every state:
+    /// `Q(s, b) = Q_target(s, b) + Q_source(X^S(s), X^A(b))`.
+    QValueReuse {
+        /// Index of the mapping in the pool.
+        mapping: usize,
+    },
+    /// Value-Addition (Algorithm 1): per state, the mapping whose mapped source state
+    /// scores highest under the criterion.
+    ValueAddition(Criterion),
+    /// A mapping drawn uniformly from the pool at each decision (the paper's ablation ii).
+    RandomMapping,
+}
+
+impl TransferMethod {
+    /// The name used on command lines and in output files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            TransferMethod::NoTransfer => "no-transfer",
+            TransferMethod::QValueReuse { .. } => "q-value-reuse",
+            TransferMethod::ValueAddition(Criterion::MeanQ) => "value-addition-mean",
+            TransferMethod::ValueAddition(Criterion::MaxQ) => "value-addition-max",
+            TransferMethod::RandomMapping => "random-mapping",
+        }
+    }
+
+    /// Parses a [`TransferMethod::name`]; Q-value reuse takes the mapping `reuse_mapping`.
+    pub fn from_name(name: &str, reuse_mapping: usize) -> Option<Self> {
+        Some(match name {
+            "no-transfer" => TransferMethod::NoTransfer,
+            "q-value-reuse" => TransferMethod::QValueReuse {
+                mapping: reuse_mapping,
+            },
+            "value-addition-mean" => TransferMethod::ValueAddition(Criterion::MeanQ),
+            "value-addition-max" => TransferMethod::ValueAddition(Criterion::MaxQ),
+            "random-mapping" => TransferMethod::RandomMapping,
+            _ => return None,
+        })
+    }
+}
+
+/// How often each mapping was chosen and the mean target state where it was (Table 2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MappingUsage {
+    chosen: [u64; MAX_MAPPINGS],
+    state_sum: [[f64; MAX_INPUTS]; MAX_MAPPINGS],
+    decisions: u64,
+    mappings: usize,
+    target_len: usize,
+}
+
+impl MappingUsage {
+    fn new(mappings: usize, target_len: usize) -> Self {
+        Self {
+            chosen: [0; MAX_MAPPINGS],
+            state_sum: [[0.0; MAX_INPUTS]; MAX_MAPPINGS],
+            decisions: 0,
+            mappings,
+            target_len,
+        }
+    }
+
+    fn record(&mut self, mapping: usize, target_state: &[f64]) {
+        self.decisions += 1;
+        self.chosen[mapping] += 1;
+        for (s, x) in self.state_sum[mapping].iter_mut().zip(target_state) {
+            *s += x;
+        }
+    }
+
+    /// Decisions recorded.
+    pub fn decisions(&self) -> u64 {
+        self.decisions
+    }
+
+    /// Number of mappings in the pool.
+    pub fn mappings(&self) -> usize {
+        self.mappings
+    }
+
+    /// Decisions in which mapping `i` was chosen.
+    pub fn chosen(&self, i: usize) -> u64 {
+        self.chosen.get(i).copied().unwrap_or(0)
+    }
+
+    /// The share of decisions, in `[0, 1]`, in which mapping `i` was chosen (0 before any
+    /// decision).
+    pub fn share(&self, i: usize) -> f64 {
+        if self.decisions == 0 {
+            0.0
+        } else {
+            self.chosen(i) as f64 / self.decisions as f64
+        }
+    }
+
+    /// Writes the mean target state over the decisions that chose mapping `i` into `out`;
+    /// returns `false` (and leaves `out` alone) when it was never chosen or `i` is out of
+    /// range.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `out` has the target state's length.
+    pub fn mean_state(&self, i: usize, out: &mut [f64]) -> Result<bool, Error> {
+        check_len("mean state", self.target_len, out.len())?;
+        if i >= self.mappings || self.chosen[i] == 0 {
+            return Ok(false);
+        }
+        let n = self.chosen[i] as f64;
+        for (o, s) in out.iter_mut().zip(&self.state_sum[i]) {
+            *o = s / n;
+        }
+        Ok(true)
+    }
+
+    /// Adds another run's counts (same pool).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] if the pools differ in size or target length.
+    pub fn merge(&mut self, other: &MappingUsage) -> Result<(), Error> {
+        check_len("mapping pool", self.mappings, other.mappings)?;
+        check_len("target state", self.target_len, other.target_len)?;
+        self.decisions += other.decisions;
+        for i in 0..self.mappings {
+            self.chosen[i] += other.chosen[i];
+            for (a, b) in self.state_sum[i].iter_mut().zip(&other.state_sum[i]) {
+                *a += b;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A transfer method bound to a source Q-function and a pool of mappings.
+///
+/// `Q` is the source ([`FrozenQ`], or a reference to one); `P` the pool, any
+/// `AsRef<[InterTaskMapping<S>]>` (an array, a slice reference, a `Vec`).
+/// `S` is the pool's state-mapping type.
+#[derive(Debug, Clone)]
+pub struct Transfer<Q, P, S> {
+    method: TransferMethod,
+    source: Q,
+    pool: P,
+    usage: MappingUsage,
+    target_actions: usize,
+    mapping: PhantomData<fn() -> S>,
+}
+
+impl<Q, P, S> Transfer<Q, P, S>
+where
+    Q: SourceQ,
+    P: AsRef<[InterTaskMapping<S>]>,
+    S: StateMapping,
+{
+    /// Binds `method` to `source` and `pool`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if the pool is empty or holds more than
+    /// [`MAX_MAPPINGS`] mappings, if the mappings disagree on the target task's state
+    /// length or action count, if one does not fit the source's inputs or actions, or if
+    /// Q-value reuse names a mapping outside the pool.
+    pub fn new(method: TransferMethod, source: Q, pool: P) -> Result<Self, Error> {
+        let maps = pool.as_ref();
+        let bad = |expected| {
+            Err(Error::InvalidParameter {
+                name: "mapping pool",
+                expected,
+            })
+        };
+        let Some(first) = maps.first() else {
+            return bad("at least one mapping");
+        };
+        if maps.len() > MAX_MAPPINGS {
+            return bad("at most MAX_MAPPINGS mappings");
+        }
+        let (target_len, target_actions) =
+            (first.state.target_len(), first.action.target_actions());
+        for m in maps {
+            if m.state.target_len() != target_len || m.action.target_actions() != target_actions {
+                return bad("mappings that agree on the target state and actions");
+            }
+            if m.state.source_len() != source.num_inputs()
+                || m.action.source_actions() != source.num_actions()
+            {
+                return bad("mappings that fit the source task's state and actions");
+            }
+        }
+        if let TransferMethod::QValueReuse { mapping } = method {
+            if mapping >= maps.len() {
+                return bad("a Q-value reuse mapping inside the pool");
+            }
+        }
+        Ok(Self {
+            method,
+            usage: MappingUsage::new(maps.len(), target_len),
+            source,
+            pool,
+            target_actions,
+            mapping: PhantomData,
+        })
+    }
+
+    /// Writes the offsets for `target_state` into `out` (one per target action) and returns
+    /// the mapping used (`None` for no transfer). The choice is recorded in
+    /// [`Transfer::usage`].
+    ///
+    /// Value-Addition starts its best score at −∞ rather than Algorithm 1's 0: with
+    /// Mountain Car's negative values a start at 0 would never leave the first mapping,
+    /// which Table 2 shows the authors' code did. Ties go to the earliest mapping. Only
+    /// [`TransferMethod::RandomMapping`] draws from `rng` (one [`uniform_below`]).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] for a state or `out` of the wrong length;
+    /// [`Error::NonFinite`] for a NaN state.
+    pub fn offsets<R: Rng + ?Sized>(
+        &mut self,
+        target_state: &[f64],
+        rng: &mut R,
+        out: &mut [f64],
+    ) -> Result<Option<usize>, Error> {
+        check_len("target state", self.usage.target_len, target_state.len())?;
+        check_len("offsets", self.target_actions, out.len())?;
+        check_finite("target state", target_state)?;
+        let maps = self.pool.as_ref();
+        let n_src = self.source.num_actions();
+        let mut src_state = [0.0; MAX_INPUTS];
+        let src_state = &mut src_state[..self.source.num_inputs()];
+        let mut values = [0.0; MAX_ACTIONS];
+        let mut best_values = [0.0; MAX_ACTIONS];
+        let chosen = match self.method {
+            TransferMethod::NoTransfer => {
+                out.fill(0.0);
+                return Ok(None);
+            }
+            TransferMethod::QValueReuse { mapping } => mapping,
+            TransferMethod::RandomMapping => uniform_below(rng, maps.len() as u64) as usize,
+            TransferMethod::ValueAddition(criterion) => {
+                let mut best = f64::NEG_INFINITY;
+                let mut best_i = 0;
+                for (i, m) in maps.iter().enumerate() {
+                    m.state.map_state(target_state, src_state)?;
+                    self.source.values(src_state, &mut values[..n_src])?;
+                    let v = &values[..n_src];
+                    let score = match criterion {
+                        Criterion::MeanQ => v.iter().sum::<f64>() / n_src as f64,
+                        Criterion::MaxQ => v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                    };
+                    if score > best {
+                        best = score;
+                        best_i = i;
+                        best_values = values;
+                    }
+                }
+                self.apply(best_i, &best_values[..n_src], target_state, out);
+                return Ok(Some(best_i));
+            }
+        };
+        maps[chosen].state.map_state(target_state, src_state)?;
+        self.source.values(src_state, &mut values[..n_src])?;
+        self.apply(chosen, &values[..n_src], target_state, out);
+        Ok(Some(chosen))
+    }
+
+    fn apply(
+        &mut self,
+        mapping: usize,
+        source_values: &[f64],
+        target_state: &[f64],
+        out: &mut [f64],
+    ) {
+        let action_map = &self.pool.as_ref()[mapping].action;
+        for (b, o) in out.iter_mut().enumerate() {
+            *o = action_map
+                .source_action(b)
+                .map_or(0.0, |a| source_values[a]);
+        }
+        self.usage.record(mapping, target_state);
+    }
+
+    /// The method.
+    pub fn method(&self) -> TransferMethod {
+        self.method
+    }
+
+    /// The mapping usage so far.
+    pub fn usage(&self) -> &MappingUsage {
+        &self.usage
+    }
+
+    /// The source Q-function.
+    pub fn source(&self) -> &Q {
+        &self.source
+    }
+
+    /// The pool.
+    pub fn pool(&self) -> &[InterTaskMapping<S>] {
+        self.pool.as_ref()
+    }
+}
