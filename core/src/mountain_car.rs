@@ -393,68 +393,6 @@ impl MountainCar3D {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn two_d_hand_step() {
-        let mut env = MountainCar2D::new(10).unwrap();
-        let t = env.step(Mc2dAction::Right as usize).unwrap();
-        let v = 0.001 - 0.0025 * libm::cos(-1.5);
-        assert_eq!(t.observation, [-0.5 + v, v]);
-        assert_eq!(t.reward, -1.0);
-        assert!(!t.terminated && !t.truncated);
-    }
-
-    #[test]
-    fn left_wall_is_inelastic_and_cap_truncates() {
-        let mut env = MountainCar2D::new(3).unwrap();
-        env.reset_to([-1.19, -0.07]).unwrap();
-        let t = env.step(0).unwrap();
-        assert_eq!(t.observation, [-1.2, 0.0]);
-        env.step(1).unwrap();
-        let t = env.step(1).unwrap();
-        assert!(t.truncated && !t.terminated);
-        assert!(matches!(env.step(1), Err(Error::EpisodeState { .. })));
-        assert_eq!(
-            env.step(7),
-            Err(Error::EpisodeState {
-                expected: "reset after the episode ended"
-            })
-        );
-        env.reset();
-        assert_eq!(
-            env.step(3),
-            Err(Error::UnknownAction {
-                action: 3,
-                actions: 3
-            })
-        );
-    }
-
-    #[test]
-    fn three_d_goal_needs_both_axes_and_walls_zero_velocity() {
-        let mut env = MountainCar3D::new(100).unwrap();
-        env.reset_to([0.55, 0.45, 0.0, 0.0]).unwrap();
-        let t = env.step(Mc3dAction::Neutral as usize).unwrap();
-        assert!(!t.terminated);
-        env.reset_to([0.59, 0.49, 0.07, 0.07]).unwrap();
-        let t = env.step(Mc3dAction::North as usize).unwrap();
-        assert!(t.terminated);
-        assert_eq!(t.observation[0], MAX_POSITION);
-        assert_eq!(t.observation[2], 0.0);
-    }
-
-    #[test]
-    fn bad_states_are_rejected() {
-        let mut env = MountainCar3D::new(100).unwrap();
-        assert!(env.reset_to([f64::NAN, 0.0, 0.0, 0.0]).is_err());
-        assert!(env.reset_to([0.0, 0.0, 0.08, 0.0]).is_err());
-        assert!(MountainCar3D::new(0).is_err());
-    }
-}
-
 /// The paper's pool of seven MC3D → MC2D mappings (§5.1), in Table 2's order.
 ///
 /// Target state `[x, y, ẋ, ẏ]` (indices 0–3), target actions Neutral, West, East, South,
@@ -524,3 +462,65 @@ pub const MAPPING_KINDS: [&str; 7] = [
 
 /// The mapping Q-value reuse is given: Table 1's (pool entry 0).
 pub const TABLE_1_MAPPING: usize = 0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_d_hand_step() {
+        let mut env = MountainCar2D::new(10).unwrap();
+        let t = env.step(Mc2dAction::Right as usize).unwrap();
+        let v = 0.001 - 0.0025 * libm::cos(-1.5);
+        assert_eq!(t.observation, [-0.5 + v, v]);
+        assert_eq!(t.reward, -1.0);
+        assert!(!t.terminated && !t.truncated);
+    }
+
+    #[test]
+    fn left_wall_is_inelastic_and_cap_truncates() {
+        let mut env = MountainCar2D::new(3).unwrap();
+        env.reset_to([-1.19, -0.07]).unwrap();
+        let t = env.step(0).unwrap();
+        assert_eq!(t.observation, [-1.2, 0.0]);
+        env.step(1).unwrap();
+        let t = env.step(1).unwrap();
+        assert!(t.truncated && !t.terminated);
+        assert!(matches!(env.step(1), Err(Error::EpisodeState { .. })));
+        assert_eq!(
+            env.step(7),
+            Err(Error::EpisodeState {
+                expected: "reset after the episode ended"
+            })
+        );
+        env.reset();
+        assert_eq!(
+            env.step(3),
+            Err(Error::UnknownAction {
+                action: 3,
+                actions: 3
+            })
+        );
+    }
+
+    #[test]
+    fn three_d_goal_needs_both_axes_and_walls_zero_velocity() {
+        let mut env = MountainCar3D::new(100).unwrap();
+        env.reset_to([0.55, 0.45, 0.0, 0.0]).unwrap();
+        let t = env.step(Mc3dAction::Neutral as usize).unwrap();
+        assert!(!t.terminated);
+        env.reset_to([0.59, 0.49, 0.07, 0.07]).unwrap();
+        let t = env.step(Mc3dAction::North as usize).unwrap();
+        assert!(t.terminated);
+        assert_eq!(t.observation[0], MAX_POSITION);
+        assert_eq!(t.observation[2], 0.0);
+    }
+
+    #[test]
+    fn bad_states_are_rejected() {
+        let mut env = MountainCar3D::new(100).unwrap();
+        assert!(env.reset_to([f64::NAN, 0.0, 0.0, 0.0]).is_err());
+        assert!(env.reset_to([0.0, 0.0, 0.08, 0.0]).is_err());
+        assert!(MountainCar3D::new(0).is_err());
+    }
+}

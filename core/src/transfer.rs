@@ -343,10 +343,10 @@ where
                 return bad("mappings that fit the source task's state and actions");
             }
         }
-        if let TransferMethod::QValueReuse { mapping } = method {
-            if mapping >= maps.len() {
-                return bad("a Q-value reuse mapping inside the pool");
-            }
+        if let TransferMethod::QValueReuse { mapping } = method
+            && mapping >= maps.len()
+        {
+            return bad("a Q-value reuse mapping inside the pool");
         }
         Ok(Self {
             method,
