@@ -5,6 +5,7 @@
 //! Everything that decides a number lives in the `no_std` core ([`td_transfer`]); this
 //! crate only allocates storage, loops over episodes and summarises.
 
+pub mod mc_transfer;
 pub mod mountain_car;
 pub mod stats;
 pub mod trials;

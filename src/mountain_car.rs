@@ -1,9 +1,11 @@
 //! Mountain Car learning runs: a heap-backed Sarsa(λ) agent over joint tilings, driven
 //! episode by episode, with the settings of Sutton's 2000 code and of the paper (§5.1).
 
-use rand_core::{Rng, SeedableRng};
+use rand_core::SeedableRng;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, Transition};
 use td_transfer::tiles::{HashedTiles, IndexHashTable, JointTiling, PythonModTiles, TileIndexer};
+use td_transfer::mapping::{InterTaskMapping, StateMapping};
+use td_transfer::transfer::{SourceQ, Transfer};
 use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
 /// Live-trace capacity of the heap agents. With λ = 0.95 and a minimum trace of 0.01 about
@@ -189,31 +191,83 @@ impl Task for MountainCar3D {
     }
 }
 
-/// Runs one episode and returns its length in steps.
+/// Per-action Q offsets for a state: a transfer method, or nothing.
+pub trait Offsets {
+    /// Writes the offsets for the (unscaled) `state` into `out` and returns `true`, or
+    /// returns `false` when there are none.
+    ///
+    /// # Errors
+    /// Whatever the transfer method reports.
+    fn offsets(
+        &mut self,
+        state: &[f64],
+        rng: &mut Xoshiro256PlusPlus,
+        out: &mut [f64],
+    ) -> Result<bool, Error>;
+}
+
+/// No offsets: plain Sarsa(λ).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NoOffsets;
+
+impl Offsets for NoOffsets {
+    fn offsets(&mut self, _: &[f64], _: &mut Xoshiro256PlusPlus, _: &mut [f64]) -> Result<bool, Error> {
+        Ok(false)
+    }
+}
+
+impl<Q, P, S> Offsets for Transfer<Q, P, S>
+where
+    Q: SourceQ,
+    P: AsRef<[InterTaskMapping<S>]>,
+    S: StateMapping,
+{
+    fn offsets(
+        &mut self,
+        state: &[f64],
+        rng: &mut Xoshiro256PlusPlus,
+        out: &mut [f64],
+    ) -> Result<bool, Error> {
+        Transfer::offsets(self, state, rng, out).map(|m| m.is_some())
+    }
+}
+
+fn view<'a>(features: &'a [u32], offset: &'a [f64], has_offset: bool) -> Observation<'a> {
+    let o = Observation::new(features);
+    if has_offset { o.with_offset(offset) } else { o }
+}
+
+/// Runs one episode and returns its length in steps. `offsets` is consulted at every
+/// decision, before the features, and its values join the agent's.
 ///
 /// # Errors
-/// Any error of the task, the tiling or the agent.
-pub fn run_episode<T, I, R>(
+/// Any error of the task, the tiling, the offsets or the agent.
+pub fn run_episode<T, I, O>(
     env: &mut T,
     agent: &mut HeapSarsa,
     tiling: &JointTiling,
     indexer: &mut I,
-    rng: &mut R,
+    offsets: &mut O,
+    rng: &mut Xoshiro256PlusPlus,
 ) -> Result<u32, Error>
 where
     T: Task,
     I: TileIndexer + ?Sized,
-    R: Rng + ?Sized,
+    O: Offsets + ?Sized,
 {
     let mut features = vec![0u32; T::ACTIONS * tiling.num_tilings() as usize];
-    let obs = env.reset();
-    tiling.action_tiles(
-        indexer,
-        T::tile_inputs(obs).as_ref(),
-        T::ACTIONS,
-        &mut features,
-    )?;
-    let mut action = agent.start_episode(Observation::new(&features), rng)?;
+    let mut offset = vec![0.0; T::ACTIONS];
+    let mut observe = |obs: T::Obs,
+                       rng: &mut Xoshiro256PlusPlus,
+                       features: &mut [u32],
+                       offset: &mut [f64]|
+     -> Result<bool, Error> {
+        let has = offsets.offsets(obs.as_ref(), rng, offset)?;
+        tiling.action_tiles(indexer, T::tile_inputs(obs).as_ref(), T::ACTIONS, features)?;
+        Ok(has)
+    };
+    let has = observe(env.reset(), rng, &mut features, &mut offset)?;
+    let mut action = agent.start_episode(view(&features, &offset, has), rng)?;
     let mut steps = 0u32;
     loop {
         let (obs, reward, terminated, truncated) = env.step(action)?;
@@ -222,17 +276,12 @@ where
             agent.end_episode(reward)?;
             return Ok(steps);
         }
-        tiling.action_tiles(
-            indexer,
-            T::tile_inputs(obs).as_ref(),
-            T::ACTIONS,
-            &mut features,
-        )?;
+        let has = observe(obs, rng, &mut features, &mut offset)?;
         if truncated {
-            agent.truncate_episode(reward, 1, Observation::new(&features), rng)?;
+            agent.truncate_episode(reward, 1, view(&features, &offset, has), rng)?;
             return Ok(steps);
         }
-        action = agent.step(reward, 1, Observation::new(&features), rng)?;
+        action = agent.step(reward, 1, view(&features, &offset, has), rng)?;
     }
 }
 
@@ -241,6 +290,19 @@ where
 /// # Errors
 /// Any error of the task, the tiling or the agent (none for the presets).
 pub fn learn<T: Task>(settings: &LearningRun, seed: u64) -> Result<RunResult, Error> {
+    learn_with::<T, _>(settings, seed, &mut NoOffsets).map(|(_, r)| r)
+}
+
+/// [`learn`] with per-decision offsets (a transfer method), returning the trained agent
+/// too.
+///
+/// # Errors
+/// Any error of the task, the tiling, the offsets or the agent.
+pub fn learn_with<T: Task, O: Offsets + ?Sized>(
+    settings: &LearningRun,
+    seed: u64,
+    offsets: &mut O,
+) -> Result<(HeapSarsa, RunResult), Error> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let tiling = JointTiling::new(settings.num_tilings)?;
     let mut env = T::with_cap(settings.max_steps)?;
@@ -267,12 +329,13 @@ pub fn learn<T: Task>(settings: &LearningRun, seed: u64) -> Result<RunResult, Er
     let mut steps = Vec::with_capacity(settings.episodes);
     for _ in 0..settings.episodes {
         steps.push(run_episode(
-            &mut env, &mut agent, &tiling, indexer, &mut rng,
+            &mut env, &mut agent, &tiling, indexer, offsets, &mut rng,
         )?);
     }
-    Ok(RunResult {
+    let result = RunResult {
         steps,
         evictions: agent.traces().evictions(),
         weight_digest: weight_digest(agent.q_function().weights()),
-    })
+    };
+    Ok((agent, result))
 }

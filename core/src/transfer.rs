@@ -270,23 +270,6 @@ impl MappingUsage {
         }
         Ok(true)
     }
-
-    /// Adds another run's counts (same pool).
-    ///
-    /// # Errors
-    /// [`Error::LengthMismatch`] if the pools differ in size or target length.
-    pub fn merge(&mut self, other: &MappingUsage) -> Result<(), Error> {
-        check_len("mapping pool", self.mappings, other.mappings)?;
-        check_len("target state", self.target_len, other.target_len)?;
-        self.decisions += other.decisions;
-        for i in 0..self.mappings {
-            self.chosen[i] += other.chosen[i];
-            for (a, b) in self.state_sum[i].iter_mut().zip(&other.state_sum[i]) {
-                *a += b;
-            }
-        }
-        Ok(())
-    }
 }
 
 /// A transfer method bound to a source Q-function and a pool of mappings.

@@ -1,0 +1,278 @@
+//! The paper's Mountain Car 2D → 3D transfer experiment (§5.1, Fig. 2, Table 2).
+//!
+//! Per trial: a source MC2D agent is trained from the trial's own seed and frozen; then
+//! each of the five agents learns MC3D from its own seed: no transfer, a random mapping
+//! per decision, Q-value reuse with Table 1's mapping, and Value-Addition with the max-Q
+//! and with the mean-Q criterion, all over [`td_transfer::mountain_car::mapping_pool`].
+//!
+//! Seeds: trial `i` of base seed `b` has seed `t = b + i`; its source learns from
+//! [`derive_seed`]`(t, 0)` and agent `k` (in [`AGENTS`] order) from `derive_seed(t, k + 1)`.
+
+use crate::mountain_car::{LearningRun, learn_with, NoOffsets};
+use td_transfer::mountain_car::{
+    MountainCar2D, MountainCar3D, POSITION_TILE_WIDTH, TABLE_1_MAPPING, VELOCITY_TILE_WIDTH,
+    mapping_pool,
+};
+use td_transfer::rng::splitmix64;
+use td_transfer::snapshot::{MAX_INPUTS, QMeta, TileLayout};
+use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
+use td_transfer::Error;
+
+/// The five agents of §5.1, in the order they are run and reported.
+pub const AGENTS: [TransferMethod; 5] = [
+    TransferMethod::NoTransfer,
+    TransferMethod::RandomMapping,
+    TransferMethod::QValueReuse {
+        mapping: TABLE_1_MAPPING,
+    },
+    TransferMethod::ValueAddition(Criterion::MaxQ),
+    TransferMethod::ValueAddition(Criterion::MeanQ),
+];
+
+/// The number of mappings in the pool.
+pub const POOL_SIZE: usize = 7;
+
+/// The paper's steps-to-goal thresholds for time-to-threshold (Fig. 2's x axis).
+pub const THRESHOLDS: [f64; 8] = [4000.0, 3000.0, 2000.0, 1000.0, 750.0, 500.0, 400.0, 300.0];
+
+/// Episodes averaged by the time-to-threshold criterion.
+pub const THRESHOLD_WINDOW: usize = 10;
+
+/// A seed for stream `stream` of a trial seeded with `trial_seed`:
+/// `splitmix64(trial_seed XOR splitmix64(stream))`, with splitmix64 applied to a copy of
+/// its argument as state.
+pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
+    let mut s = stream;
+    let mut t = trial_seed ^ splitmix64(&mut s);
+    splitmix64(&mut t)
+}
+
+/// Settings of the experiment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Source training (the paper: MC2D, 1600 episodes).
+    pub source: LearningRun,
+    /// Target learning (the paper: MC3D, α = 0.2).
+    pub target: LearningRun,
+}
+
+impl Settings {
+    /// The paper's settings with `source_episodes` and `target_episodes`.
+    pub fn paper(source_episodes: usize, target_episodes: usize) -> Self {
+        Self {
+            source: LearningRun::paper_mc2d(source_episodes),
+            target: LearningRun::paper_mc3d(target_episodes),
+        }
+    }
+}
+
+/// How one agent's mapping choices were spread over the pool in one trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Usage {
+    /// Decisions recorded.
+    pub decisions: u64,
+    /// Decisions that chose each mapping.
+    pub chosen: [u64; POOL_SIZE],
+    /// Sum of the MC3D states `[x, y, ẋ, ẏ]` where each mapping was chosen.
+    pub state_sum: [[f64; 4]; POOL_SIZE],
+}
+
+impl Usage {
+    /// No decisions.
+    pub fn empty() -> Self {
+        Self {
+            decisions: 0,
+            chosen: [0; POOL_SIZE],
+            state_sum: [[0.0; 4]; POOL_SIZE],
+        }
+    }
+
+    /// Adds `other`'s counts.
+    pub fn add(&mut self, other: &Usage) {
+        self.decisions += other.decisions;
+        for i in 0..POOL_SIZE {
+            self.chosen[i] += other.chosen[i];
+            for d in 0..4 {
+                self.state_sum[i][d] += other.state_sum[i][d];
+            }
+        }
+    }
+
+    /// Share of decisions, in `[0, 1]`, that chose mapping `i`.
+    pub fn share(&self, i: usize) -> f64 {
+        if self.decisions == 0 {
+            0.0
+        } else {
+            self.chosen[i] as f64 / self.decisions as f64
+        }
+    }
+
+    /// Mean state where mapping `i` was chosen, if it ever was.
+    pub fn mean_state(&self, i: usize) -> Option<[f64; 4]> {
+        (self.chosen[i] > 0).then(|| self.state_sum[i].map(|s| s / self.chosen[i] as f64))
+    }
+}
+
+/// One agent's run in one trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentRun {
+    /// The method's name ([`TransferMethod::name`]).
+    pub agent: String,
+    /// The trial index.
+    pub trial: usize,
+    /// The seed the agent learned from.
+    pub seed: u64,
+    /// Steps of every target episode.
+    pub steps: Vec<u32>,
+    /// Mapping usage (all zero for no transfer).
+    pub usage: Usage,
+}
+
+/// Everything one trial measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialResult {
+    /// The trial index.
+    pub trial: usize,
+    /// Steps of every source episode.
+    pub source_steps: Vec<u32>,
+    /// One run per agent, in [`AGENTS`] order.
+    pub agents: Vec<AgentRun>,
+}
+
+/// The snapshot description of a paper-style MC2D source agent.
+pub fn source_meta(source: &LearningRun) -> Result<QMeta, Error> {
+    let bits = match source.memory {
+        crate::mountain_car::Memory::Hashed { bits } => bits,
+        _ => {
+            return Err(Error::InvalidParameter {
+                name: "source memory",
+                expected: "hashed tiles (a frozen source is looked up read-only)",
+            });
+        }
+    };
+    let mut tile_widths = [1.0; MAX_INPUTS];
+    tile_widths[0] = POSITION_TILE_WIDTH;
+    tile_widths[1] = VELOCITY_TILE_WIDTH;
+    Ok(QMeta {
+        num_actions: MountainCar2D::ACTIONS as u32,
+        num_tilings: source.num_tilings,
+        layout: TileLayout::Joint,
+        hash_bits: bits,
+        num_inputs: 2,
+        tile_widths,
+    })
+}
+
+/// Trains a source agent from `seed` and freezes it.
+///
+/// # Errors
+/// Any error of learning, or a non-hashed source memory.
+pub fn train_source(
+    source: &LearningRun,
+    seed: u64,
+) -> Result<(FrozenQ<Vec<f64>>, Vec<u32>), Error> {
+    let meta = source_meta(source)?;
+    let (agent, result) = learn_with::<MountainCar2D, _>(source, seed, &mut NoOffsets)?;
+    let weights = agent.q_function().weights().to_vec();
+    Ok((FrozenQ::new(meta, weights)?, result.steps))
+}
+
+/// Runs one agent on the target task with `source` frozen.
+///
+/// # Errors
+/// Any error of learning or transfer.
+pub fn run_agent(
+    method: TransferMethod,
+    source: &FrozenQ<Vec<f64>>,
+    target: &LearningRun,
+    seed: u64,
+) -> Result<(Vec<u32>, Usage), Error> {
+    let pool = mapping_pool();
+    let mut transfer = Transfer::new(method, source, &pool[..])?;
+    let (_, result) = learn_with::<MountainCar3D, _>(target, seed, &mut transfer)?;
+    let u = transfer.usage();
+    let mut usage = Usage::empty();
+    usage.decisions = u.decisions();
+    let mut mean = [0.0; 4];
+    for i in 0..POOL_SIZE {
+        usage.chosen[i] = u.chosen(i);
+        if u.mean_state(i, &mut mean)? {
+            usage.state_sum[i] = mean.map(|m| m * u.chosen(i) as f64);
+        }
+    }
+    Ok((result.steps, usage))
+}
+
+/// Runs trial `trial` of base seed `base_seed`: trains its source, then every agent.
+///
+/// # Errors
+/// Any error of learning or transfer.
+pub fn run_trial(settings: &Settings, base_seed: u64, trial: usize) -> Result<TrialResult, Error> {
+    let t = crate::trials::trial_seed(base_seed, trial);
+    let (source, source_steps) = train_source(&settings.source, derive_seed(t, 0))?;
+    let agents = AGENTS
+        .iter()
+        .enumerate()
+        .map(|(k, &method)| {
+            let seed = derive_seed(t, k as u64 + 1);
+            let (steps, usage) = run_agent(method, &source, &settings.target, seed)?;
+            Ok(AgentRun {
+                agent: method.name().to_string(),
+                trial,
+                seed,
+                steps,
+                usage,
+            })
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    Ok(TrialResult {
+        trial,
+        source_steps,
+        agents,
+    })
+}
+
+/// Time to threshold (Fig. 2): the first episode `e` (1-based) at which the mean steps of
+/// episodes `e − window + 1 ..= e` is at or below `threshold`, with the environment steps
+/// of episodes `1..=e`. `None` (censored) if no window gets there.
+pub fn time_to_threshold(steps: &[u32], threshold: f64, window: usize) -> Option<(usize, u64)> {
+    let mut total = 0u64;
+    let mut window_sum = 0u64;
+    for (e, &s) in steps.iter().enumerate() {
+        total += u64::from(s);
+        window_sum += u64::from(s);
+        if e >= window {
+            window_sum -= u64::from(steps[e - window]);
+        }
+        if e + 1 >= window && window_sum as f64 / window as f64 <= threshold {
+            return Some((e + 1, total));
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_to_threshold_by_hand() {
+        let steps = [5000, 5000, 3000, 1000, 1000, 500];
+        // Windows of 2: 5000, 4000, 2000, 1000, 750.
+        assert_eq!(time_to_threshold(&steps, 4000.0, 2), Some((3, 13000)));
+        assert_eq!(time_to_threshold(&steps, 1000.0, 2), Some((5, 15000)));
+        assert_eq!(time_to_threshold(&steps, 750.0, 2), Some((6, 15500)));
+        assert_eq!(time_to_threshold(&steps, 700.0, 2), None);
+        assert_eq!(time_to_threshold(&steps[..1], 9000.0, 2), None);
+    }
+
+    #[test]
+    fn derived_seeds_differ_by_stream_and_trial() {
+        let s: Vec<u64> = (0..6).map(|k| derive_seed(1, k)).collect();
+        let mut d = s.clone();
+        d.sort_unstable();
+        d.dedup();
+        assert_eq!(d.len(), s.len());
+        assert_ne!(derive_seed(1, 0), derive_seed(2, 0));
+    }
+}
