@@ -6,5 +6,6 @@
 //! crate only allocates storage, loops over episodes and summarises.
 
 pub mod mountain_car;
+pub mod snapshot_file;
 pub mod stats;
 pub mod trials;
