@@ -7,5 +7,6 @@
 
 pub mod mc_transfer;
 pub mod mountain_car;
+pub mod snapshot_file;
 pub mod stats;
 pub mod trials;
