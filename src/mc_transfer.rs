@@ -8,7 +8,8 @@
 //! Seeds: trial `i` of base seed `b` has seed `t = b + i`; its source learns from
 //! [`derive_seed`]`(t, 0)` and agent `k` (in [`AGENTS`] order) from `derive_seed(t, k + 1)`.
 
-use crate::mountain_car::{LearningRun, learn_with, NoOffsets};
+use crate::mountain_car::{LearningRun, NoOffsets, learn_with};
+use td_transfer::Error;
 use td_transfer::mountain_car::{
     MountainCar2D, MountainCar3D, POSITION_TILE_WIDTH, TABLE_1_MAPPING, VELOCITY_TILE_WIDTH,
     mapping_pool,
@@ -16,7 +17,6 @@ use td_transfer::mountain_car::{
 use td_transfer::rng::splitmix64;
 use td_transfer::snapshot::{MAX_INPUTS, QMeta, TileLayout};
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
-use td_transfer::Error;
 
 /// The five agents of §5.1, in the order they are run and reported.
 pub const AGENTS: [TransferMethod; 5] = [

@@ -2,9 +2,9 @@
 //! episode by episode, with the settings of Sutton's 2000 code and of the paper (§5.1).
 
 use rand_core::SeedableRng;
+use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, Transition};
 use td_transfer::tiles::{HashedTiles, IndexHashTable, JointTiling, PythonModTiles, TileIndexer};
-use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::transfer::{SourceQ, Transfer};
 use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
@@ -211,7 +211,12 @@ pub trait Offsets {
 pub struct NoOffsets;
 
 impl Offsets for NoOffsets {
-    fn offsets(&mut self, _: &[f64], _: &mut Xoshiro256PlusPlus, _: &mut [f64]) -> Result<bool, Error> {
+    fn offsets(
+        &mut self,
+        _: &[f64],
+        _: &mut Xoshiro256PlusPlus,
+        _: &mut [f64],
+    ) -> Result<bool, Error> {
         Ok(false)
     }
 }
