@@ -8,3 +8,4 @@
 pub mod mountain_car;
 pub mod stats;
 pub mod trials;
+pub mod welch;
