@@ -6,6 +6,7 @@
 //! crate only allocates storage, loops over episodes and summarises.
 
 pub mod mountain_car;
+pub mod plot;
 pub mod stats;
 pub mod trials;
 pub mod welch;
