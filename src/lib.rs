@@ -7,6 +7,7 @@
 
 pub mod mountain_car;
 pub mod plot;
+pub mod report;
 pub mod stats;
 pub mod trials;
 pub mod welch;
