@@ -10,9 +10,10 @@
 //! Measured against SciPy 1.17.1 on the ten sample pairs in the tests (n = 2 to 30, p from
 //! 1 down to 3e-15): the largest relative errors are 6e-15 for t, 4e-16 for df and 1e-13
 //! for the two-sided p-value. [`regularized_incomplete_beta`] agrees with SciPy's `betainc`
-//! to 5e-14 relative (values down to 2e-14, shape parameters 0.5 to 100). For very large
-//! degrees of freedom (≳ 10⁶) the relative error of small p-values grows to about
-//! `df · 1e-16`, because `ln B(a, b)` is then formed from nearly cancelling `ln Γ` terms.
+//! to 5e-14 relative (values down to 2e-14, shape parameters 0.5 to 100). For large
+//! degrees of freedom the relative error of the p-value grows to about `df · 1e-15`
+//! (measured against SciPy: 7e-13 at df = 10⁴, 2e-10 at df = 10⁶, 9e-8 at df = 10⁸),
+//! because `ln B(a, b)` is then formed from nearly cancelling `ln Γ` terms.
 //!
 //! # References
 //! - B. L. Welch (1947), "The generalization of 'Student's' problem when several different
