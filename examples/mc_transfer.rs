@@ -6,6 +6,8 @@
 //!     [--source-episodes N] [--seed S] [--threads N] [--out DIR]
 //!     [--shard I/N]                 run only trials with index % N == I, write DIR/records-I-of-N.txt
 //!     [--merge FILE...]             analyse record files written by shards
+//!     [--clamp-source-states]       clamp mapped source states to MC2D's bounds (an
+//!                                   investigation, not the paper's method)
 //! ```
 //! The default (8 trials, 600 target episodes) takes a few minutes on 2 cores; `--full`
 //! is the paper's scale (15 trials) with 1000 target episodes. Output goes to
@@ -29,10 +31,11 @@ struct Args {
     out: PathBuf,
     shard: Option<(usize, usize)>,
     merge: Vec<PathBuf>,
+    clamp: bool,
 }
 
 const USAGE: &str = "usage: mc_transfer [--full] [--trials N] [--episodes N] [--source-episodes N] \
-[--seed S] [--threads N] [--out DIR] [--shard I/N] [--merge FILE...]";
+[--seed S] [--threads N] [--out DIR] [--shard I/N] [--merge FILE...] [--clamp-source-states]";
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
@@ -44,6 +47,7 @@ fn parse() -> Result<Args, String> {
         out: PathBuf::from("target/mc_transfer"),
         shard: None,
         merge: Vec::new(),
+        clamp: false,
     };
     let mut it = std::env::args().skip(1).peekable();
     let num = |v: Option<String>, flag: &str| -> Result<u64, String> {
@@ -57,6 +61,7 @@ fn parse() -> Result<Args, String> {
                 a.trials = 15;
                 a.episodes = 1000;
             }
+            "--clamp-source-states" => a.clamp = true,
             "--trials" => a.trials = num(it.next(), "--trials")? as usize,
             "--episodes" => a.episodes = num(it.next(), "--episodes")? as usize,
             "--source-episodes" => {
@@ -108,8 +113,10 @@ fn main() -> ExitCode {
             source_episodes: args.source_episodes,
             target_episodes: args.episodes,
             base_seed: args.seed,
+            clamp_source_states: args.clamp,
         };
-        let settings = Settings::paper(args.source_episodes, args.episodes);
+        let mut settings = Settings::paper(args.source_episodes, args.episodes);
+        settings.clamp_source_states = args.clamp;
         let mine: Vec<usize> = (0..args.trials)
             .filter(|i| args.shard.is_none_or(|(s, n)| i % n == s))
             .collect();

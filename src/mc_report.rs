@@ -27,6 +27,8 @@ pub struct RecordSettings {
     pub target_episodes: usize,
     /// Base seed.
     pub base_seed: u64,
+    /// Whether mapped source states were clamped to MC2D's bounds.
+    pub clamp_source_states: bool,
 }
 
 fn join<T: ToString>(values: impl IntoIterator<Item = T>) -> String {
@@ -37,15 +39,19 @@ fn join<T: ToString>(values: impl IntoIterator<Item = T>) -> String {
         .join(",")
 }
 
-/// Writes `trials` as a record file: one `source` line per trial and one `agent` line per
-/// agent run (steps, then usage counts and state sums), after a `settings` line.
+/// Writes `trials` as a record file: a `settings` line, one `source` line per trial and
+/// one `agent` line per agent run (steps, then usage counts and state sums), and an
+/// `end <trials>` line that tells a complete file from a truncated one.
 pub fn records_to_string(settings: &RecordSettings, trials: &[TrialResult]) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "{RECORDS_HEADER}");
     let _ = writeln!(
         out,
-        "settings {} {} {}",
-        settings.source_episodes, settings.target_episodes, settings.base_seed
+        "settings {} {} {} {}",
+        settings.source_episodes,
+        settings.target_episodes,
+        settings.base_seed,
+        u8::from(settings.clamp_source_states)
     );
     for t in trials {
         let _ = writeln!(out, "source {} {}", t.trial, join(&t.source_steps));
@@ -64,6 +70,7 @@ pub fn records_to_string(settings: &RecordSettings, trials: &[TrialResult]) -> S
             );
         }
     }
+    let _ = writeln!(out, "end {}", trials.len());
     out
 }
 
@@ -84,7 +91,7 @@ fn parse_one<T: std::str::FromStr>(field: Option<&str>, what: &str) -> Result<T,
 ///
 /// # Errors
 /// A message naming the line for a missing header, an unknown record, a malformed field,
-/// or an agent line without its trial's source line.
+/// an agent line without its trial's source line, or a missing or wrong `end` line.
 pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>), String> {
     let mut lines = text.lines().enumerate();
     match lines.next() {
@@ -97,7 +104,11 @@ pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>)
     }
     let mut settings = None;
     let mut trials: Vec<TrialResult> = Vec::new();
+    let mut complete = false;
     for (n, line) in lines {
+        if complete {
+            return Err(format!("line {}: data after the end line", n + 1));
+        }
         let at = |e: String| format!("line {}: {e}", n + 1);
         let mut f = line.split_whitespace();
         match f.next() {
@@ -107,6 +118,7 @@ pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>)
                     source_episodes: parse_one(f.next(), "source episodes").map_err(at)?,
                     target_episodes: parse_one(f.next(), "target episodes").map_err(at)?,
                     base_seed: parse_one(f.next(), "seed").map_err(at)?,
+                    clamp_source_states: parse_one::<u8>(f.next(), "clamp flag").map_err(at)? == 1,
                 });
             }
             Some("source") => {
@@ -152,8 +164,21 @@ pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>)
                     usage,
                 });
             }
+            Some("end") => {
+                let count: usize = parse_one(f.next(), "trial count").map_err(at)?;
+                if count != trials.len() {
+                    return Err(at(format!(
+                        "end line counts {count} trials, the file has {}",
+                        trials.len()
+                    )));
+                }
+                complete = true;
+            }
             Some(other) => return Err(at(format!("unknown record {other:?}"))),
         }
+    }
+    if !complete {
+        return Err("the file ends without its end line (truncated?)".into());
     }
     let settings = settings.ok_or("no settings line")?;
     Ok((settings, trials))
@@ -273,7 +298,17 @@ fn compare(a: &str, b: &str, trials: &[TrialResult]) -> (Summary, Summary, Optio
 }
 
 fn fmt_p(p: Option<f64>) -> String {
-    p.map_or("n/a".into(), |p| format!("{p:.3}"))
+    match p {
+        None => "n/a".into(),
+        Some(p) if p < 0.001 => format!("{p:.0e}"),
+        Some(p) => format!("{p:.3}"),
+    }
+}
+
+/// Mean steps over the last 100 target episodes (or all, when fewer) of a run.
+pub fn asymptote(steps: &[u32]) -> f64 {
+    let tail = &steps[steps.len().saturating_sub(100)..];
+    tail.iter().map(|&s| f64::from(s)).sum::<f64>() / tail.len().max(1) as f64
 }
 
 /// Analyses the trials: tables, tests and verdicts.
@@ -287,8 +322,15 @@ pub fn analyse(settings: RecordSettings, trials: &[TrialResult]) -> Analysis {
     let n = trials.len();
     let _ = writeln!(
         text,
-        "Mountain Car 2D -> 3D transfer: {n} trials, source {} episodes, target {} episodes, base seed {}\n",
-        settings.source_episodes, settings.target_episodes, settings.base_seed
+        "Mountain Car 2D -> 3D transfer: {n} trials, source {} episodes, target {} episodes, base seed {}{}\n",
+        settings.source_episodes,
+        settings.target_episodes,
+        settings.base_seed,
+        if settings.clamp_source_states {
+            ", mapped source states clamped to MC2D's bounds (not the paper's method)"
+        } else {
+            ""
+        }
     );
 
     let _ = writeln!(
@@ -371,6 +413,31 @@ pub fn analyse(settings: RecordSettings, trials: &[TrialResult]) -> Analysis {
             .collect();
         let s = Summary::of(&s);
         let _ = writeln!(text, "  {name:<22} {:>9.1} ± {:.1}", s.mean, s.std_error());
+    }
+
+    let _ = writeln!(
+        text,
+        "\nAsymptote = mean steps over the last 100 target episodes, mean ± standard error; Welch p against Value-Addition (mean):"
+    );
+    let va_tail: Vec<f64> = va_runs.iter().map(|r| asymptote(&r.steps)).collect();
+    for name in &names {
+        let tail: Vec<f64> = runs_of(trials, name)
+            .iter()
+            .map(|r| asymptote(&r.steps))
+            .collect();
+        let s = Summary::of(&tail);
+        let p = if *name == VA_MEAN {
+            None
+        } else {
+            welch_t_test(&va_tail, &tail).map(|w| w.p_two_sided)
+        };
+        let _ = writeln!(
+            text,
+            "  {name:<22} {:>8.1} ± {:.1}   p = {}",
+            s.mean,
+            s.std_error(),
+            fmt_p(p)
+        );
     }
 
     let mut table2 = Vec::new();
@@ -522,6 +589,10 @@ pub fn analyse(settings: RecordSettings, trials: &[TrialResult]) -> Analysis {
                 ),
                 ("trials".into(), Json::Num(n as f64)),
                 (
+                    "clamp_source_states".into(),
+                    Json::Bool(settings.clamp_source_states),
+                ),
+                (
                     "thresholds".into(),
                     Json::Arr(THRESHOLDS.iter().map(|&t| Json::Num(t)).collect()),
                 ),
@@ -636,7 +707,7 @@ pub fn time_to_threshold_plot(trials: &[TrialResult]) -> Plot {
 /// Learning curves: steps per episode, mean over trials in windows of 10 episodes.
 pub fn learning_curve_plot(trials: &[TrialResult]) -> Plot {
     let mut plot = Plot::new(
-        "Mountain Car 3D learning curves (mean of trials, 10-episode windows)",
+        "Mountain Car 3D learning curves (10-episode means)",
         "target episode",
         "steps to goal",
     );

@@ -10,9 +10,10 @@
 
 use crate::mountain_car::{LearningRun, NoOffsets, learn_with};
 use td_transfer::Error;
+use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::mountain_car::{
     MountainCar2D, MountainCar3D, POSITION_TILE_WIDTH, TABLE_1_MAPPING, VELOCITY_TILE_WIDTH,
-    mapping_pool,
+    clamped_mapping_pool, mapping_pool,
 };
 use td_transfer::rng::splitmix64;
 use td_transfer::snapshot::{MAX_INPUTS, QMeta, TileLayout};
@@ -54,6 +55,9 @@ pub struct Settings {
     pub source: LearningRun,
     /// Target learning (the paper: MC3D, α = 0.2).
     pub target: LearningRun,
+    /// Use [`td_transfer::mountain_car::clamped_mapping_pool`] instead of the paper's
+    /// unclamped pool (an investigation, not the paper's method).
+    pub clamp_source_states: bool,
 }
 
 impl Settings {
@@ -62,6 +66,7 @@ impl Settings {
         Self {
             source: LearningRun::paper_mc2d(source_episodes),
             target: LearningRun::paper_mc3d(target_episodes),
+            clamp_source_states: false,
         }
     }
 }
@@ -184,11 +189,30 @@ pub fn train_source(
 pub fn run_agent(
     method: TransferMethod,
     source: &FrozenQ<Vec<f64>>,
-    target: &LearningRun,
+    settings: &Settings,
     seed: u64,
 ) -> Result<(Vec<u32>, Usage), Error> {
-    let pool = mapping_pool();
-    let mut transfer = Transfer::new(method, source, &pool[..])?;
+    if settings.clamp_source_states {
+        run_with_pool(
+            method,
+            source,
+            &settings.target,
+            seed,
+            &clamped_mapping_pool(),
+        )
+    } else {
+        run_with_pool(method, source, &settings.target, seed, &mapping_pool())
+    }
+}
+
+fn run_with_pool<S: StateMapping>(
+    method: TransferMethod,
+    source: &FrozenQ<Vec<f64>>,
+    target: &LearningRun,
+    seed: u64,
+    pool: &[InterTaskMapping<S>],
+) -> Result<(Vec<u32>, Usage), Error> {
+    let mut transfer = Transfer::new(method, source, pool)?;
     let (_, result) = learn_with::<MountainCar3D, _>(target, seed, &mut transfer)?;
     let u = transfer.usage();
     let mut usage = Usage::empty();
@@ -215,7 +239,7 @@ pub fn run_trial(settings: &Settings, base_seed: u64, trial: usize) -> Result<Tr
         .enumerate()
         .map(|(k, &method)| {
             let seed = derive_seed(t, k as u64 + 1);
-            let (steps, usage) = run_agent(method, &source, &settings.target, seed)?;
+            let (steps, usage) = run_agent(method, &source, settings, seed)?;
             Ok(AgentRun {
                 agent: method.name().to_string(),
                 trial,

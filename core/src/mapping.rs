@@ -94,6 +94,66 @@ impl StateMapping for IndexStateMapping {
     }
 }
 
+/// A state mapping whose source state is clamped into per-variable bounds, for example
+/// the source task's observation ranges.
+///
+/// A mapping that puts a target variable into a source variable of another kind (a
+/// position into a velocity) produces source states the source learner never visited,
+/// whose tiles kept their initial weight of 0, the highest value a Mountain Car agent can
+/// have. Clamping keeps the mapped state inside the region the source task can reach.
+/// It is an option of this crate, not part of the paper's algorithm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClampedStateMapping<S> {
+    inner: S,
+    low: [f64; MAX_INPUTS],
+    high: [f64; MAX_INPUTS],
+}
+
+impl<S: StateMapping> ClampedStateMapping<S> {
+    /// Clamps source variable `j` of `inner`'s output into `[low[j], high[j]]`.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless both bound slices have `inner.source_len()`
+    /// values; [`Error::InvalidParameter`] for a NaN bound or `low[j] > high[j]`.
+    pub fn new(inner: S, low: &[f64], high: &[f64]) -> Result<Self, Error> {
+        let n = inner.source_len();
+        check_len("lower bounds", n, low.len())?;
+        check_len("upper bounds", n, high.len())?;
+        if low.iter().zip(high).any(|(l, h)| !(l <= h)) {
+            return Err(Error::InvalidParameter {
+                name: "bounds",
+                expected: "low <= high, neither NaN",
+            });
+        }
+        let (mut lo, mut hi) = ([0.0; MAX_INPUTS], [0.0; MAX_INPUTS]);
+        lo[..n].copy_from_slice(low);
+        hi[..n].copy_from_slice(high);
+        Ok(Self {
+            inner,
+            low: lo,
+            high: hi,
+        })
+    }
+}
+
+impl<S: StateMapping> StateMapping for ClampedStateMapping<S> {
+    fn target_len(&self) -> usize {
+        self.inner.target_len()
+    }
+
+    fn source_len(&self) -> usize {
+        self.inner.source_len()
+    }
+
+    fn map_state(&self, target: &[f64], source: &mut [f64]) -> Result<(), Error> {
+        self.inner.map_state(target, source)?;
+        for ((s, l), h) in source.iter_mut().zip(&self.low).zip(&self.high) {
+            *s = s.clamp(*l, *h);
+        }
+        Ok(())
+    }
+}
+
 /// X^A: each target action maps to at most one source action.
 ///
 /// Algorithm 1 adds `Q_source(s, a)` to the target action `χ_A⁻¹(a)`. We apply the map

@@ -73,7 +73,7 @@
 //! [`MountainCar3D::tile_inputs`] scale a state to tile units for [`crate::tiles`].
 
 use crate::error::{Error, check_finite};
-use crate::mapping::{ActionMapping, IndexStateMapping, InterTaskMapping};
+use crate::mapping::{ActionMapping, ClampedStateMapping, IndexStateMapping, InterTaskMapping};
 
 /// Lower bound of every position, in position units.
 pub const MIN_POSITION: f64 = -1.2;
@@ -447,6 +447,22 @@ pub fn mapping_pool() -> [InterTaskMapping<IndexStateMapping>; 7] {
             a([Some(Right), Some(Neutral), None, None, Some(Left)]),
         ),
     ]
+}
+
+/// [`mapping_pool`] with every mapped source state clamped into MC2D's observation
+/// bounds (x ∈ [−1.2, 0.6], ẋ ∈ [−0.07, 0.07]); see [`ClampedStateMapping`].
+pub fn clamped_mapping_pool() -> [InterTaskMapping<ClampedStateMapping<IndexStateMapping>>; 7] {
+    mapping_pool().map(|m| {
+        let state = match ClampedStateMapping::new(
+            m.state,
+            &[MIN_POSITION, -MAX_SPEED],
+            &[MAX_POSITION, MAX_SPEED],
+        ) {
+            Ok(s) => s,
+            Err(_) => unreachable!("two ordered bounds for a two-variable source"),
+        };
+        InterTaskMapping::new(state, m.action)
+    })
 }
 
 /// The kind of each mapping of [`mapping_pool`], as the paper classifies them.
