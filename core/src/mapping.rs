@@ -119,7 +119,11 @@ impl<S: StateMapping> ClampedStateMapping<S> {
         let n = inner.source_len();
         check_len("lower bounds", n, low.len())?;
         check_len("upper bounds", n, high.len())?;
-        if low.iter().zip(high).any(|(l, h)| l.is_nan() || h.is_nan() || l > h) {
+        if low
+            .iter()
+            .zip(high)
+            .any(|(l, h)| l.is_nan() || h.is_nan() || l > h)
+        {
             return Err(Error::InvalidParameter {
                 name: "bounds",
                 expected: "low <= high, neither NaN",
