@@ -438,3 +438,22 @@ where
         self.pool.as_ref()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_round_trip() {
+        for m in [
+            TransferMethod::NoTransfer,
+            TransferMethod::QValueReuse { mapping: 3 },
+            TransferMethod::ValueAddition(Criterion::MeanQ),
+            TransferMethod::ValueAddition(Criterion::MaxQ),
+            TransferMethod::RandomMapping,
+        ] {
+            assert_eq!(TransferMethod::from_name(m.name(), 3), Some(m));
+        }
+        assert_eq!(TransferMethod::from_name("value-addition", 0), None);
+    }
+}

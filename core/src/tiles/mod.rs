@@ -265,3 +265,65 @@ impl PerVariableTiling {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn per_variable_tiling_is_one_joint_tiling_per_variable() {
+        let per = PerVariableTiling::new(4).unwrap();
+        let joint = JointTiling::new(4).unwrap();
+        let mut h = HashedTiles::new(16).unwrap();
+        let floats = [-1.7, 0.25, 3.0];
+        let mut out = [0u32; 12];
+        per.tiles(&mut h, &floats, &[2], &mut out).unwrap();
+        for (v, &x) in floats.iter().enumerate() {
+            let mut one = [0u32; 4];
+            joint.tiles(&mut h, &[x], &[2, v as i64], &mut one).unwrap();
+            assert_eq!(&out[4 * v..4 * v + 4], &one);
+        }
+        assert!(per.tiles(&mut h, &floats, &[2], &mut out[..11]).is_err());
+        assert_eq!(per.active_tiles(3), 12);
+    }
+
+    #[test]
+    fn collision_table_counts_and_resolves() {
+        // A 2-entry table: three distinct vectors must collide somewhere.
+        let vectors: [&[i64]; 3] = [&[1], &[2], &[3]];
+        let mut count = CollisionTable::new(1, CollisionPolicy::CountOnly, [0u64; 2]).unwrap();
+        for v in vectors {
+            count.index(v).unwrap();
+        }
+        assert_eq!(count.calls(), 3);
+        assert_eq!(count.clear_hits() + count.collisions(), 3);
+        assert!(count.collisions() >= 1);
+        // Count-only gives the plain hash index.
+        let mut plain = HashedTiles::new(1).unwrap();
+        assert_eq!(count.index(&[3]).unwrap(), plain.index(&[3]).unwrap());
+
+        let mut safe = CollisionTable::new(1, CollisionPolicy::Resolve, [0u64; 2]).unwrap();
+        let a = safe.index(&[1]).unwrap();
+        let b = safe.index(&[2]).unwrap();
+        assert_ne!(a, b, "resolved vectors get distinct entries");
+        assert_eq!(safe.index(&[1]).unwrap(), a, "lookups are stable");
+        assert_eq!(safe.usage(), 2);
+        assert_eq!(safe.index(&[3]), Err(Error::TableFull));
+        assert!(CollisionTable::new(0, CollisionPolicy::Resolve, [0u64; 1]).is_err());
+        assert!(CollisionTable::new(2, CollisionPolicy::Resolve, [0u64; 3]).is_err());
+    }
+
+    #[test]
+    fn joint_action_tiles_are_the_tiles_of_each_action() {
+        let joint = JointTiling::new(3).unwrap();
+        let mut h = HashedTiles::new(12).unwrap();
+        let mut all = [0u32; 6];
+        joint
+            .action_tiles(&mut h, &[0.5, -0.5], 2, &mut all)
+            .unwrap();
+        let mut one = [0u32; 3];
+        joint.tiles(&mut h, &[0.5, -0.5], &[1], &mut one).unwrap();
+        assert_eq!(&all[3..], &one);
+        assert!(HashedTiles::new(33).is_err());
+    }
+}
