@@ -245,12 +245,7 @@ where
         obs: Observation<'_>,
         rng: &mut R,
     ) -> Result<usize, Error> {
-        let q_prev = self.running_q()?;
-        let discount = self.discount(reward, duration)?;
-        let mut q = [0.0; MAX_ACTIONS];
-        let q = self.combined_values(obs, &mut q)?;
-        let action = epsilon_greedy(q, self.epsilon, rng);
-        let delta = reward + discount * q[action] - q_prev;
+        let (action, delta, discount) = self.bootstrap(reward, duration, obs, rng)?;
         self.learn(delta, discount * self.config.lambda);
         let start = action * self.config.tiles_per_action;
         let tiles = &obs.features[start..start + self.config.tiles_per_action];
@@ -286,12 +281,7 @@ where
         obs: Observation<'_>,
         rng: &mut R,
     ) -> Result<(), Error> {
-        let q_prev = self.running_q()?;
-        let discount = self.discount(reward, duration)?;
-        let mut q = [0.0; MAX_ACTIONS];
-        let q = self.combined_values(obs, &mut q)?;
-        let action = epsilon_greedy(q, self.epsilon, rng);
-        let delta = reward + discount * q[action] - q_prev;
+        let (_, delta, _) = self.bootstrap(reward, duration, obs, rng)?;
         self.finish(delta);
         Ok(())
     }
@@ -345,6 +335,23 @@ where
     /// The eligibility traces.
     pub fn traces(&self) -> &ReplacingTraces<P, CAP> {
         &self.traces
+    }
+
+    /// Validates a non-terminal transition, picks the next action and returns it with the
+    /// TD error `r + γ^τ Q(s, a) − Q(s₀, a₀)` and the discount `γ^τ`.
+    fn bootstrap<R: Rng + ?Sized>(
+        &self,
+        reward: f64,
+        duration: u32,
+        obs: Observation<'_>,
+        rng: &mut R,
+    ) -> Result<(usize, f64, f64), Error> {
+        let q_prev = self.running_q()?;
+        let discount = self.discount(reward, duration)?;
+        let mut q = [0.0; MAX_ACTIONS];
+        let q = self.combined_values(obs, &mut q)?;
+        let action = epsilon_greedy(q, self.epsilon, rng);
+        Ok((action, reward + discount * q[action] - q_prev, discount))
     }
 
     fn running_q(&self) -> Result<f64, Error> {
