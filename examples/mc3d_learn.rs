@@ -8,10 +8,10 @@
 //! `sutton2000` the settings of Sutton's 2000 Mountain Car code. Runs go in parallel;
 //! progress goes to stderr and the curve to stdout.
 
-use std::io::Write;
 use std::process::ExitCode;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
 use td_transfer_lab::mountain_car::{LearningRun, RunResult, learn};
+use td_transfer_lab::report::Progress;
 use td_transfer_lab::stats::{Summary, per_episode, window};
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
 
@@ -91,16 +91,14 @@ fn main() -> ExitCode {
         args.task, args.runs, args.episodes, args.seed, args.threads
     );
     let started = std::time::Instant::now();
+    let progress = Progress::new("runs", args.runs);
     let results: Vec<Result<RunResult, _>> = run_parallel(
         args.runs,
         args.threads,
         |i| run(&settings, trial_seed(args.seed, i)),
-        |done, total| {
-            eprint!("\r  runs finished: {done}/{total}");
-            let _ = std::io::stderr().flush();
-        },
+        |_, _| progress.tick(),
     );
-    eprintln!();
+    progress.finish();
     let mut curves = Vec::new();
     let mut evictions = 0;
     for r in results {
