@@ -1,0 +1,316 @@
+//! # td-transfer-wasm
+//!
+//! [wasm-bindgen] handles over the `td-transfer` core for the browser demo of
+//! **Value-Addition** transfer (Fachantidis, Partalas, Taylor & Vlahavas, SETN 2014,
+//! §5.1): a Mountain Car 2D source trained in the page, then Mountain Car 3D learners with
+//! and without transfer, stepped a few thousand environment steps per animation frame.
+//!
+//! Long-lived state (weights, traces, the frozen source) stays in wasm memory; each call
+//! returns a small value or a short typed array; errors come back as `JsError` carrying
+//! the core's [`td_transfer::Error`] message.
+//!
+//! | handle | what |
+//! |---|---|
+//! | [`SourceTrainer`] | an MC2D Sarsa(λ) learner with the paper's settings, trained N episodes per call |
+//! | [`FrozenSource`] | its Q-function frozen, shared by learners without copying |
+//! | [`Mc3dLearner`] | an MC3D learner with a transfer method, stepped K steps per call |
+//!
+//! A seed means the same run as on the std side: [`Mc3dLearner`] and [`SourceTrainer`]
+//! consume `Xoshiro256PlusPlus::seed_from_u64(seed)` exactly like
+//! `td_transfer_lab::mountain_car::learn_with` (see [`engine`]), which the crate's native
+//! and wasm tests check.
+//!
+//! [wasm-bindgen]: https://rustwasm.github.io/docs/wasm-bindgen/
+#![forbid(unsafe_code)]
+
+extern crate alloc;
+
+pub mod engine;
+
+use alloc::string::{String, ToString};
+use alloc::vec::Vec;
+
+use engine::{Offsets, POOL_SIZE, Runner, Settings, SharedSource};
+use td_transfer::mountain_car::{MAPPING_KINDS, MountainCar2D, MountainCar3D, mapping_pool};
+use td_transfer::transfer::TransferMethod;
+use wasm_bindgen::prelude::*;
+
+fn js(e: td_transfer::Error) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+/// A Mountain Car 2D learner with the paper's source settings (14 tilings, α = 0.5,
+/// λ = 0.95, ε = 0.1 decayed ×0.99 per episode, 2^20 hashed weights, 5000-step cap).
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct SourceTrainer {
+    runner: Runner<MountainCar2D>,
+    settings: Settings,
+}
+
+#[wasm_bindgen]
+impl SourceTrainer {
+    /// A zero-weight learner whose generator is seeded from `seed`.
+    ///
+    /// # Errors
+    /// None for the paper's settings (the core's parameter errors otherwise).
+    #[wasm_bindgen(constructor)]
+    pub fn new(seed: u64) -> Result<SourceTrainer, JsError> {
+        let settings = Settings::paper_mc2d();
+        Ok(Self {
+            runner: Runner::new(&settings, seed).map_err(js)?,
+            settings,
+        })
+    }
+
+    /// Trains `episodes` more episodes and returns their lengths in steps.
+    ///
+    /// # Errors
+    /// Any error of the core (none is expected).
+    pub fn train(&mut self, episodes: u32) -> Result<Vec<u32>, JsError> {
+        (0..episodes)
+            .map(|_| self.runner.episode(&mut Offsets::None).map_err(js))
+            .collect()
+    }
+
+    /// Episodes trained so far.
+    pub fn episodes(&self) -> u32 {
+        self.runner.finished().len() as u32
+    }
+
+    /// Lengths, in steps, of the finished episodes from index `from` on.
+    #[wasm_bindgen(js_name = episodeSteps)]
+    pub fn episode_steps(&self, from: u32) -> Vec<u32> {
+        let f = self.runner.finished();
+        f[(from as usize).min(f.len())..].to_vec()
+    }
+
+    /// The current exploration rate ε.
+    pub fn epsilon(&self) -> f64 {
+        self.runner.agent().epsilon()
+    }
+
+    /// Freezes a copy of the current Q-function as a transfer source.
+    ///
+    /// # Errors
+    /// None for the paper's settings.
+    pub fn freeze(&self) -> Result<FrozenSource, JsError> {
+        Ok(FrozenSource {
+            source: engine::freeze(&self.runner, &self.settings).map_err(js)?,
+        })
+    }
+}
+
+/// A trained MC2D Q-function that no longer learns: the source of transfer.
+#[wasm_bindgen]
+#[derive(Debug, Clone)]
+pub struct FrozenSource {
+    source: SharedSource,
+}
+
+#[wasm_bindgen]
+impl FrozenSource {
+    /// `Q_source(x, ẋ, a)` for the three MC2D actions (Left, Neutral, Right).
+    ///
+    /// # Errors
+    /// A NaN or infinite state.
+    pub fn values(&self, x: f64, v: f64) -> Result<Vec<f64>, JsError> {
+        use td_transfer::transfer::SourceQ;
+        let mut out = alloc::vec![0.0; MountainCar2D::ACTIONS];
+        self.source.values(&[x, v], &mut out).map_err(js)?;
+        Ok(out)
+    }
+}
+
+/// A Mountain Car 3D learner with the paper's target settings (as the source but
+/// α = 0.2), learning without transfer or with a transfer method over the seven mappings
+/// of [`mapping_pool`].
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct Mc3dLearner {
+    runner: Runner<MountainCar3D>,
+    offsets: Offsets,
+    method: TransferMethod,
+}
+
+#[wasm_bindgen]
+impl Mc3dLearner {
+    /// Plain Sarsa(λ) seeded from `seed`.
+    ///
+    /// # Errors
+    /// None for the paper's settings.
+    #[wasm_bindgen(js_name = noTransfer)]
+    pub fn no_transfer(seed: u64) -> Result<Mc3dLearner, JsError> {
+        Ok(Self {
+            runner: Runner::new(&Settings::paper_mc3d(), seed).map_err(js)?,
+            offsets: Offsets::None,
+            method: TransferMethod::NoTransfer,
+        })
+    }
+
+    /// A learner that transfers from `source` with `method`, one of `no-transfer`,
+    /// `random-mapping`, `q-value-reuse` (Table 1's mapping, pool entry 0),
+    /// `value-addition-max` and `value-addition-mean` (the paper's method).
+    ///
+    /// # Errors
+    /// An unknown method name.
+    #[wasm_bindgen(js_name = withTransfer)]
+    pub fn with_transfer(
+        method: &str,
+        source: &FrozenSource,
+        seed: u64,
+    ) -> Result<Mc3dLearner, JsError> {
+        let Some(m) = TransferMethod::from_name(method, td_transfer::mountain_car::TABLE_1_MAPPING)
+        else {
+            return Err(JsError::new(&alloc::format!(
+                "unknown transfer method {method:?} (expected no-transfer, random-mapping, \
+                 q-value-reuse, value-addition-max or value-addition-mean)"
+            )));
+        };
+        Ok(Self {
+            runner: Runner::new(&Settings::paper_mc3d(), seed).map_err(js)?,
+            offsets: Offsets::transfer(m, source.source.clone()).map_err(js)?,
+            method: m,
+        })
+    }
+
+    /// Advances `k` environment steps (episodes restart on their own) and returns how many
+    /// episodes ended during the call.
+    ///
+    /// # Errors
+    /// Any error of the core (none is expected).
+    pub fn step(&mut self, k: u32) -> Result<u32, JsError> {
+        let mut ended = 0;
+        for _ in 0..k {
+            if self.runner.step(&mut self.offsets).map_err(js)?.is_some() {
+                ended += 1;
+            }
+        }
+        Ok(ended)
+    }
+
+    /// Runs until the running (or next) episode ends; returns its length in steps.
+    ///
+    /// # Errors
+    /// As [`Mc3dLearner::step`].
+    pub fn episode(&mut self) -> Result<u32, JsError> {
+        self.runner.episode(&mut self.offsets).map_err(js)
+    }
+
+    /// The car's state `[x, y, ẋ, ẏ]` (positions in [−1.2, 0.6], velocities in
+    /// [−0.07, 0.07] per step).
+    pub fn state(&self) -> Vec<f64> {
+        self.runner.state().to_vec()
+    }
+
+    /// The action being executed: 0 Neutral, 1 West, 2 East, 3 South, 4 North.
+    pub fn action(&self) -> u32 {
+        self.runner.action() as u32
+    }
+
+    /// The pool index (0–6) of the mapping chosen at the last decision, −1 without
+    /// transfer.
+    #[wasm_bindgen(js_name = lastMapping)]
+    pub fn last_mapping(&self) -> i32 {
+        self.runner.last_mapping().map_or(-1, |m| m as i32)
+    }
+
+    /// The share, in [0, 1], of decisions that chose each of the seven mappings (all 0
+    /// without transfer).
+    #[wasm_bindgen(js_name = usageShares)]
+    pub fn usage_shares(&self) -> Vec<f64> {
+        self.offsets.shares().to_vec()
+    }
+
+    /// Decisions recorded by the transfer method.
+    pub fn decisions(&self) -> f64 {
+        self.offsets.decisions() as f64
+    }
+
+    /// Finished episodes.
+    pub fn episodes(&self) -> u32 {
+        self.runner.finished().len() as u32
+    }
+
+    /// Lengths, in steps, of the finished episodes from index `from` on (a truncated
+    /// episode counts the 5000-step cap).
+    #[wasm_bindgen(js_name = episodeSteps)]
+    pub fn episode_steps(&self, from: u32) -> Vec<u32> {
+        let f = self.runner.finished();
+        f[(from as usize).min(f.len())..].to_vec()
+    }
+
+    /// Steps taken in the running episode.
+    #[wasm_bindgen(js_name = stepsInEpisode)]
+    pub fn steps_in_episode(&self) -> u32 {
+        self.runner.steps_in_episode()
+    }
+
+    /// Environment steps over all episodes.
+    #[wasm_bindgen(js_name = totalSteps)]
+    pub fn total_steps(&self) -> f64 {
+        self.runner.total_steps() as f64
+    }
+
+    /// The current exploration rate ε.
+    pub fn epsilon(&self) -> f64 {
+        self.runner.agent().epsilon()
+    }
+
+    /// The transfer method's name.
+    pub fn method(&self) -> String {
+        self.method.name().to_string()
+    }
+}
+
+/// The number of mappings in the pool (7).
+#[wasm_bindgen(js_name = poolSize)]
+pub fn pool_size() -> u32 {
+    POOL_SIZE as u32
+}
+
+/// The kind of mapping `i` as the paper classifies it (`intuitive`, `intuitive actions`,
+/// `intuitive states`, `not intuitive`); empty for `i` ≥ 7.
+#[wasm_bindgen(js_name = mappingKind)]
+pub fn mapping_kind(i: u32) -> String {
+    MAPPING_KINDS
+        .get(i as usize)
+        .map_or_else(String::new, |k| (*k).to_string())
+}
+
+/// What mapping `i` maps, e.g. `x←x ẋ←ẋ | 0→0 W→L E→R S→– N→–` (source variable ← target
+/// variable; target action → source action, `0` no push, `–` unmapped); empty for `i` ≥ 7.
+#[wasm_bindgen(js_name = mappingDescription)]
+pub fn mapping_description(i: u32) -> String {
+    const VARS: [&str; 4] = ["x", "y", "ẋ", "ẏ"];
+    const SRC_VARS: [&str; 2] = ["x", "ẋ"];
+    const TARGET_ACTIONS: [&str; 5] = ["0", "W", "E", "S", "N"];
+    const SOURCE_ACTIONS: [&str; 3] = ["L", "0", "R"];
+    let pool = mapping_pool();
+    let Some(m) = pool.get(i as usize) else {
+        return String::new();
+    };
+    let mut s = String::new();
+    for (src, t) in SRC_VARS.iter().zip(m.state.sources()) {
+        s.push_str(src);
+        s.push('←');
+        s.push_str(VARS[t]);
+        s.push(' ');
+    }
+    s.push('|');
+    for (b, name) in TARGET_ACTIONS.iter().enumerate() {
+        s.push(' ');
+        s.push_str(name);
+        s.push('→');
+        s.push_str(m.action.source_action(b).map_or("–", |a| SOURCE_ACTIONS[a]));
+    }
+    s
+}
+
+/// The seed of stream `stream` of a trial seeded `trial_seed`, as the std experiment
+/// (`mc_transfer`) derives it: stream 0 trains the source, stream 1 is no transfer and
+/// stream 5 Value-Addition (mean).
+#[wasm_bindgen(js_name = deriveSeed)]
+pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
+    engine::derive_seed(trial_seed, stream)
+}

@@ -1,0 +1,100 @@
+//! Native checks that the handles run the std side's experiment exactly: same seed, same
+//! episode lengths as `td_transfer_lab`'s `learn_with`, and the golden values that
+//! `tests/web.rs` checks under wasm.
+#![cfg(not(target_arch = "wasm32"))]
+
+use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
+use td_transfer_lab::mc_transfer::{self, Settings as LabSettings};
+use td_transfer_lab::mountain_car::{LearningRun, NoOffsets, learn_with};
+use td_transfer_wasm::{Mc3dLearner, SourceTrainer, derive_seed, mapping_description};
+
+/// The shared constants of the "same numbers" check (also in tests/web.rs).
+const SOURCE_SEED: u64 = 7;
+const SOURCE_EPISODES: u32 = 30;
+const TARGET_SEED: u64 = 11;
+const TARGET_EPISODES: u32 = 4;
+
+/// Prints the golden values: `cargo test -p td-transfer-wasm --test native -- --nocapture golden`.
+fn handle_run() -> (Vec<u32>, Vec<u32>, Vec<u32>, Vec<f64>) {
+    let mut trainer = SourceTrainer::new(SOURCE_SEED).unwrap();
+    let source_steps = trainer.train(SOURCE_EPISODES).unwrap();
+    let source = trainer.freeze().unwrap();
+    let mut plain = Mc3dLearner::no_transfer(TARGET_SEED).unwrap();
+    let mut va = Mc3dLearner::with_transfer("value-addition-mean", &source, TARGET_SEED).unwrap();
+    for _ in 0..TARGET_EPISODES {
+        plain.episode().unwrap();
+        va.episode().unwrap();
+    }
+    (
+        source_steps,
+        plain.episode_steps(0),
+        va.episode_steps(0),
+        va.usage_shares(),
+    )
+}
+
+#[test]
+fn golden() {
+    let (source, plain, va, shares) = handle_run();
+    println!(
+        "source {source:?}\nno-transfer {plain:?}\nvalue-addition-mean {va:?}\nshares {shares:?}"
+    );
+}
+
+#[test]
+fn handles_equal_learn_with() {
+    let (source_steps, plain, va, _) = handle_run();
+    let mut src_run = LearningRun::paper_mc2d(SOURCE_EPISODES as usize);
+    let (_, r) = learn_with::<MountainCar2D, _>(&src_run, SOURCE_SEED, &mut NoOffsets).unwrap();
+    assert_eq!(r.steps, source_steps);
+
+    src_run.episodes = SOURCE_EPISODES as usize;
+    let (frozen, lab_source_steps) = mc_transfer::train_source(&src_run, SOURCE_SEED).unwrap();
+    assert_eq!(lab_source_steps, source_steps);
+    let settings = LabSettings::paper(SOURCE_EPISODES as usize, TARGET_EPISODES as usize);
+    let (lab_plain, _) =
+        mc_transfer::run_agent(mc_transfer::AGENTS[0], &frozen, &settings, TARGET_SEED).unwrap();
+    assert_eq!(lab_plain, plain);
+    let (lab_va, usage) =
+        mc_transfer::run_agent(mc_transfer::AGENTS[4], &frozen, &settings, TARGET_SEED).unwrap();
+    assert_eq!(lab_va, va);
+    assert!(usage.decisions > 0);
+    let t = learn_with::<MountainCar3D, _>(
+        &LearningRun::paper_mc3d(TARGET_EPISODES as usize),
+        TARGET_SEED,
+        &mut NoOffsets,
+    )
+    .unwrap();
+    assert_eq!(t.1.steps, plain);
+}
+
+#[test]
+fn stepping_in_chunks_equals_whole_episodes() {
+    let mut trainer = SourceTrainer::new(3).unwrap();
+    trainer.train(5).unwrap();
+    let source = trainer.freeze().unwrap();
+    let mut a = Mc3dLearner::with_transfer("value-addition-mean", &source, 5).unwrap();
+    let mut b = Mc3dLearner::with_transfer("value-addition-mean", &source, 5).unwrap();
+    let mut ended = 0;
+    while ended < 2 {
+        ended += a.step(777).unwrap();
+    }
+    b.episode().unwrap();
+    b.episode().unwrap();
+    assert_eq!(a.episode_steps(0)[..2], b.episode_steps(0)[..]);
+    assert!(a.last_mapping() >= 0 && a.last_mapping() < 7);
+    let total: f64 = a.usage_shares().iter().sum();
+    assert!((total - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn seeds_and_descriptions_match_the_experiment() {
+    for t in [0, 1, 42, u64::MAX] {
+        for k in 0..6 {
+            assert_eq!(derive_seed(t, k), mc_transfer::derive_seed(t, k));
+        }
+    }
+    assert_eq!(mapping_description(0), "x←x ẋ←ẋ | 0→0 W→L E→R S→– N→–");
+    assert_eq!(mapping_description(6), "x←ẏ ẋ←x | 0→R W→0 E→– S→– N→L");
+    assert_eq!(mapping_description(7), "");
+}
