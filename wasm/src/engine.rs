@@ -8,6 +8,7 @@
 //! [`SarsaLambda::start_episode`], ends with [`SarsaLambda::end_episode`] at the goal and
 //! with [`SarsaLambda::truncate_episode`] at the step cap.
 
+use alloc::boxed::Box;
 use alloc::rc::Rc;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -166,7 +167,7 @@ pub enum Offsets {
     /// Plain Sarsa(λ).
     None,
     /// A transfer method bound to a frozen source and [`mapping_pool`].
-    Transfer(Transfer<SharedSource, Pool, IndexStateMapping>),
+    Transfer(Box<Transfer<SharedSource, Pool, IndexStateMapping>>),
 }
 
 impl Offsets {
@@ -175,7 +176,7 @@ impl Offsets {
     /// # Errors
     /// The errors of [`Transfer::new`].
     pub fn transfer(method: TransferMethod, source: SharedSource) -> Result<Self, Error> {
-        Transfer::new(method, source, mapping_pool()).map(Offsets::Transfer)
+        Transfer::new(method, source, mapping_pool()).map(|t| Offsets::Transfer(Box::new(t)))
     }
 
     /// Writes the offsets of `state` into `out`; returns the mapping used, `None` when

@@ -33,12 +33,27 @@ fn handle_run() -> (Vec<u32>, Vec<u32>, Vec<u32>, Vec<f64>) {
     )
 }
 
+/// The car states after [`handle_run`]'s episodes plus 1234 more steps.
+fn final_states() -> (Vec<f64>, Vec<f64>) {
+    let mut trainer = SourceTrainer::new(SOURCE_SEED).unwrap();
+    trainer.train(SOURCE_EPISODES).unwrap();
+    let source = trainer.freeze().unwrap();
+    let mut plain = Mc3dLearner::no_transfer(TARGET_SEED).unwrap();
+    let mut va = Mc3dLearner::with_transfer("value-addition-mean", &source, TARGET_SEED).unwrap();
+    plain.step(TARGET_EPISODES * 5000 + 1234).unwrap();
+    va.step(TARGET_EPISODES * 5000 + 1234).unwrap();
+    (plain.state(), va.state())
+}
+
 #[test]
 fn golden() {
     let (source, plain, va, shares) = handle_run();
     println!(
         "source {source:?}\nno-transfer {plain:?}\nvalue-addition-mean {va:?}\nshares {shares:?}"
     );
+    let (p, v) = final_states();
+    println!("no-transfer state {p:?}\nvalue-addition-mean state {v:?}");
+    println!("derive_seed(1, 0) = {:#x}", derive_seed(1, 0));
 }
 
 #[test]
