@@ -14,7 +14,7 @@ import { chromium } from 'playwright-core';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const repo = path.resolve(here, '..', '..');
-const EPISODES = Number(process.env.E2E_EPISODES ?? 4);
+const EPISODES = Number(process.env.E2E_EPISODES ?? 150);
 const SOURCE = process.env.E2E_SOURCE_EPISODES ?? '1600';
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const SHOT = path.join(repo, 'target', 'wasm-e2e.png');
@@ -88,7 +88,7 @@ try {
     };
     const curves = document.getElementById('curves');
     const usage = document.getElementById('usage');
-    const shares = [...usage.querySelectorAll('.sharebar > span')].map((s) => parseFloat(s.textContent));
+    const shares = [...usage.querySelectorAll('td.pct')].map((s) => parseFloat(s.textContent));
     return {
       plainPoints: Number(curves.dataset.plainPoints),
       vaPoints: Number(curves.dataset.vaPoints),

@@ -7,6 +7,8 @@ import init, {
 const SOURCE_EPISODES = Number(new URLSearchParams(location.search).get('source') ?? 1600);
 const MAX_STEPS = 5000;
 const FRAME_BUDGET_MS = 24;
+const TRAIL = 240;
+const PUSHES = ['none', 'west', 'east', 'south', 'north'];
 const MIN_POS = -1.2, MAX_POS = 0.6, GOAL = 0.5;
 const COLORS = { plain: '#e07b39', va: '#2a77b8' };
 
@@ -91,8 +93,8 @@ function drawField(a) {
   g.fillRect(gx, 0, s - gx, gy);
   g.strokeStyle = '#b8860b'; g.lineWidth = 2;
   g.strokeRect(gx + 1, 1, s - gx - 2, gy - 2);
-  g.fillStyle = '#5c4500'; g.font = 'bold 12px system-ui, sans-serif';
-  g.fillText('goal', gx + 6, 16);
+  g.fillStyle = '#fff6d0'; g.font = 'bold 12px system-ui, sans-serif';
+  g.textAlign = 'right'; g.fillText('goal ▸', gx - 4, 14); g.textAlign = 'left';
   // Axes.
   g.fillStyle = 'rgba(255,255,255,0.85)'; g.font = '11px system-ui, sans-serif';
   g.fillText('x →', s - 30, s - 6); g.fillText('y ↑', 4, 14);
@@ -157,15 +159,6 @@ function drawCurves() {
     });
     g.stroke();
   }
-  // Legend.
-  g.textAlign = 'left'; g.font = '12px system-ui, sans-serif';
-  [['plain', 'no transfer'], ['va', 'Value-Addition (mean)']].forEach(([k, label], j) => {
-    const x = W - R - 170, y = T + 8 + j * 17;
-    g.fillStyle = COLORS[k]; g.fillRect(x, y - 8, 14, 4);
-    g.fillStyle = '#1d2330'; g.fillText(label, x + 20, y - 3);
-  });
-  g.fillStyle = '#6b7385'; g.font = '11px system-ui, sans-serif';
-  g.fillText('faint: each episode · bold: mean of the last 10', L + 8, T + 10);
   c.dataset.plainPoints = String(agents.plain.steps.length);
   c.dataset.vaPoints = String(agents.va.steps.length);
 }
@@ -182,7 +175,7 @@ function buildUsageTable() {
     const cls = kind === 'intuitive' ? 'k-intuitive' : kind === 'not intuitive' ? 'k-not' : '';
     tr.innerHTML = `<td>${i}</td><td><span class="kind ${cls}">${kind}</span></td>` +
       `<td class="desc">${mappingDescription(i)}</td>` +
-      '<td class="share"><div class="sharebar"><div></div><span>–</span></div></td>';
+      '<td class="share"><div class="sharebar"><div></div></div></td><td class="pct">–</td>';
     body.appendChild(tr);
     usageRows.push(tr);
   }
@@ -196,11 +189,12 @@ function updateUsage() {
   usageRows.forEach((tr, i) => {
     tr.classList.toggle('now', i === now);
     tr.querySelector('.sharebar > div').style.width = `${(shares[i] * 100).toFixed(1)}%`;
-    tr.querySelector('.sharebar > span').textContent = va ? `${(shares[i] * 100).toFixed(1)} %` : '–';
+    tr.querySelector('.pct').textContent = va ? `${(shares[i] * 100).toFixed(1)} %` : '–';
   });
   ui.usage.dataset.decisions = String(va ? va.decisions() : 0);
   ui.usage.dataset.current = String(now);
-  $('map-va').textContent = now >= 0 ? `#${now} ${mappingKind(now)}` : '–';
+  $('map-va').textContent = now >= 0 ? `#${now}` : '–';
+  $('decisions').textContent = (va ? va.decisions() : 0).toLocaleString('en');
 }
 
 // ---- stats ---------------------------------------------------------------------------
@@ -209,6 +203,8 @@ function updateStats() {
     const a = agents[key], l = a.learner;
     $(`ep-${key}`).textContent = String(a.steps.length);
     $(`st-${key}`).textContent = l ? String(l.stepsInEpisode()) : '0';
+    $(`act-${key}`).textContent = l ? PUSHES[l.action()] : '–';
+    $(`tot-${key}`).textContent = l ? l.totalSteps().toLocaleString('en') : '0';
     $(`last-${key}`).textContent = a.steps.length ? String(a.steps[a.steps.length - 1]) : '–';
   }
   const l = agents.plain.learner;
@@ -263,7 +259,8 @@ function sourceFrame() {
 
 function learnFrame() {
   const want = stepsPerFrame();
-  const chunk = Math.min(want, 250);
+  // Small chunks so that the trail follows the car (a call costs about a microsecond).
+  const chunk = Math.min(want, 4);
   const t0 = performance.now();
   let done = 0;
   while (done < want && performance.now() - t0 < FRAME_BUDGET_MS) {
@@ -277,7 +274,7 @@ function learnFrame() {
       }
       const [x, y] = a.learner.state();
       a.trail.push([x, y]);
-      if (a.trail.length > 80) a.trail.shift();
+      if (a.trail.length > TRAIL) a.trail.shift();
     }
     done += k;
   }
