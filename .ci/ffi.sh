@@ -1,0 +1,116 @@
+#!/usr/bin/env bash
+# CI for the C ABI: run from a clean clone as `bash .ci/ffi.sh`.
+#
+# 1. cbindgen 0.29.4 (installed if missing) regenerates the header; any difference from
+#    the committed include/td_transfer.h fails.
+# 2. The ffi crate is built in release (libtd_transfer.a and libtd_transfer.so).
+# 3. The C and C++ hosts are compiled with -Wall -Wextra -Wpedantic -Werror and run:
+#    statically linked, dynamically linked, under AddressSanitizer + UBSan (leak
+#    detection on), and under valgrind (any error or leak fails).
+# 4. ffi/install.sh installs into a temporary prefix and a host is built with pkg-config.
+#
+# Environment: FFI_EPISODES="SOURCE TARGET" (default "50 30") sets the example runs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+skipped=()
+skip() { printf '\n!!! SKIPPED: %s\n' "$*"; skipped+=("$*"); }
+
+CBINDGEN_VERSION=0.29.4
+read -r -a episodes <<<"${FFI_EPISODES:-50 30}"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+step "cbindgen $CBINDGEN_VERSION"
+if ! cbindgen --version 2>/dev/null | grep -qx "cbindgen $CBINDGEN_VERSION"; then
+  cargo install cbindgen --version "$CBINDGEN_VERSION" --locked
+fi
+cbindgen --version
+
+step "the committed header is what cbindgen generates"
+cbindgen --quiet --config ffi/cbindgen.toml --crate td-transfer-ffi --output "$work/td_transfer.h"
+if ! diff -u include/td_transfer.h "$work/td_transfer.h"; then
+  echo "include/td_transfer.h is stale: regenerate it with" >&2
+  echo "  cbindgen --config ffi/cbindgen.toml --crate td-transfer-ffi --output include/td_transfer.h" >&2
+  exit 1
+fi
+
+step "build the ffi crate (release)"
+cargo build -p td-transfer-ffi --release
+lib=target/release
+[ -f "$lib/libtd_transfer.a" ] && [ -f "$lib/libtd_transfer.so" ]
+
+warn=(-Wall -Wextra -Wpedantic -Werror)
+sys_libs=(-lpthread -ldl -lm)
+cc_c() { gcc -std=c11 "${warn[@]}" -Iinclude "$@"; }
+cc_cpp() { g++ -std=c++17 "${warn[@]}" -Iinclude "$@"; }
+bin=$work/bin
+mkdir -p "$bin"
+
+step "compile the hosts (static and dynamic)"
+for kind in static dynamic; do
+  if [ "$kind" = static ]; then link=("$lib/libtd_transfer.a" "${sys_libs[@]}"); else link=(-L"$lib" -ltd_transfer); fi
+  cc_c -O2 -g examples/c/mc_transfer.c -o "$bin/mc_transfer-$kind" "${link[@]}"
+  cc_c -O2 -g examples/c/golden_tiles.c -o "$bin/golden_tiles-$kind" "${link[@]}"
+  cc_cpp -O2 -g examples/cpp/mc_demo.cpp -o "$bin/mc_demo-$kind" "${link[@]}"
+done
+san=(-O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+cc_c "${san[@]}" examples/c/mc_transfer.c -o "$bin/mc_transfer-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
+cc_c "${san[@]}" examples/c/golden_tiles.c -o "$bin/golden_tiles-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
+cc_cpp "${san[@]}" examples/cpp/mc_demo.cpp -o "$bin/mc_demo-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
+
+# Runs the three hosts with the prefix command "$@" and binary suffix $suffix.
+run_hosts() {
+  local suffix=$1
+  shift
+  "$@" "$bin/golden_tiles-$suffix" tests/data
+  "$@" "$bin/mc_transfer-$suffix" "${episodes[@]}" 1 "$work/source-$suffix.tdtq"
+  "$@" "$bin/mc_demo-$suffix" "${episodes[@]}" 1
+}
+
+step "run the hosts (static)"
+run_hosts static
+step "run the hosts (dynamic)"
+LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" run_hosts dynamic
+
+step "run the hosts under AddressSanitizer + UBSan (leak detection on)"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 run_hosts asan
+
+step "run the hosts under valgrind"
+if ! command -v valgrind >/dev/null && command -v apt-get >/dev/null; then
+  if [ "$(id -u)" = 0 ]; then
+    { apt-get update -qq && apt-get install -y -qq valgrind; } || true
+  elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then
+    { sudo -n apt-get update -qq && sudo -n apt-get install -y -qq valgrind; } || true
+  fi
+fi
+if command -v valgrind >/dev/null; then
+  vg=(valgrind -q --error-exitcode=1 --leak-check=full --show-leak-kinds=all --errors-for-leak-kinds=all)
+  run_hosts static "${vg[@]}"
+  LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" "${vg[@]}" "$bin/mc_demo-dynamic" "${episodes[@]}" 2
+else
+  skip "valgrind is not installed and apt-get could not install it"
+fi
+
+step "install with ffi/install.sh and build with pkg-config"
+prefix=$work/prefix
+bash ffi/install.sh "$prefix"
+export PKG_CONFIG_PATH="$prefix/lib/pkgconfig"
+pkg-config --exists td_transfer
+[ "$(pkg-config --modversion td_transfer)" = "$(sed -n '/^\[workspace.package\]/,/^\[/s/^version *= *"\(.*\)"/\1/p' Cargo.toml)" ]
+# shellcheck disable=SC2046
+cc_c examples/c/golden_tiles.c -o "$bin/golden_tiles-pc" $(pkg-config --cflags --libs td_transfer)
+LD_LIBRARY_PATH="$(pkg-config --variable=libdir td_transfer)" "$bin/golden_tiles-pc" tests/data
+# shellcheck disable=SC2046
+cc_cpp examples/cpp/mc_demo.cpp -o "$bin/mc_demo-pc-static" $(pkg-config --cflags td_transfer) \
+  "$(pkg-config --variable=libdir td_transfer)/libtd_transfer.a" $(pkg-config --libs-only-l --static td_transfer | sed 's/-ltd_transfer//')
+"$bin/mc_demo-pc-static" 5 2 3 >/dev/null
+
+if [ ${#skipped[@]} -gt 0 ]; then
+  printf '\nffi.sh passed, but SKIPPED:\n'
+  printf '  - %s\n' "${skipped[@]}"
+else
+  printf '\nffi.sh passed.\n'
+fi

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs libtd_transfer (static and shared), the C and C++ headers and a pkg-config
+# file under PREFIX:
+#   PREFIX/include/td_transfer.h, PREFIX/include/td_transfer.hpp
+#   PREFIX/lib/libtd_transfer.a, PREFIX/lib/libtd_transfer.so
+#   PREFIX/lib/pkgconfig/td_transfer.pc
+# Usage: bash ffi/install.sh PREFIX   (builds the ffi crate in release first)
+set -euo pipefail
+if [ $# -ne 1 ]; then
+  echo "usage: $0 PREFIX" >&2
+  exit 2
+fi
+cd "$(dirname "$0")/.."
+prefix=$1
+mkdir -p "$prefix"
+prefix=$(cd "$prefix" && pwd)
+
+cargo build -q -p td-transfer-ffi --release
+target=${CARGO_TARGET_DIR:-target}/release
+version=$(sed -n '/^\[workspace.package\]/,/^\[/s/^version *= *"\(.*\)"/\1/p' Cargo.toml)
+
+install -d "$prefix/include" "$prefix/lib/pkgconfig"
+install -m 644 include/td_transfer.h include/td_transfer.hpp "$prefix/include/"
+install -m 644 "$target/libtd_transfer.a" "$prefix/lib/"
+install -m 755 "$target/libtd_transfer.so" "$prefix/lib/"
+
+# Libs.private: the system libraries the Rust standard library in the static archive
+# needs (rustc --print native-static-libs on Linux/glibc).
+cat > "$prefix/lib/pkgconfig/td_transfer.pc" <<PC
+prefix=$prefix
+libdir=\${prefix}/lib
+includedir=\${prefix}/include
+
+Name: td_transfer
+Description: Value-Addition transfer learning for Sarsa(lambda) over tile coding (C API)
+Version: $version
+Cflags: -I\${includedir}
+Libs: -L\${libdir} -ltd_transfer
+Libs.private: -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
+PC
+echo "installed td_transfer $version under $prefix"

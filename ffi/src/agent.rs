@@ -1,0 +1,726 @@
+//! Sarsa(λ) agents that own their weights and their random number generator.
+
+use crate::boundary::{
+    Out, free_handle, guard, handle, handle_mut, input, into_handle, optional_input, output, path,
+    try_vec,
+};
+use crate::io;
+use crate::status::{Fail, tdt_status};
+use core::ffi::c_char;
+use rand_core::SeedableRng;
+use tdt_core::snapshot::{self, MAX_INPUTS, QMeta, TileLayout};
+use tdt_core::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+
+/// Live-trace capacity of an agent (that of the Rust experiments, so that a C run and a
+/// Rust run evict the same traces).
+pub const TDT_TRACE_CAPACITY: usize = 2048;
+
+/// The most actions an agent may have.
+pub const TDT_MAX_ACTIONS: usize = 16;
+
+/// The most state variables a snapshot (and a frozen source) may have.
+pub const TDT_MAX_INPUTS: usize = 22;
+
+/// Snapshot layout: all state variables tiled together, ints `[action]`.
+pub const TDT_LAYOUT_JOINT: u32 = 0;
+/// Snapshot layout: each state variable tiled alone, ints `[action, variable]`.
+pub const TDT_LAYOUT_PER_VARIABLE: u32 = 1;
+
+/// Settings of a Sarsa(λ) agent. `tdt_sarsa_config_init` fills in the paper's Mountain
+/// Car settings.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct tdt_sarsa_config {
+    /// Number of actions, `1..=TDT_MAX_ACTIONS`.
+    pub num_actions: u32,
+    /// Active tiles per action `n ≥ 1` (the number of tilings of a joint tiling).
+    pub tiles_per_action: u32,
+    /// Step size α > 0 (finite); each weight moves by `α / n · δ · e`.
+    pub alpha: f64,
+    /// Trace decay λ in `[0, 1]`.
+    pub lambda: f64,
+    /// Discount γ per time step in `[0, 1]`.
+    pub gamma: f64,
+    /// Initial exploration rate ε in `[0, 1]`.
+    pub epsilon: f64,
+    /// Factor in `[0, 1]` applied to ε at the end of every episode.
+    pub epsilon_decay: f64,
+    /// Traces below this value, in `(0, 1]`, are dropped.
+    pub min_trace: f64,
+    /// log2 of the number of weights, `1..=32` (the agent allocates `2^table_bits`
+    /// doubles and as many `uint32_t`).
+    pub table_bits: u32,
+    /// Seed of the agent's xoshiro256++ generator (seeded through SplitMix64, as the
+    /// core's `Xoshiro256PlusPlus::seed_from_u64`).
+    pub seed: u64,
+}
+
+type Learner = SarsaLambda<Vec<f64>, Vec<u32>, TDT_TRACE_CAPACITY>;
+
+/// A Sarsa(λ) agent: its weights, traces and random number generator. Create with
+/// `tdt_agent_new`, free with `tdt_agent_free`. Not thread-safe: use one handle from one
+/// thread at a time.
+pub struct tdt_agent {
+    learner: Learner,
+    pub(crate) rng: Xoshiro256PlusPlus,
+    table_bits: u32,
+}
+
+impl core::fmt::Debug for tdt_agent {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("tdt_agent")
+            .field("config", self.learner.config())
+            .field("table_bits", &self.table_bits)
+            .field("episodes", &self.learner.episodes())
+            .finish_non_exhaustive()
+    }
+}
+
+fn core_config(c: &tdt_sarsa_config) -> SarsaConfig {
+    SarsaConfig {
+        num_actions: c.num_actions as usize,
+        tiles_per_action: c.tiles_per_action as usize,
+        alpha: c.alpha,
+        lambda: c.lambda,
+        gamma: c.gamma,
+        epsilon: c.epsilon,
+        epsilon_decay: c.epsilon_decay,
+        min_trace: c.min_trace,
+    }
+}
+
+fn table_len(bits: u32) -> Result<usize, Fail> {
+    if (1..=32).contains(&bits) {
+        1usize.checked_shl(bits).ok_or_else(|| {
+            Fail::new(
+                tdt_status::OutOfMemory,
+                format_args!("2^{bits} weights do not fit this platform"),
+            )
+        })
+    } else {
+        Err(Fail::new(
+            tdt_status::InvalidParameter,
+            format_args!("parameter `table_bits` is invalid: expected 1..=32"),
+        ))
+    }
+}
+
+impl tdt_agent {
+    fn build(config: SarsaConfig, weights: Option<Vec<f64>>, bits: u32) -> Result<Learner, Fail> {
+        config.validate()?;
+        let len = table_len(bits)?;
+        let positions = try_vec("trace positions", 0u32, len)?;
+        Ok(match weights {
+            Some(w) => SarsaLambda::with_weights(config, w, positions)?,
+            None => SarsaLambda::new(config, try_vec("weights", 0.0, len)?, positions)?,
+        })
+    }
+
+    /// The snapshot description of this agent's Q-function with the given tile coder.
+    fn meta(&self, layout: u32, num_tilings: u32, widths: &[f64]) -> Result<QMeta, Fail> {
+        let layout = match layout {
+            TDT_LAYOUT_JOINT => TileLayout::Joint,
+            TDT_LAYOUT_PER_VARIABLE => TileLayout::PerVariable,
+            _ => {
+                return Err(Fail::new(
+                    tdt_status::InvalidParameter,
+                    format_args!(
+                        "layout {layout} is neither TDT_LAYOUT_JOINT nor TDT_LAYOUT_PER_VARIABLE"
+                    ),
+                ));
+            }
+        };
+        if widths.is_empty() || widths.len() > MAX_INPUTS {
+            return Err(Fail::new(
+                tdt_status::InvalidParameter,
+                format_args!("{} tile widths: expected 1..=TDT_MAX_INPUTS", widths.len()),
+            ));
+        }
+        let mut tile_widths = [1.0; MAX_INPUTS];
+        tile_widths[..widths.len()].copy_from_slice(widths);
+        let meta = QMeta {
+            num_actions: self.learner.config().num_actions as u32,
+            num_tilings,
+            layout,
+            hash_bits: self.table_bits,
+            num_inputs: widths.len() as u32,
+            tile_widths,
+        };
+        meta.validate().map_err(|e| {
+            Fail::new(
+                tdt_status::InvalidParameter,
+                format_args!("tile coder description: {e}"),
+            )
+        })?;
+        if meta.tiles_per_action() != self.learner.config().tiles_per_action {
+            return Err(Fail::new(
+                tdt_status::InvalidParameter,
+                format_args!(
+                    "the tile coder has {} tiles per action, the agent {}",
+                    meta.tiles_per_action(),
+                    self.learner.config().tiles_per_action
+                ),
+            ));
+        }
+        Ok(meta)
+    }
+
+    fn encode(&self, meta: &QMeta) -> Result<Vec<u8>, Fail> {
+        let mut bytes = try_vec("snapshot", 0u8, snapshot::encoded_len(meta))?;
+        snapshot::encode(meta, self.learner.q_function().weights(), &mut bytes)?;
+        Ok(bytes)
+    }
+
+    /// Replaces the weights with those of the snapshot `bytes`, or changes nothing.
+    fn load(&mut self, bytes: &[u8]) -> Result<(), Fail> {
+        if self.learner.in_episode() {
+            return Err(Fail::new(
+                tdt_status::EpisodeState,
+                format_args!("wrong episode phase: end the running episode before loading"),
+            ));
+        }
+        let meta = snapshot::decode_meta(bytes)?;
+        let config = *self.learner.config();
+        if meta.num_actions as usize != config.num_actions
+            || meta.hash_bits != self.table_bits
+            || meta.tiles_per_action() != config.tiles_per_action
+        {
+            return Err(Fail::new(
+                tdt_status::SnapshotMismatch,
+                format_args!(
+                    "snapshot has {} actions, {} tiles per action and 2^{} weights; the agent {}, {} and 2^{}",
+                    meta.num_actions,
+                    meta.tiles_per_action(),
+                    meta.hash_bits,
+                    config.num_actions,
+                    config.tiles_per_action,
+                    self.table_bits
+                ),
+            ));
+        }
+        let mut weights = try_vec("weights", 0.0, meta.num_weights())?;
+        snapshot::decode_weights(bytes, &mut weights)?;
+        self.learner = Self::build(config, Some(weights), self.table_bits)?;
+        Ok(())
+    }
+}
+
+fn observation<'a>(features: &'a [u32], offsets: Option<&'a [f64]>) -> Observation<'a> {
+    let obs = Observation::new(features);
+    match offsets {
+        Some(o) => obs.with_offset(o),
+        None => obs,
+    }
+}
+
+/// Fills `*out` with the paper's Mountain Car settings for `num_actions` actions and
+/// `tiles_per_action` tiles (§5.1: α = 0.5, λ = 0.95, γ = 1, ε = 0.1 decayed ×0.99 per
+/// episode, minimum trace 0.01), `table_bits` 20 and seed 0. The values are not checked
+/// here; `tdt_agent_new` checks them.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`.
+///
+/// # Safety
+/// `out` must be NULL or valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_sarsa_config_init(
+    num_actions: u32,
+    tiles_per_action: u32,
+    out: *mut tdt_sarsa_config,
+) -> tdt_status {
+    guard(|| {
+        let out = Out::new("out", out)?;
+        let c = SarsaConfig::new(num_actions as usize, tiles_per_action as usize);
+        let config = tdt_sarsa_config {
+            num_actions,
+            tiles_per_action,
+            alpha: c.alpha,
+            lambda: c.lambda,
+            gamma: c.gamma,
+            epsilon: c.epsilon,
+            epsilon_decay: c.epsilon_decay,
+            min_trace: c.min_trace,
+            table_bits: 20,
+            seed: 0,
+        };
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(config) };
+        Ok(())
+    })
+}
+
+/// Creates an agent with all-zero weights and stores it in `*out_agent`.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (a field out of its
+/// range, named in the last error), `TDT_STATUS_OUT_OF_MEMORY`. On error `*out_agent` is
+/// not written.
+///
+/// # Safety
+/// `config` must be NULL or valid for one read; `out_agent` NULL or valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_new(
+    config: *const tdt_sarsa_config,
+    out_agent: *mut *mut tdt_agent,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a valid config.
+        let config = unsafe { handle("config", config) }?;
+        let out = Out::new("out_agent", out_agent)?;
+        let learner = tdt_agent::build(core_config(config), None, config.table_bits)?;
+        let agent = tdt_agent {
+            learner,
+            rng: Xoshiro256PlusPlus::seed_from_u64(config.seed),
+            table_bits: config.table_bits,
+        };
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(into_handle(agent)) };
+        Ok(())
+    })
+}
+
+/// Frees an agent. NULL does nothing.
+///
+/// # Safety
+/// `agent` must be NULL or a handle from `tdt_agent_new` that was not freed yet.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_free(agent: *mut tdt_agent) {
+    // Safety: the caller's promise is passed on.
+    unsafe { free_handle(agent) }
+}
+
+/// Starts an episode and stores the action to execute in `*out_action`.
+///
+/// `features` holds `num_actions · tiles_per_action` tile indices, action-major (see
+/// `tdt_action_tiles_hashed`). `offsets` is NULL or `num_actions` values added to every
+/// action's Q (a transfer method's offsets, from `tdt_transfer_offsets`); `n_offsets` is
+/// ignored when it is NULL.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (an episode is running),
+/// `TDT_STATUS_LENGTH_MISMATCH`, `TDT_STATUS_INVALID_PARAMETER` (a tile index outside the
+/// table), `TDT_STATUS_NON_FINITE` (an offset). On error the agent is unchanged.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; the arrays valid for their lengths;
+/// `out_action` valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_start_episode(
+    agent: *mut tdt_agent,
+    features: *const u32,
+    n_features: usize,
+    offsets: *const f64,
+    n_offsets: usize,
+    out_action: *mut u32,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises valid arrays.
+        let features = unsafe { input("features", features, n_features) }?;
+        // Safety: as above.
+        let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
+        let out = Out::new("out_action", out_action)?;
+        let action = agent
+            .learner
+            .start_episode(observation(features, offsets), &mut agent.rng)?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(action as u32) };
+        Ok(())
+    })
+}
+
+/// Learns from `reward`, accumulated over `duration ≥ 1` time steps since the last
+/// decision, in the non-terminal state described by `features` (and `offsets`, as in
+/// `tdt_agent_start_episode`), and stores the next action in `*out_action`.
+///
+/// Errors: as `tdt_agent_start_episode`, with `TDT_STATUS_EPISODE_STATE` outside an
+/// episode, `TDT_STATUS_NON_FINITE` for a NaN or infinite reward and
+/// `TDT_STATUS_INVALID_PARAMETER` for a duration of 0. On error the agent is unchanged.
+///
+/// # Safety
+/// As `tdt_agent_start_episode`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_step(
+    agent: *mut tdt_agent,
+    reward: f64,
+    duration: u32,
+    features: *const u32,
+    n_features: usize,
+    offsets: *const f64,
+    n_offsets: usize,
+    out_action: *mut u32,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises valid arrays.
+        let features = unsafe { input("features", features, n_features) }?;
+        // Safety: as above.
+        let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
+        let out = Out::new("out_action", out_action)?;
+        let action = agent.learner.step(
+            reward,
+            duration,
+            observation(features, offsets),
+            &mut agent.rng,
+        )?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(action as u32) };
+        Ok(())
+    })
+}
+
+/// Ends the episode in a terminal state (no bootstrap): learns from
+/// `δ = reward − Q(s₀, a₀)` and decays ε.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (no episode),
+/// `TDT_STATUS_NON_FINITE`. On error the agent is unchanged.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_end_episode(agent: *mut tdt_agent, reward: f64) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        agent.learner.end_episode(reward)?;
+        Ok(())
+    })
+}
+
+/// Ends the episode because of a time limit in the non-terminal state described by
+/// `features` (and `offsets`): it still bootstraps from that state, drawing the next
+/// action from the policy as `tdt_agent_step` would (the same random draws), then decays
+/// ε. The drawn action is not executed and not returned.
+///
+/// Errors: as `tdt_agent_step`. On error the agent is unchanged.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; the arrays valid for their lengths.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_truncate_episode(
+    agent: *mut tdt_agent,
+    reward: f64,
+    duration: u32,
+    features: *const u32,
+    n_features: usize,
+    offsets: *const f64,
+    n_offsets: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises valid arrays.
+        let features = unsafe { input("features", features, n_features) }?;
+        // Safety: as above.
+        let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
+        agent.learner.truncate_episode(
+            reward,
+            duration,
+            observation(features, offsets),
+            &mut agent.rng,
+        )?;
+        Ok(())
+    })
+}
+
+/// Abandons the running episode without learning (ε is not decayed). Does nothing outside
+/// an episode.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_abort_episode(agent: *mut tdt_agent) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        agent.learner.abort_episode();
+        Ok(())
+    })
+}
+
+/// Writes `Q(s, a) + offset_a` for every action into `out` (`out_len == num_actions`).
+///
+/// Errors: as `tdt_agent_start_episode` (without the episode check).
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; the arrays valid for their lengths.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_q_values(
+    agent: *const tdt_agent,
+    features: *const u32,
+    n_features: usize,
+    offsets: *const f64,
+    n_offsets: usize,
+    out: *mut f64,
+    out_len: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        // Safety: the caller promises valid arrays.
+        let features = unsafe { input("features", features, n_features) }?;
+        // Safety: as above.
+        let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
+        // Safety: as above.
+        let out = unsafe { output("out", out, out_len) }?;
+        agent
+            .learner
+            .q_values(observation(features, offsets), out)?;
+        Ok(())
+    })
+}
+
+/// Stores the current exploration rate ε in `*out`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_epsilon(agent: *const tdt_agent, out: *mut f64) -> tdt_status {
+    // Safety: the caller's promises are passed on.
+    unsafe { getter(agent, out, |a| a.learner.epsilon()) }
+}
+
+/// Stores the number of episodes ended (terminated or truncated) in `*out`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_episodes(agent: *const tdt_agent, out: *mut u64) -> tdt_status {
+    // Safety: the caller's promises are passed on.
+    unsafe { getter(agent, out, |a| a.learner.episodes()) }
+}
+
+/// Stores the number of times the trace list was full and evicted a trace in `*out`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_evictions(agent: *const tdt_agent, out: *mut u64) -> tdt_status {
+    // Safety: the caller's promises are passed on.
+    unsafe { getter(agent, out, |a| a.learner.traces().evictions()) }
+}
+
+/// Stores the number of weights, `2^table_bits`, in `*out`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_num_weights(
+    agent: *const tdt_agent,
+    out: *mut usize,
+) -> tdt_status {
+    // Safety: the caller's promises are passed on.
+    unsafe { getter(agent, out, |a| a.learner.q_function().weights().len()) }
+}
+
+/// Copies the weights into `out` (`out_len` must be the number of weights).
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` valid for `out_len` writes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_weights(
+    agent: *const tdt_agent,
+    out: *mut f64,
+    out_len: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        // Safety: the caller promises a valid array.
+        let out = unsafe { output("out", out, out_len) }?;
+        let w = agent.learner.q_function().weights();
+        if w.len() != out.len() {
+            return Err(tdt_core::Error::LengthMismatch {
+                what: "weight output",
+                expected: w.len(),
+                actual: out.len(),
+            }
+            .into());
+        }
+        out.copy_from_slice(w);
+        Ok(())
+    })
+}
+
+/// Stores in `*out_len` the size in bytes of the agent's snapshot with the tile coder
+/// described by `layout` (`TDT_LAYOUT_JOINT` or `TDT_LAYOUT_PER_VARIABLE`),
+/// `num_tilings` and one tile width per state variable (`tile_widths`, `n_inputs` in
+/// `1..=TDT_MAX_INPUTS`, each finite and > 0, in the variable's own unit).
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` for a description out
+/// of range or whose tiles per action differ from the agent's.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads;
+/// `out_len` valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_snapshot_len(
+    agent: *const tdt_agent,
+    layout: u32,
+    num_tilings: u32,
+    tile_widths: *const f64,
+    n_inputs: usize,
+    out_len: *mut usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        // Safety: the caller promises a valid array.
+        let widths = unsafe { input("tile_widths", tile_widths, n_inputs) }?;
+        let out = Out::new("out_len", out_len)?;
+        let meta = agent.meta(layout, num_tilings, widths)?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(snapshot::encoded_len(&meta)) };
+        Ok(())
+    })
+}
+
+/// Writes the agent's Q-function as a snapshot (the core's documented, versioned format
+/// `td_transfer::snapshot`, with the tile coder described as in `tdt_agent_snapshot_len`)
+/// into `buf` and its length into `*out_len`.
+///
+/// Errors: those of `tdt_agent_snapshot_len`; `TDT_STATUS_BUFFER_TOO_SMALL` (nothing
+/// written) when `buf_len` is less than the snapshot's length.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads; `buf`
+/// valid for `buf_len` writes; `out_len` valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_save(
+    agent: *const tdt_agent,
+    layout: u32,
+    num_tilings: u32,
+    tile_widths: *const f64,
+    n_inputs: usize,
+    buf: *mut u8,
+    buf_len: usize,
+    out_len: *mut usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        // Safety: the caller promises valid arrays.
+        let widths = unsafe { input("tile_widths", tile_widths, n_inputs) }?;
+        // Safety: as above.
+        let buf = unsafe { output("buf", buf, buf_len) }?;
+        let out = Out::new("out_len", out_len)?;
+        let meta = agent.meta(layout, num_tilings, widths)?;
+        let needed = snapshot::encoded_len(&meta);
+        if buf.len() < needed {
+            return Err(Fail::new(
+                tdt_status::BufferTooSmall,
+                format_args!(
+                    "output buffer has {} bytes, the snapshot needs {needed}",
+                    buf.len()
+                ),
+            ));
+        }
+        let written = snapshot::encode(&meta, agent.learner.q_function().weights(), buf)?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(written) };
+        Ok(())
+    })
+}
+
+/// Writes the agent's snapshot (as `tdt_agent_save`) to the file `path` atomically: a
+/// temporary file in the same directory is written, flushed and renamed over `path`, so
+/// the file holds the old or the whole new snapshot, never a part.
+///
+/// Errors: those of `tdt_agent_snapshot_len`; `TDT_STATUS_IO_ERROR`;
+/// `TDT_STATUS_OUT_OF_MEMORY`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads; `path`
+/// NULL or a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_save_file(
+    agent: *const tdt_agent,
+    layout: u32,
+    num_tilings: u32,
+    tile_widths: *const f64,
+    n_inputs: usize,
+    path: *const c_char,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        // Safety: the caller promises a valid array.
+        let widths = unsafe { input("tile_widths", tile_widths, n_inputs) }?;
+        // Safety: the caller promises a NUL-terminated string.
+        let path = unsafe { self::path("path", path) }?;
+        let meta = agent.meta(layout, num_tilings, widths)?;
+        io::write_atomic(&path, &agent.encode(&meta)?)
+    })
+}
+
+/// Replaces the agent's weights with those of the snapshot in `buf`. The agent restarts as
+/// a new agent with these weights would (ε back to its initial value, episode count 0);
+/// its random number generator continues.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_EPISODE_STATE` (an episode is running);
+/// `TDT_STATUS_SNAPSHOT_TRUNCATED`, `_CORRUPT`, `_UNSUPPORTED_VERSION`, `_INVALID`;
+/// `TDT_STATUS_SNAPSHOT_MISMATCH` (another number of actions, tiles per action or weights);
+/// `TDT_STATUS_OUT_OF_MEMORY`. On error the agent is unchanged.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `buf` valid for `buf_len` reads.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_load(
+    agent: *mut tdt_agent,
+    buf: *const u8,
+    buf_len: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises a valid array.
+        let bytes = unsafe { input("buf", buf, buf_len) }?;
+        agent.load(bytes)
+    })
+}
+
+/// `tdt_agent_load` from the file `path`.
+///
+/// Errors: those of `tdt_agent_load`; `TDT_STATUS_IO_ERROR`. On error the agent is
+/// unchanged.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `path` NULL or a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_load_file(
+    agent: *mut tdt_agent,
+    path: *const c_char,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises a NUL-terminated string.
+        let path = unsafe { self::path("path", path) }?;
+        let bytes = io::read(&path)?;
+        agent.load(&bytes)
+    })
+}
+
+/// Reads one value of a live agent into `out`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+unsafe fn getter<T>(
+    agent: *const tdt_agent,
+    out: *mut T,
+    read: impl FnOnce(&tdt_agent) -> T,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        let out = Out::new("out", out)?;
+        let value = read(agent);
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(value) };
+        Ok(())
+    })
+}

@@ -1,0 +1,278 @@
+//! A run through the C functions gives the Rust run's numbers, bit for bit.
+
+use super::*;
+use td_transfer_lab::mc_transfer::{Settings, run_agent, train_source};
+use td_transfer_lab::mountain_car::{LearningRun, NoOffsets, learn_with};
+use tdt_core::mountain_car::{MountainCar2D, MountainCar3D};
+use tdt_core::transfer::{Criterion, TransferMethod};
+
+fn ok(s: tdt_status) {
+    assert_eq!(s, tdt_status::Ok, "{}", last_error());
+}
+
+/// One episode driven only through the C functions, in the order of the Rust
+/// experiments' `run_episode`: at every decision the offsets first (they may draw from
+/// the agent's generator), then the features.
+///
+/// # Safety
+/// Live handles; `transfer` may be NULL.
+unsafe fn c_episode(
+    env: *mut tdt_mountain_car,
+    agent: *mut tdt_agent,
+    transfer: *mut tdt_transfer,
+) -> u32 {
+    let (mut len, mut actions) = (0usize, 0u32);
+    // Safety: live handle, valid out-parameters.
+    ok(unsafe { tdt_mountain_car_shape(env, &mut len, &mut actions) });
+    let mut state = vec![0.0; len];
+    let mut scaled = vec![0.0; len];
+    let mut features = vec![0u32; 14 * actions as usize];
+    let mut offsets = vec![0.0; actions as usize];
+    let observe = |state: &[f64], scaled: &mut [f64], features: &mut [u32], offsets: &mut [f64]| {
+        if !transfer.is_null() {
+            // Safety: live handles, valid arrays.
+            ok(unsafe {
+                tdt_transfer_offsets(
+                    transfer,
+                    agent,
+                    state.as_ptr(),
+                    state.len(),
+                    offsets.as_mut_ptr(),
+                    offsets.len(),
+                    ptr::null_mut(),
+                )
+            });
+        }
+        // Safety: live handle, valid arrays.
+        ok(unsafe {
+            tdt_mountain_car_tile_inputs(
+                env,
+                state.as_ptr(),
+                state.len(),
+                scaled.as_mut_ptr(),
+                scaled.len(),
+            )
+        });
+        // Safety: valid arrays.
+        ok(unsafe {
+            tdt_action_tiles_hashed(
+                20,
+                14,
+                scaled.as_ptr(),
+                scaled.len(),
+                actions,
+                features.as_mut_ptr(),
+                features.len(),
+            )
+        });
+    };
+    let off = |o: &[f64]| {
+        if transfer.is_null() {
+            ptr::null()
+        } else {
+            o.as_ptr()
+        }
+    };
+    // Safety: live handle, valid array.
+    ok(unsafe { tdt_mountain_car_reset(env, state.as_mut_ptr(), len) });
+    observe(&state, &mut scaled, &mut features, &mut offsets);
+    let mut action = 0u32;
+    // Safety: live handle, valid arrays.
+    ok(unsafe {
+        tdt_agent_start_episode(
+            agent,
+            features.as_ptr(),
+            features.len(),
+            off(&offsets),
+            offsets.len(),
+            &mut action,
+        )
+    });
+    let mut steps = 0;
+    loop {
+        let mut t = tdt_mc_transition {
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+        };
+        // Safety: live handle, valid array and out-parameter.
+        ok(unsafe { tdt_mountain_car_step(env, action, state.as_mut_ptr(), len, &mut t) });
+        steps += 1;
+        if t.terminated {
+            // Safety: live handle.
+            ok(unsafe { tdt_agent_end_episode(agent, t.reward) });
+            return steps;
+        }
+        observe(&state, &mut scaled, &mut features, &mut offsets);
+        if t.truncated {
+            // Safety: live handle, valid arrays.
+            ok(unsafe {
+                tdt_agent_truncate_episode(
+                    agent,
+                    t.reward,
+                    1,
+                    features.as_ptr(),
+                    features.len(),
+                    off(&offsets),
+                    offsets.len(),
+                )
+            });
+            return steps;
+        }
+        // Safety: live handle, valid arrays and out-parameter.
+        ok(unsafe {
+            tdt_agent_step(
+                agent,
+                t.reward,
+                1,
+                features.as_ptr(),
+                features.len(),
+                off(&offsets),
+                offsets.len(),
+                &mut action,
+            )
+        });
+    }
+}
+
+fn weights(agent: *const tdt_agent) -> Vec<u64> {
+    let mut n = 0;
+    // Safety: live handle, valid out-parameter.
+    ok(unsafe { tdt_agent_num_weights(agent, &mut n) });
+    let mut w = vec![0.0; n];
+    // Safety: live handle, valid array.
+    ok(unsafe { tdt_agent_weights(agent, w.as_mut_ptr(), n) });
+    w.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn mc2d_through_c_is_the_rust_run_bit_for_bit() {
+    let (episodes, seed) = (25, 42);
+    let (rust_agent, rust) =
+        learn_with::<MountainCar2D, _>(&LearningRun::paper_mc2d(episodes), seed, &mut NoOffsets)
+            .expect("the Rust run");
+    let env = mountain_car(2);
+    let agent = agent(3, 20, seed);
+    // Safety: live handles from the constructors above.
+    let steps: Vec<u32> = (0..episodes)
+        .map(|_| unsafe { c_episode(env, agent, ptr::null_mut()) })
+        .collect();
+    assert_eq!(steps, rust.steps);
+    let rust_weights: Vec<u64> = rust_agent
+        .q_function()
+        .weights()
+        .iter()
+        .map(|x| x.to_bits())
+        .collect();
+    assert!(weights(agent) == rust_weights, "weights differ");
+    // Safety: handles from the constructors, freed once.
+    unsafe {
+        tdt_agent_free(agent);
+        tdt_mountain_car_free(env);
+    }
+}
+
+#[test]
+fn value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit() {
+    let (source_episodes, target_episodes) = (20, 6);
+    let (source_seed, target_seed) = (7, 8);
+    let settings = Settings::paper(source_episodes, target_episodes);
+    let (rust_source, _) = train_source(&settings.source, source_seed).expect("source");
+    let method = TransferMethod::ValueAddition(Criterion::MeanQ);
+    let (rust_steps, rust_usage) =
+        run_agent(method, &rust_source, &settings, target_seed).expect("target");
+
+    // The source: trained, saved to a buffer and loaded as a frozen Q through C.
+    let env2 = mountain_car(2);
+    let src_agent = agent(3, 20, source_seed);
+    for _ in 0..source_episodes {
+        // Safety: live handles.
+        unsafe { c_episode(env2, src_agent, ptr::null_mut()) };
+    }
+    let widths = [TDT_MC_POSITION_TILE_WIDTH, TDT_MC_VELOCITY_TILE_WIDTH];
+    let mut len = 0;
+    // Safety: live handle, valid arrays and out-parameter.
+    ok(unsafe {
+        tdt_agent_snapshot_len(
+            src_agent,
+            TDT_LAYOUT_JOINT,
+            14,
+            widths.as_ptr(),
+            2,
+            &mut len,
+        )
+    });
+    let mut bytes = vec![0u8; len];
+    let mut written = 0;
+    // Safety: as above.
+    ok(unsafe {
+        tdt_agent_save(
+            src_agent,
+            TDT_LAYOUT_JOINT,
+            14,
+            widths.as_ptr(),
+            2,
+            bytes.as_mut_ptr(),
+            bytes.len(),
+            &mut written,
+        )
+    });
+    assert_eq!(written, len);
+    let mut source = ptr::null_mut();
+    // Safety: valid array and out-parameter.
+    ok(unsafe { tdt_source_from_bytes(bytes.as_ptr(), bytes.len(), &mut source) });
+    let pool = CPool::paper();
+    let maps = pool.mappings();
+    let mut transfer = ptr::null_mut();
+    // Safety: live handle, valid arrays and out-parameter.
+    ok(unsafe {
+        tdt_transfer_new(
+            TDT_METHOD_VALUE_ADDITION_MEAN,
+            0,
+            source,
+            4,
+            maps.as_ptr(),
+            maps.len(),
+            0,
+            &mut transfer,
+        )
+    });
+    // Safety: freed once; the transfer holds its own copy.
+    unsafe { tdt_source_free(source) };
+
+    let env3 = mountain_car(3);
+    let mut config = core::mem::MaybeUninit::uninit();
+    // Safety: valid out-parameter.
+    ok(unsafe { tdt_sarsa_config_init(5, 14, config.as_mut_ptr()) });
+    // Safety: written by the successful call.
+    let mut config = unsafe { config.assume_init() };
+    config.alpha = 0.2;
+    config.seed = target_seed;
+    let mut target = ptr::null_mut();
+    // Safety: valid pointers.
+    ok(unsafe { tdt_agent_new(&config, &mut target) });
+    // Safety: live handles.
+    let steps: Vec<u32> = (0..target_episodes)
+        .map(|_| unsafe { c_episode(env3, target, transfer) })
+        .collect();
+    assert_eq!(steps, rust_steps);
+    let mut decisions = 0;
+    // Safety: live handle, valid out-parameter.
+    ok(unsafe { tdt_transfer_usage_decisions(transfer, &mut decisions) });
+    assert_eq!(decisions, rust_usage.decisions);
+    for i in 0..7 {
+        let mut chosen = 0;
+        // Safety: as above.
+        ok(unsafe { tdt_transfer_usage_chosen(transfer, i, &mut chosen) });
+        assert_eq!(chosen, rust_usage.chosen[i]);
+    }
+    let _ = MountainCar3D::ACTIONS;
+    // Safety: handles from the constructors, freed once.
+    unsafe {
+        tdt_transfer_free(transfer);
+        tdt_agent_free(src_agent);
+        tdt_agent_free(target);
+        tdt_mountain_car_free(env2);
+        tdt_mountain_car_free(env3);
+    }
+}

@@ -1,0 +1,358 @@
+// td_transfer.hpp: a header-only C++17 RAII wrapper over the C API in td_transfer.h.
+//
+// Error handling: every wrapper call that can fail throws tdt::Error (derived from
+// std::runtime_error) carrying the tdt_status code (Error::status()) and, as what(), the
+// library's last-error text. Nothing else is thrown except std::bad_alloc from the
+// std::vector / std::string the wrapper allocates. Destructors never throw.
+//
+// Ownership: Agent, Source, Transfer and MountainCar own one handle each; they are
+// movable and not copyable, and free their handle in the destructor. A moved-from object
+// holds no handle; calling a method on it throws tdt::Error with TDT_STATUS_NULL_POINTER.
+//
+// Threads: a handle must be used by one thread at a time; distinct handles are
+// independent.
+//
+// Link with -ltd_transfer (see ffi/README.md).
+#ifndef TD_TRANSFER_HPP
+#define TD_TRANSFER_HPP
+
+#include "td_transfer.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tdt {
+
+/// The fixed description of a status code.
+inline std::string status_message(tdt_status status) {
+    char buf[TDT_MESSAGE_MAX];
+    size_t len = 0;
+    if (tdt_status_message(static_cast<uint32_t>(status), buf, sizeof buf, &len) !=
+        TDT_STATUS_OK) {
+        return "unknown status";
+    }
+    return std::string(buf, len);
+}
+
+/// The text of the last error on this thread.
+inline std::string last_error_message() {
+    char buf[TDT_MESSAGE_MAX];
+    size_t len = 0;
+    if (tdt_last_error_message(buf, sizeof buf, &len) != TDT_STATUS_OK) {
+        return std::string();
+    }
+    return std::string(buf, len);
+}
+
+/// A failed library call: its status and the library's error text.
+class Error : public std::runtime_error {
+  public:
+    Error(tdt_status status, const std::string &message)
+        : std::runtime_error(message), status_(status) {}
+    /// The status the C function returned.
+    tdt_status status() const noexcept { return status_; }
+
+  private:
+    tdt_status status_;
+};
+
+/// Throws tdt::Error unless `status` is TDT_STATUS_OK.
+inline void check(tdt_status status) {
+    if (status != TDT_STATUS_OK) {
+        std::string text = last_error_message();
+        if (text.empty()) {
+            text = status_message(status);
+        }
+        throw Error(status, text);
+    }
+}
+
+namespace detail {
+template <typename T, void (*Free)(T *)> struct Deleter {
+    void operator()(T *p) const noexcept { Free(p); }
+};
+template <typename T, void (*Free)(T *)> using Handle = std::unique_ptr<T, Deleter<T, Free>>;
+} // namespace detail
+
+/// The learner's features for `floats` (already in tile units): for every action `a` the
+/// `num_tilings` hashed tile indices with the int `a` (tdt_action_tiles_hashed).
+inline std::vector<uint32_t> action_tiles_hashed(uint32_t hash_bits, uint32_t num_tilings,
+                                                 const std::vector<double> &floats,
+                                                 uint32_t num_actions) {
+    std::vector<uint32_t> out(static_cast<size_t>(num_actions) * num_tilings);
+    check(tdt_action_tiles_hashed(hash_bits, num_tilings, floats.data(), floats.size(),
+                                  num_actions, out.data(), out.size()));
+    return out;
+}
+
+/// One index per tiling (tdt_tiles_hashed).
+inline std::vector<uint32_t> tiles_hashed(uint32_t hash_bits, uint32_t num_tilings,
+                                          const std::vector<double> &floats,
+                                          const std::vector<int64_t> &ints) {
+    std::vector<uint32_t> out(num_tilings);
+    check(tdt_tiles_hashed(hash_bits, num_tilings, floats.data(), floats.size(), ints.data(),
+                           ints.size(), out.data(), out.size()));
+    return out;
+}
+
+/// The coordinate vector of one tiling (tdt_tiling_coordinates).
+inline std::vector<int64_t> tiling_coordinates(uint32_t num_tilings, uint32_t tiling,
+                                               const std::vector<double> &floats,
+                                               const std::vector<int64_t> &ints) {
+    std::array<int64_t, TDT_MAX_COORDINATES> buf{};
+    size_t len = 0;
+    check(tdt_tiling_coordinates(num_tilings, tiling, floats.data(), floats.size(), ints.data(),
+                                 ints.size(), buf.data(), buf.size(), &len));
+    return std::vector<int64_t>(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(len));
+}
+
+/// The tile coder a snapshot records: layout (TDT_LAYOUT_*), tilings and one tile width
+/// per state variable.
+struct TileCoder {
+    uint32_t layout;
+    uint32_t num_tilings;
+    std::vector<double> tile_widths;
+};
+
+/// A Sarsa(lambda) agent (tdt_agent).
+class Agent {
+  public:
+    /// The paper's Mountain Car settings (tdt_sarsa_config_init).
+    static tdt_sarsa_config defaults(uint32_t num_actions, uint32_t tiles_per_action) {
+        tdt_sarsa_config c{};
+        check(tdt_sarsa_config_init(num_actions, tiles_per_action, &c));
+        return c;
+    }
+
+    explicit Agent(const tdt_sarsa_config &config) : actions_(config.num_actions) {
+        tdt_agent *p = nullptr;
+        check(tdt_agent_new(&config, &p));
+        handle_.reset(p);
+    }
+
+    /// Starts an episode; returns the action to execute. `offsets` may be empty (none).
+    uint32_t start_episode(const std::vector<uint32_t> &features,
+                           const std::vector<double> &offsets = {}) {
+        uint32_t action = 0;
+        check(tdt_agent_start_episode(handle_.get(), features.data(), features.size(),
+                                      offsets_ptr(offsets), offsets.size(), &action));
+        return action;
+    }
+
+    /// Learns from `reward` over `duration` steps; returns the next action.
+    uint32_t step(double reward, const std::vector<uint32_t> &features,
+                  const std::vector<double> &offsets = {}, uint32_t duration = 1) {
+        uint32_t action = 0;
+        check(tdt_agent_step(handle_.get(), reward, duration, features.data(), features.size(),
+                             offsets_ptr(offsets), offsets.size(), &action));
+        return action;
+    }
+
+    /// Ends the episode in a terminal state.
+    void end_episode(double reward) { check(tdt_agent_end_episode(handle_.get(), reward)); }
+
+    /// Ends the episode at a time limit (bootstraps from `features`).
+    void truncate_episode(double reward, const std::vector<uint32_t> &features,
+                          const std::vector<double> &offsets = {}, uint32_t duration = 1) {
+        check(tdt_agent_truncate_episode(handle_.get(), reward, duration, features.data(),
+                                         features.size(), offsets_ptr(offsets),
+                                         offsets.size()));
+    }
+
+    /// Q(s, a) + offset_a for every action.
+    std::vector<double> q_values(const std::vector<uint32_t> &features,
+                                 const std::vector<double> &offsets = {}) const {
+        std::vector<double> q(actions_);
+        check(tdt_agent_q_values(handle_.get(), features.data(), features.size(),
+                                 offsets_ptr(offsets), offsets.size(), q.data(), q.size()));
+        return q;
+    }
+
+    /// The current exploration rate.
+    double epsilon() const {
+        double e = 0.0;
+        check(tdt_agent_epsilon(handle_.get(), &e));
+        return e;
+    }
+
+    /// The snapshot of the Q-function with tile coder `coder`.
+    std::vector<uint8_t> save(const TileCoder &coder) const {
+        size_t len = 0;
+        check(tdt_agent_snapshot_len(handle_.get(), coder.layout, coder.num_tilings,
+                                     coder.tile_widths.data(), coder.tile_widths.size(), &len));
+        std::vector<uint8_t> bytes(len);
+        size_t written = 0;
+        check(tdt_agent_save(handle_.get(), coder.layout, coder.num_tilings,
+                             coder.tile_widths.data(), coder.tile_widths.size(), bytes.data(),
+                             bytes.size(), &written));
+        bytes.resize(written);
+        return bytes;
+    }
+
+    /// Writes the snapshot to `path` atomically.
+    void save_file(const TileCoder &coder, const std::string &path) const {
+        check(tdt_agent_save_file(handle_.get(), coder.layout, coder.num_tilings,
+                                  coder.tile_widths.data(), coder.tile_widths.size(),
+                                  path.c_str()));
+    }
+
+    /// Replaces the weights with a snapshot's; on error the agent is unchanged.
+    void load(const std::vector<uint8_t> &bytes) {
+        check(tdt_agent_load(handle_.get(), bytes.data(), bytes.size()));
+    }
+
+    /// tdt_agent_load_file.
+    void load_file(const std::string &path) {
+        check(tdt_agent_load_file(handle_.get(), path.c_str()));
+    }
+
+    /// The C handle, for calls the wrapper does not cover (still owned by this object).
+    tdt_agent *get() const noexcept { return handle_.get(); }
+
+  private:
+    static const double *offsets_ptr(const std::vector<double> &o) {
+        return o.empty() ? nullptr : o.data();
+    }
+    detail::Handle<tdt_agent, tdt_agent_free> handle_;
+    uint32_t actions_;
+};
+
+/// A frozen source Q-function (tdt_source).
+class Source {
+  public:
+    static Source from_bytes(const std::vector<uint8_t> &bytes) {
+        tdt_source *p = nullptr;
+        check(tdt_source_from_bytes(bytes.data(), bytes.size(), &p));
+        return Source(p);
+    }
+    static Source from_file(const std::string &path) {
+        tdt_source *p = nullptr;
+        check(tdt_source_from_file(path.c_str(), &p));
+        return Source(p);
+    }
+    /// Q_source(state, a) for every source action.
+    std::vector<double> values(const std::vector<double> &state) const {
+        uint32_t actions = 0, inputs = 0;
+        check(tdt_source_shape(handle_.get(), &actions, &inputs));
+        std::vector<double> out(actions);
+        check(tdt_source_values(handle_.get(), state.data(), state.size(), out.data(),
+                                out.size()));
+        return out;
+    }
+    const tdt_source *get() const noexcept { return handle_.get(); }
+
+  private:
+    explicit Source(tdt_source *p) : handle_(p) {}
+    detail::Handle<tdt_source, tdt_source_free> handle_;
+};
+
+/// One index mapping: source variable j <- target variable state_from[j]; target action b
+/// -> source action action_to[b] or TDT_UNMAPPED.
+struct IndexMapping {
+    std::vector<uint32_t> state_from;
+    std::vector<int32_t> action_to;
+};
+
+/// A transfer method over a pool of mappings (tdt_transfer).
+class Transfer {
+  public:
+    Transfer(uint32_t method, const Source &source, size_t target_state_len,
+             const std::vector<IndexMapping> &pool, uint64_t seed = 0,
+             uint32_t reuse_mapping = 0)
+        : actions_(pool.empty() ? 0 : pool.front().action_to.size()) {
+        std::vector<tdt_index_mapping> maps;
+        maps.reserve(pool.size());
+        for (const IndexMapping &m : pool) {
+            maps.push_back(tdt_index_mapping{m.state_from.data(), m.state_from.size(),
+                                             m.action_to.data(), m.action_to.size()});
+        }
+        tdt_transfer *p = nullptr;
+        check(tdt_transfer_new(method, reuse_mapping, source.get(), target_state_len,
+                               maps.data(), maps.size(), seed, &p));
+        handle_.reset(p);
+    }
+
+    /// The offsets for `state`; random mappings draw from `agent`'s generator if given.
+    std::vector<double> offsets(const std::vector<double> &state, Agent *agent = nullptr) {
+        std::vector<double> out(actions_);
+        check(tdt_transfer_offsets(handle_.get(), agent != nullptr ? agent->get() : nullptr,
+                                   state.data(), state.size(), out.data(), out.size(),
+                                   nullptr));
+        return out;
+    }
+
+    uint64_t decisions() const {
+        uint64_t d = 0;
+        check(tdt_transfer_usage_decisions(handle_.get(), &d));
+        return d;
+    }
+
+    /// Share of decisions, in [0, 1], that chose mapping `i`.
+    double share(size_t i) const {
+        double s = 0.0;
+        check(tdt_transfer_usage_share(handle_.get(), i, &s));
+        return s;
+    }
+
+  private:
+    detail::Handle<tdt_transfer, tdt_transfer_free> handle_;
+    size_t actions_;
+};
+
+/// Mountain Car 2D or 3D (tdt_mountain_car).
+class MountainCar {
+  public:
+    struct Step {
+        std::vector<double> state;
+        double reward;
+        bool terminated;
+        bool truncated;
+    };
+
+    explicit MountainCar(uint32_t dimensions, uint32_t max_steps = TDT_MC_PAPER_MAX_STEPS) {
+        tdt_mountain_car *p = nullptr;
+        check(tdt_mountain_car_new(dimensions, max_steps, &p));
+        handle_.reset(p);
+        check(tdt_mountain_car_shape(p, &state_len_, &actions_));
+    }
+
+    uint32_t actions() const noexcept { return actions_; }
+
+    std::vector<double> reset() {
+        std::vector<double> s(state_len_);
+        check(tdt_mountain_car_reset(handle_.get(), s.data(), s.size()));
+        return s;
+    }
+
+    Step step(uint32_t action) {
+        Step r{std::vector<double>(state_len_), 0.0, false, false};
+        tdt_mc_transition t{};
+        check(tdt_mountain_car_step(handle_.get(), action, r.state.data(), r.state.size(), &t));
+        r.reward = t.reward;
+        r.terminated = t.terminated;
+        r.truncated = t.truncated;
+        return r;
+    }
+
+    /// `state` in tile units.
+    std::vector<double> tile_inputs(const std::vector<double> &state) const {
+        std::vector<double> out(state_len_);
+        check(tdt_mountain_car_tile_inputs(handle_.get(), state.data(), state.size(),
+                                           out.data(), out.size()));
+        return out;
+    }
+
+  private:
+    detail::Handle<tdt_mountain_car, tdt_mountain_car_free> handle_;
+    size_t state_len_ = 0;
+    uint32_t actions_ = 0;
+};
+
+} // namespace tdt
+
+#endif // TD_TRANSFER_HPP
