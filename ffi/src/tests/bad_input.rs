@@ -835,3 +835,488 @@ fn misaligned_pointers_are_rejected() {
     // Safety: freed once.
     unsafe { tdt_agent_free(a) };
 }
+
+#[test]
+fn every_required_pointer_set_to_null_gives_null_pointer() {
+    let a = agent(5, 10, 1);
+    let env = mountain_car(3);
+    let snap = snapshot_of_5(a);
+    let mut src = ptr::null_mut();
+    // Safety: a valid array and out-parameter.
+    let s = unsafe { tdt_source_from_bytes(snap.as_ptr(), snap.len(), &mut src) };
+    assert_eq!(s, tdt_status::Ok);
+    let pool = CPool::paper();
+    let maps = pool.mappings();
+    let mut t = ptr::null_mut();
+    // Safety: live source, valid arrays and out-parameter.
+    let s = unsafe { tdt_transfer_new(2, 0, src, 4, maps.as_ptr(), 7, 0, &mut t) };
+    // The pool's action maps name source actions below 3, which a 5-action source has too.
+    assert_eq!(s, tdt_status::Ok);
+    let live_t = t;
+    let f = features(5);
+    let fl = [0.1, 0.2];
+    let ints = [1i64];
+    let state = [-0.5, -0.5, 0.0, 0.0];
+    let widths = [0.5, 0.25];
+    let n: *mut usize = ptr::null_mut();
+    let mut u32_out = SENTINEL;
+    let mut usize_out = 3usize;
+    let mut f64_out = 2.0;
+    let mut buf = [0u8; 8];
+    let mut dbl = [0.0f64; 5];
+    let mut tr = tdt_mc_transition {
+        reward: 1.0,
+        terminated: false,
+        truncated: false,
+    };
+    let mut coords = [0i64; TDT_MAX_COORDINATES];
+    let mut idx = [0u32; 14];
+    let mut q = [0.0; 5];
+    // Safety: in each call exactly one required pointer is NULL (the mistake under test);
+    // every other pointer is valid for its length.
+    let calls: Vec<(&str, tdt_status)> = unsafe {
+        vec![
+            (
+                "tiling_coordinates floats",
+                tdt_tiling_coordinates(
+                    14,
+                    0,
+                    ptr::null(),
+                    2,
+                    ints.as_ptr(),
+                    1,
+                    coords.as_mut_ptr(),
+                    coords.len(),
+                    &mut usize_out,
+                ),
+            ),
+            (
+                "tiling_coordinates ints",
+                tdt_tiling_coordinates(
+                    14,
+                    0,
+                    fl.as_ptr(),
+                    2,
+                    ptr::null(),
+                    1,
+                    coords.as_mut_ptr(),
+                    coords.len(),
+                    &mut usize_out,
+                ),
+            ),
+            (
+                "tiling_coordinates out",
+                tdt_tiling_coordinates(
+                    14,
+                    0,
+                    fl.as_ptr(),
+                    2,
+                    ints.as_ptr(),
+                    1,
+                    ptr::null_mut(),
+                    24,
+                    &mut usize_out,
+                ),
+            ),
+            (
+                "tiling_coordinates out_len",
+                tdt_tiling_coordinates(
+                    14,
+                    0,
+                    fl.as_ptr(),
+                    2,
+                    ints.as_ptr(),
+                    1,
+                    coords.as_mut_ptr(),
+                    coords.len(),
+                    n,
+                ),
+            ),
+            (
+                "tiles_hashed out",
+                tdt_tiles_hashed(
+                    20,
+                    14,
+                    fl.as_ptr(),
+                    2,
+                    ints.as_ptr(),
+                    1,
+                    ptr::null_mut(),
+                    14,
+                ),
+            ),
+            (
+                "tiles_hashed ints",
+                tdt_tiles_hashed(20, 14, fl.as_ptr(), 2, ptr::null(), 1, idx.as_mut_ptr(), 14),
+            ),
+            (
+                "action_tiles floats",
+                tdt_action_tiles_hashed(20, 14, ptr::null(), 2, 1, idx.as_mut_ptr(), 14),
+            ),
+            (
+                "action_tiles out",
+                tdt_action_tiles_hashed(20, 14, fl.as_ptr(), 2, 1, ptr::null_mut(), 14),
+            ),
+            (
+                "tile_index coords",
+                tdt_tile_index(20, ptr::null(), 2, &mut u32_out),
+            ),
+            (
+                "agent_step out_action",
+                tdt_agent_step(
+                    a,
+                    -1.0,
+                    1,
+                    f.as_ptr(),
+                    f.len(),
+                    ptr::null(),
+                    0,
+                    ptr::null_mut(),
+                ),
+            ),
+            (
+                "agent_step features",
+                tdt_agent_step(
+                    a,
+                    -1.0,
+                    1,
+                    ptr::null(),
+                    f.len(),
+                    ptr::null(),
+                    0,
+                    &mut u32_out,
+                ),
+            ),
+            (
+                "truncate agent",
+                tdt_agent_truncate_episode(
+                    ptr::null_mut(),
+                    -1.0,
+                    1,
+                    f.as_ptr(),
+                    f.len(),
+                    ptr::null(),
+                    0,
+                ),
+            ),
+            (
+                "truncate features",
+                tdt_agent_truncate_episode(a, -1.0, 1, ptr::null(), f.len(), ptr::null(), 0),
+            ),
+            (
+                "q_values agent",
+                tdt_agent_q_values(
+                    ptr::null(),
+                    f.as_ptr(),
+                    f.len(),
+                    ptr::null(),
+                    0,
+                    q.as_mut_ptr(),
+                    5,
+                ),
+            ),
+            (
+                "q_values features",
+                tdt_agent_q_values(a, ptr::null(), f.len(), ptr::null(), 0, q.as_mut_ptr(), 5),
+            ),
+            (
+                "q_values out",
+                tdt_agent_q_values(a, f.as_ptr(), f.len(), ptr::null(), 0, ptr::null_mut(), 5),
+            ),
+            ("evictions out", tdt_agent_evictions(a, ptr::null_mut())),
+            ("episodes out", tdt_agent_episodes(a, ptr::null_mut())),
+            ("num_weights out", tdt_agent_num_weights(a, ptr::null_mut())),
+            (
+                "weights agent",
+                tdt_agent_weights(ptr::null(), dbl.as_mut_ptr(), 5),
+            ),
+            ("weights out", tdt_agent_weights(a, ptr::null_mut(), 1024)),
+            (
+                "snapshot_len agent",
+                tdt_agent_snapshot_len(ptr::null(), 0, 14, widths.as_ptr(), 2, &mut usize_out),
+            ),
+            (
+                "snapshot_len widths",
+                tdt_agent_snapshot_len(a, 0, 14, ptr::null(), 2, &mut usize_out),
+            ),
+            (
+                "snapshot_len out",
+                tdt_agent_snapshot_len(a, 0, 14, widths.as_ptr(), 2, ptr::null_mut()),
+            ),
+            (
+                "save agent",
+                tdt_agent_save(
+                    ptr::null(),
+                    0,
+                    14,
+                    widths.as_ptr(),
+                    2,
+                    buf.as_mut_ptr(),
+                    8,
+                    &mut usize_out,
+                ),
+            ),
+            (
+                "save widths",
+                tdt_agent_save(
+                    a,
+                    0,
+                    14,
+                    ptr::null(),
+                    2,
+                    buf.as_mut_ptr(),
+                    8,
+                    &mut usize_out,
+                ),
+            ),
+            (
+                "save buf",
+                tdt_agent_save(
+                    a,
+                    0,
+                    14,
+                    widths.as_ptr(),
+                    2,
+                    ptr::null_mut(),
+                    8,
+                    &mut usize_out,
+                ),
+            ),
+            (
+                "save out_len",
+                tdt_agent_save(
+                    a,
+                    0,
+                    14,
+                    widths.as_ptr(),
+                    2,
+                    buf.as_mut_ptr(),
+                    8,
+                    ptr::null_mut(),
+                ),
+            ),
+            (
+                "save_file agent",
+                tdt_agent_save_file(ptr::null(), 0, 14, widths.as_ptr(), 2, c"/tmp/x".as_ptr()),
+            ),
+            (
+                "save_file path",
+                tdt_agent_save_file(a, 0, 14, widths.as_ptr(), 2, ptr::null()),
+            ),
+            ("load buf", tdt_agent_load(a, ptr::null(), 8)),
+            ("load_file path", tdt_agent_load_file(a, ptr::null())),
+            (
+                "source_from_bytes out",
+                tdt_source_from_bytes(snap.as_ptr(), snap.len(), ptr::null_mut()),
+            ),
+            (
+                "source_from_file out",
+                tdt_source_from_file(c"/tmp/x".as_ptr(), ptr::null_mut()),
+            ),
+            (
+                "source_shape source",
+                tdt_source_shape(ptr::null(), &mut u32_out, &mut u32_out),
+            ),
+            (
+                "source_shape actions",
+                tdt_source_shape(src, ptr::null_mut(), &mut u32_out),
+            ),
+            (
+                "source_shape inputs",
+                tdt_source_shape(src, &mut u32_out, ptr::null_mut()),
+            ),
+            (
+                "source_values source",
+                tdt_source_values(ptr::null(), fl.as_ptr(), 2, dbl.as_mut_ptr(), 5),
+            ),
+            (
+                "source_values state",
+                tdt_source_values(src, ptr::null(), 2, dbl.as_mut_ptr(), 5),
+            ),
+            (
+                "source_values out",
+                tdt_source_values(src, fl.as_ptr(), 2, ptr::null_mut(), 5),
+            ),
+            (
+                "transfer_new mappings",
+                tdt_transfer_new(2, 0, src, 4, ptr::null(), 7, 0, &mut t),
+            ),
+            (
+                "transfer_new out",
+                tdt_transfer_new(2, 0, src, 4, maps.as_ptr(), 7, 0, ptr::null_mut()),
+            ),
+            (
+                "transfer_offsets transfer",
+                tdt_transfer_offsets(
+                    ptr::null_mut(),
+                    a,
+                    state.as_ptr(),
+                    4,
+                    dbl.as_mut_ptr(),
+                    5,
+                    ptr::null_mut(),
+                ),
+            ),
+            (
+                "transfer_offsets state",
+                tdt_transfer_offsets(t, a, ptr::null(), 4, dbl.as_mut_ptr(), 5, ptr::null_mut()),
+            ),
+            (
+                "transfer_offsets out",
+                tdt_transfer_offsets(t, a, state.as_ptr(), 4, ptr::null_mut(), 5, ptr::null_mut()),
+            ),
+            (
+                "usage_decisions out",
+                tdt_transfer_usage_decisions(t, ptr::null_mut()),
+            ),
+            (
+                "usage_chosen out",
+                tdt_transfer_usage_chosen(t, 0, ptr::null_mut()),
+            ),
+            (
+                "usage_share out",
+                tdt_transfer_usage_share(t, 0, ptr::null_mut()),
+            ),
+            (
+                "usage_mean_state chosen",
+                tdt_transfer_usage_mean_state(t, 0, dbl.as_mut_ptr(), 4, ptr::null_mut()),
+            ),
+            (
+                "num_mappings out",
+                tdt_transfer_num_mappings(t, ptr::null_mut()),
+            ),
+            (
+                "num_mappings transfer",
+                tdt_transfer_num_mappings(ptr::null(), &mut usize_out),
+            ),
+            (
+                "usage_chosen transfer",
+                tdt_transfer_usage_chosen(ptr::null(), 0, &mut 0),
+            ),
+            (
+                "usage_share transfer",
+                tdt_transfer_usage_share(ptr::null(), 0, &mut f64_out),
+            ),
+            (
+                "usage_mean_state transfer",
+                tdt_transfer_usage_mean_state(ptr::null(), 0, dbl.as_mut_ptr(), 4, &mut false),
+            ),
+            (
+                "mc_shape env",
+                tdt_mountain_car_shape(ptr::null(), &mut usize_out, &mut u32_out),
+            ),
+            (
+                "mc_shape len",
+                tdt_mountain_car_shape(env, ptr::null_mut(), &mut u32_out),
+            ),
+            (
+                "mc_shape actions",
+                tdt_mountain_car_shape(env, &mut usize_out, ptr::null_mut()),
+            ),
+            (
+                "mc_reset env",
+                tdt_mountain_car_reset(ptr::null_mut(), dbl.as_mut_ptr(), 4),
+            ),
+            (
+                "mc_reset state",
+                tdt_mountain_car_reset(env, ptr::null_mut(), 4),
+            ),
+            (
+                "mc_reset_to env",
+                tdt_mountain_car_reset_to(ptr::null_mut(), state.as_ptr(), 4),
+            ),
+            (
+                "mc_reset_to state",
+                tdt_mountain_car_reset_to(env, ptr::null(), 4),
+            ),
+            (
+                "mc_step env",
+                tdt_mountain_car_step(ptr::null_mut(), 0, dbl.as_mut_ptr(), 4, &mut tr),
+            ),
+            (
+                "mc_step state",
+                tdt_mountain_car_step(env, 0, ptr::null_mut(), 4, &mut tr),
+            ),
+            (
+                "mc_step transition",
+                tdt_mountain_car_step(env, 0, dbl.as_mut_ptr(), 4, ptr::null_mut()),
+            ),
+            (
+                "mc_state env",
+                tdt_mountain_car_state(ptr::null(), dbl.as_mut_ptr(), 4),
+            ),
+            (
+                "mc_state out",
+                tdt_mountain_car_state(env, ptr::null_mut(), 4),
+            ),
+            ("mc_steps out", tdt_mountain_car_steps(env, ptr::null_mut())),
+            (
+                "mc_tile_inputs env",
+                tdt_mountain_car_tile_inputs(ptr::null(), state.as_ptr(), 4, dbl.as_mut_ptr(), 4),
+            ),
+            (
+                "mc_tile_inputs state",
+                tdt_mountain_car_tile_inputs(env, ptr::null(), 4, dbl.as_mut_ptr(), 4),
+            ),
+            (
+                "mc_tile_inputs out",
+                tdt_mountain_car_tile_inputs(env, state.as_ptr(), 4, ptr::null_mut(), 4),
+            ),
+            (
+                "status_message buf",
+                tdt_status_message(0, ptr::null_mut(), 64, ptr::null_mut()),
+            ),
+        ]
+    };
+    for (what, status) in calls {
+        assert_eq!(status, tdt_status::NullPointer, "{what}");
+    }
+    assert_eq!(
+        (u32_out, usize_out, f64_out),
+        (SENTINEL, 3, 2.0),
+        "out-parameters untouched"
+    );
+    assert_eq!(tr.reward, 1.0);
+    assert_eq!(t, live_t, "failed creates do not overwrite the handle");
+    let mut steps = 1;
+    // Safety: a live environment and a valid out-parameter.
+    let s = unsafe { tdt_mountain_car_steps(env, &mut steps) };
+    assert_eq!(s, tdt_status::Ok);
+    assert_eq!(steps, 0, "no step was taken");
+    // Safety: handles from the constructors, freed once.
+    unsafe {
+        tdt_transfer_free(t);
+        tdt_source_free(src);
+        tdt_agent_free(a);
+        tdt_mountain_car_free(env);
+    }
+}
+
+/// A snapshot of a 5-action agent with a 2-input joint coder.
+fn snapshot_of_5(a: *const tdt_agent) -> Vec<u8> {
+    let widths = [0.5, 0.25];
+    let mut len = 0;
+    // Safety: a live agent, valid arrays and out-parameters.
+    unsafe {
+        assert_eq!(
+            tdt_agent_snapshot_len(a, TDT_LAYOUT_JOINT, 14, widths.as_ptr(), 2, &mut len),
+            tdt_status::Ok
+        );
+        let mut buf = vec![0u8; len];
+        let mut w = 0;
+        assert_eq!(
+            tdt_agent_save(
+                a,
+                TDT_LAYOUT_JOINT,
+                14,
+                widths.as_ptr(),
+                2,
+                buf.as_mut_ptr(),
+                len,
+                &mut w
+            ),
+            tdt_status::Ok
+        );
+        buf
+    }
+}
