@@ -784,10 +784,10 @@ enum tdt_status tdt_tiling_coordinates(uint32_t num_tilings,
 
 /**
  * Writes one index per tiling, `num_tilings` in all, into `out`: the version-1 tile hash
- * of each coordinate vector of [`tdt_tiling_coordinates`] into a table of
+ * of each coordinate vector of `tdt_tiling_coordinates` into a table of
  * `2^hash_bits` weights (the core's `HashedTiles` with a `JointTiling`).
  *
- * Errors: as [`tdt_tiling_coordinates`]; `TDT_STATUS_INVALID_PARAMETER` for `hash_bits`
+ * Errors: as `tdt_tiling_coordinates`; `TDT_STATUS_INVALID_PARAMETER` for `hash_bits`
  * outside `1..=32`; `TDT_STATUS_LENGTH_MISMATCH` unless `out_len == num_tilings`.
  *
  * # Safety
@@ -804,11 +804,11 @@ enum tdt_status tdt_tiles_hashed(uint32_t hash_bits,
 
 /**
  * Writes a learner's features into `out`: for each action `a` in `0..num_actions`, the
- * [`tdt_tiles_hashed`] indices of `floats` with the single int `a`, at
+ * `tdt_tiles_hashed` indices of `floats` with the single int `a`, at
  * `out[a · num_tilings .. (a + 1) · num_tilings]` (the layout `tdt_agent_step` expects,
  * and that of the Mountain Car experiments).
  *
- * Errors: as [`tdt_tiles_hashed`]; `TDT_STATUS_LENGTH_MISMATCH` unless
+ * Errors: as `tdt_tiles_hashed`; `TDT_STATUS_LENGTH_MISMATCH` unless
  * `out_len == num_actions · num_tilings`.
  *
  * # Safety
