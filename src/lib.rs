@@ -6,6 +6,7 @@
 //! `no_std` core ([`td_transfer`]); this crate only allocates storage, loops over
 //! episodes and summarises.
 
+pub mod keepaway;
 pub mod mc_report;
 pub mod mc_transfer;
 pub mod mountain_car;

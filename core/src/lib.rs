@@ -13,6 +13,7 @@
 //! | [`policy`] | ε-greedy selection with random tie-breaking |
 //! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs |
 //! | [`mountain_car`] | Mountain Car 2D and 3D |
+//! | [`keepaway`] | Keepaway soccer: server physics, referee, skills, SMDP driver, mappings |
 //! | [`snapshot`] | frozen Q-functions as versioned bytes |
 //! | [`mapping`] | inter-task mappings ⟨X^S, X^A⟩ |
 //! | [`transfer`] | frozen source Q, Q-value reuse, Value-Addition, mapping usage |
@@ -27,6 +28,7 @@
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod keepaway;
 pub mod mapping;
 pub mod mountain_car;
 pub mod policy;

@@ -1,0 +1,256 @@
+//! Tile coding of the keepaway state and the SMDP Sarsa driver: one learner per keeper,
+//! a decision whenever a keeper has the ball, reward = seconds until that keeper's next
+//! decision.
+//!
+//! # References
+//! Stone, Sutton & Kuhlmann, Adaptive Behavior 13(3), 2005 (the SMDP formulation and the
+//! learner's settings); the keepaway framework's `LinearSarsaAgent` (α = 0.125, ε = 0.01,
+//! λ = 0, γ = 1, 32 one-dimensional tilings per variable); Fachantidis et al., SETN 2014,
+//! §4.1 (tile widths 3 m and 10°).
+
+use super::state::{MAX_STATE, is_angle, state_len};
+use super::{EpisodeEnd, Keepaway, MAX_KEEPERS, Step};
+use crate::error::{Error, check_len};
+use crate::sarsa::{Observation, SarsaConfig, SarsaLambda};
+use crate::tiles::{PerVariableTiling, TileIndexer};
+use rand_core::Rng;
+
+/// One-dimensional tilings per state variable.
+pub const NUM_TILINGS: u32 = 32;
+/// Tile width of a distance variable, m.
+pub const DISTANCE_TILE_WIDTH: f64 = 3.0;
+/// Tile width of an angle variable, degrees.
+pub const ANGLE_TILE_WIDTH: f64 = 10.0;
+/// The most active tiles of one action (6v5: 32 × 31).
+pub const MAX_TILES_PER_ACTION: usize = NUM_TILINGS as usize * MAX_STATE;
+
+/// The learner's settings for `keepers` keepers and `takers` takers: K actions,
+/// `32 · (4K + 2T − 3)` tiles per action, α = 0.125, λ = 0, γ = 1, ε = 0.01 (not
+/// decayed), minimum trace 0.01.
+pub fn sarsa_config(keepers: usize, takers: usize) -> SarsaConfig {
+    SarsaConfig {
+        num_actions: keepers,
+        tiles_per_action: NUM_TILINGS as usize * state_len(keepers, takers),
+        alpha: 0.125,
+        lambda: 0.0,
+        gamma: 1.0,
+        epsilon: 0.01,
+        epsilon_decay: 1.0,
+        min_trace: 0.01,
+    }
+}
+
+/// Turns a keepaway state into the active tiles of every action: variable `v` divided by
+/// its width (3 m or 10°) is tiled by 32 one-dimensional tilings with the ints
+/// `[action, v]`, as the framework's `GetTiles1(…, state[v]/width[v], a, v)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeepawayTiles {
+    keepers: usize,
+    takers: usize,
+    tiling: PerVariableTiling,
+    inv_width: [f64; MAX_STATE],
+}
+
+impl KeepawayTiles {
+    /// The tile coder of a `keepers` v `takers` task.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for counts outside 2..=6 keepers, 1..=5 takers.
+    pub fn new(keepers: usize, takers: usize) -> Result<Self, Error> {
+        super::state::check_counts(keepers, takers)?;
+        let mut inv_width = [0.0; MAX_STATE];
+        for (i, w) in inv_width
+            .iter_mut()
+            .enumerate()
+            .take(state_len(keepers, takers))
+        {
+            *w = if is_angle(keepers, takers, i) {
+                1.0 / ANGLE_TILE_WIDTH
+            } else {
+                1.0 / DISTANCE_TILE_WIDTH
+            };
+        }
+        Ok(Self {
+            keepers,
+            takers,
+            tiling: PerVariableTiling::new(NUM_TILINGS)?,
+            inv_width,
+        })
+    }
+
+    /// Active tiles per action, `32 · (4K + 2T − 3)`.
+    pub fn tiles_per_action(&self) -> usize {
+        self.tiling
+            .active_tiles(state_len(self.keepers, self.takers))
+    }
+
+    /// Writes the tiles of every action, action-major (the layout of
+    /// [`Observation::features`]), into `out` (`K · tiles_per_action` values).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] for a state or `out` of the wrong length,
+    /// [`Error::NonFinite`] for a NaN state, and the indexer's errors.
+    pub fn features<I: TileIndexer + ?Sized>(
+        &self,
+        indexer: &mut I,
+        state: &[f64],
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        let n = state_len(self.keepers, self.takers);
+        check_len("state", n, state.len())?;
+        check_len(
+            "features",
+            self.keepers * self.tiles_per_action(),
+            out.len(),
+        )?;
+        crate::error::check_finite("state", state)?;
+        let mut scaled = [0.0; MAX_STATE];
+        for ((s, x), w) in scaled.iter_mut().zip(state).zip(&self.inv_width) {
+            *s = x * w;
+        }
+        for (a, chunk) in out.chunks_exact_mut(self.tiles_per_action()).enumerate() {
+            self.tiling
+                .tiles(indexer, &scaled[..n], &[a as i64], chunk)?;
+        }
+        Ok(())
+    }
+}
+
+/// What one episode did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EpisodeSummary {
+    /// Duration, cycles of 100 ms.
+    pub cycles: u32,
+    /// How it ended.
+    pub end: EpisodeEnd,
+    /// Keeper decisions made.
+    pub decisions: u32,
+}
+
+impl EpisodeSummary {
+    /// Duration, seconds.
+    pub fn seconds(&self) -> f64 {
+        f64::from(self.cycles) * 0.1
+    }
+}
+
+/// Runs one episode from [`Keepaway::reset`] with learning keeper `k` driven by
+/// `agents[k]`. See [`run_episode_with`].
+///
+/// # Errors
+/// As [`run_episode_with`].
+pub fn run_episode<W, P, const CAP: usize, I, R>(
+    sim: &mut Keepaway,
+    agents: &mut [SarsaLambda<W, P, CAP>],
+    tiles: &KeepawayTiles,
+    indexer: &mut I,
+    rng: &mut R,
+) -> Result<EpisodeSummary, Error>
+where
+    W: AsRef<[f64]> + AsMut<[f64]>,
+    P: AsRef<[u32]> + AsMut<[u32]>,
+    I: TileIndexer + ?Sized,
+    R: Rng + ?Sized,
+{
+    run_episode_with(sim, agents, tiles, indexer, rng, |_, _, _| Ok(false))
+}
+
+/// Runs one episode from [`Keepaway::reset`]. At each decision of keeper `k` the state
+/// variables are tiled; `offsets(sim, k, out)` may write per-action values added to the
+/// learner's Q (a transfer method; return `false` to add none); `agents[k]` starts its
+/// episode or learns from `r = cycles/10` s over `cycles` steps and picks the action. At
+/// the end every keeper that decided learns from the time since its last decision
+/// (terminal), or bootstraps from its current state after a time limit.
+///
+/// With a policy other than [`super::KeeperPolicy::Learning`] the agents are not used.
+///
+/// # Errors
+/// [`Error::LengthMismatch`] unless there are K agents whose configs fit `tiles`; the
+/// errors of the agents, of `offsets` and of the indexer.
+pub fn run_episode_with<W, P, const CAP: usize, I, R, F>(
+    sim: &mut Keepaway,
+    agents: &mut [SarsaLambda<W, P, CAP>],
+    tiles: &KeepawayTiles,
+    indexer: &mut I,
+    rng: &mut R,
+    mut offsets: F,
+) -> Result<EpisodeSummary, Error>
+where
+    W: AsRef<[f64]> + AsMut<[f64]>,
+    P: AsRef<[u32]> + AsMut<[u32]>,
+    I: TileIndexer + ?Sized,
+    R: Rng + ?Sized,
+    F: FnMut(&Keepaway, usize, &mut [f64]) -> Result<bool, Error>,
+{
+    let cfg = *sim.config();
+    let (k, t) = (cfg.keepers, cfg.takers);
+    check_len("agents", k, agents.len())?;
+    if tiles.keepers != k || tiles.takers != t {
+        return Err(Error::InvalidParameter {
+            name: "tiles",
+            expected: "a tile coder of the simulator's task",
+        });
+    }
+    for a in agents.iter_mut() {
+        check_len(
+            "agent tiles per action",
+            tiles.tiles_per_action(),
+            a.config().tiles_per_action,
+        )?;
+        check_len("agent actions", k, a.config().num_actions)?;
+        a.abort_episode();
+    }
+    let n = state_len(k, t);
+    let mut state = [0.0; MAX_STATE];
+    let mut feats = [0u32; MAX_KEEPERS * MAX_TILES_PER_ACTION];
+    let feats = &mut feats[..k * tiles.tiles_per_action()];
+    let mut off = [0.0; MAX_KEEPERS];
+    sim.reset(rng);
+    let mut decisions = 0;
+    loop {
+        match sim.step(rng)? {
+            Step::Cycle => {}
+            Step::Decision { keeper, since_last } => {
+                sim.state_vars(keeper, &mut state[..n])?;
+                tiles.features(indexer, &state[..n], feats)?;
+                let mut obs = Observation::new(feats);
+                if offsets(sim, keeper, &mut off[..k])? {
+                    obs = obs.with_offset(&off[..k]);
+                }
+                let agent = &mut agents[keeper];
+                let action = match since_last {
+                    Some(c) if agent.in_episode() => {
+                        agent.step(f64::from(c) * 0.1, c.max(1), obs, rng)?
+                    }
+                    _ => agent.start_episode(obs, rng)?,
+                };
+                sim.decide(keeper, action)?;
+                decisions += 1;
+            }
+            Step::Ended(end) => {
+                for (i, agent) in agents.iter_mut().enumerate() {
+                    if !agent.in_episode() {
+                        continue;
+                    }
+                    let c = sim.cycles_since_decision(i).unwrap_or(0);
+                    if end == EpisodeEnd::TimeLimit {
+                        sim.state_vars(i, &mut state[..n])?;
+                        tiles.features(indexer, &state[..n], feats)?;
+                        let mut obs = Observation::new(feats);
+                        if offsets(sim, i, &mut off[..k])? {
+                            obs = obs.with_offset(&off[..k]);
+                        }
+                        agent.truncate_episode(f64::from(c) * 0.1, c.max(1), obs, rng)?;
+                    } else {
+                        agent.end_episode(f64::from(c) * 0.1)?;
+                    }
+                }
+                return Ok(EpisodeSummary {
+                    cycles: sim.cycle(),
+                    end,
+                    decisions,
+                });
+            }
+        }
+    }
+}

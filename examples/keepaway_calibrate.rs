@@ -1,0 +1,59 @@
+//! Calibration of the keepaway simulator: mean episode durations of the random,
+//! always-hold and hand-coded keepers on 3v2 (20 × 20 and 25 × 25 m), and a short
+//! learning curve, beside the public references.
+//!
+//! `cargo run --release --example keepaway_calibrate -- [episodes] [learning_episodes]`
+
+use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
+use td_transfer_lab::keepaway::{DurationStats, learning_curve, learning_run, measure_policy};
+
+fn main() -> Result<(), td_transfer::Error> {
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let episodes = args.first().copied().unwrap_or(1000);
+    let learn_eps = args.get(1).copied().unwrap_or(3000);
+    println!("3v2 keepaway, {episodes} episodes per policy (seed 1)\n");
+    println!("| region | policy | mean s | sd s | ball out | reference (3v2, 20x20, rcssserver) |");
+    println!("|---|---|---|---|---|---|");
+    for size in [20.0, 25.0] {
+        let config = KeepawayConfig::new(3, 2).with_region(size);
+        for (policy, name, reference) in [
+            (KeeperPolicy::Random, "random", "about 5-6.5 s"),
+            (
+                KeeperPolicy::AlwaysHold,
+                "always hold",
+                "shorter than random",
+            ),
+            (KeeperPolicy::HandCoded, "hand-coded", "about 8-9 s"),
+        ] {
+            let s = DurationStats::of(&measure_policy(config, policy, episodes, 1)?);
+            println!(
+                "| {size}x{size} | {name} | {:.2} | {:.2} | {:.0} % | {} |",
+                s.mean_seconds,
+                s.sd_seconds,
+                100.0 * s.out_fraction,
+                if size == 20.0 {
+                    reference
+                } else {
+                    "longer than on 20x20"
+                }
+            );
+        }
+    }
+    println!(
+        "\nLearning 3v2 on 20x20, {learn_eps} episodes (seed 1), moving average of 1000 episodes"
+    );
+    println!(
+        "reference (example.kwy, real server): 8 s after 3.0 h, 10 s after 8.4 h, 12 s after 19.7 h\n"
+    );
+    println!("| episodes | simulated hours | mean s (last ≤1000) |");
+    println!("|---|---|---|");
+    let eps = learning_run(KeepawayConfig::new(3, 2).with_region(20.0), learn_eps, 1)?;
+    let every = (learn_eps / 10).max(1);
+    for (i, (h, m)) in learning_curve(&eps, 1000, every).into_iter().enumerate() {
+        println!("| {} | {h:.2} | {m:.2} |", (i + 1) * every);
+    }
+    Ok(())
+}
