@@ -43,6 +43,27 @@ fn main() -> Result<(), td_transfer::Error> {
         }
     }
     println!(
+        "\nLarger tasks on 25x25, {episodes} episodes (seed 2): mean s (simulated s per wall s)\n"
+    );
+    println!("| task | random | always hold | hand-coded |");
+    println!("|---|---|---|---|");
+    for (k, t) in [(4, 3), (5, 4), (6, 5)] {
+        let mut row = format!("| {k}v{t} |");
+        for policy in [
+            KeeperPolicy::Random,
+            KeeperPolicy::AlwaysHold,
+            KeeperPolicy::HandCoded,
+        ] {
+            let start = std::time::Instant::now();
+            let eps = measure_policy(KeepawayConfig::new(k, t), policy, episodes, 2)?;
+            let wall = start.elapsed().as_secs_f64();
+            let s = DurationStats::of(&eps);
+            let sim: f64 = eps.iter().map(|e| e.seconds()).sum();
+            row += &format!(" {:.2} ({:.0}x) |", s.mean_seconds, sim / wall);
+        }
+        println!("{row}");
+    }
+    println!(
         "\nLearning 3v2 on 20x20, {learn_eps} episodes (seed 1), moving average of 1000 episodes"
     );
     println!(
@@ -54,6 +75,16 @@ fn main() -> Result<(), td_transfer::Error> {
     let every = (learn_eps / 10).max(1);
     for (i, (h, m)) in learning_curve(&eps, 1000, every).into_iter().enumerate() {
         println!("| {} | {h:.2} | {m:.2} |", (i + 1) * every);
+    }
+    let full: Vec<(f64, f64)> = learning_curve(&eps, 1000, 1)
+        .into_iter()
+        .skip(999)
+        .collect();
+    for threshold in [8.0, 9.0, 10.0, 11.0, 12.0] {
+        match full.iter().find(|(_, m)| *m > threshold) {
+            Some((h, _)) => println!("1000-episode mean first above {threshold} s after {h:.2} h"),
+            None => println!("1000-episode mean never above {threshold} s"),
+        }
     }
     Ok(())
 }

@@ -78,6 +78,28 @@ impl KeepawayTiles {
         })
     }
 
+    /// The tile coder with explicit widths, one per state variable (m or degrees), for
+    /// example [`framework_tile_widths`].
+    ///
+    /// # Errors
+    /// As [`KeepawayTiles::new`]; [`Error::LengthMismatch`] unless there are
+    /// `4K + 2T − 3` widths; [`Error::InvalidParameter`] for a width that is not finite
+    /// and positive.
+    pub fn with_widths(keepers: usize, takers: usize, widths: &[f64]) -> Result<Self, Error> {
+        let mut tiles = Self::new(keepers, takers)?;
+        check_len("tile widths", state_len(keepers, takers), widths.len())?;
+        if widths.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(Error::InvalidParameter {
+                name: "tile widths",
+                expected: "finite widths > 0",
+            });
+        }
+        for (d, w) in tiles.inv_width.iter_mut().zip(widths) {
+            *d = 1.0 / w;
+        }
+        Ok(tiles)
+    }
+
     /// Active tiles per action, `32 · (4K + 2T − 3)`.
     pub fn tiles_per_action(&self) -> usize {
         self.tiling
@@ -114,6 +136,35 @@ impl KeepawayTiles {
         }
         Ok(())
     }
+}
+
+/// Writes the widths the keepaway framework's code passes to its learner
+/// (`keeperStateRangesAndResolutions`, with C++ integer division) instead of the papers'
+/// 3 m / 10°: 2 m for dist(K1, C), for dist(K1, K_i) and dist(K_i, C) except the farthest
+/// teammate's 3 m; 3 m for dist(K1, T_j), except 2 m for T1 when T = 2; 3 m for
+/// dist(T_j, C); 4 m for the minimum taker distances; 10° for the angles. Where the
+/// framework divides by zero (K = 2 or T = 1) the 3 m width is used.
+///
+/// # Errors
+/// As [`KeepawayTiles::new`]; [`Error::LengthMismatch`] for an `out` of the wrong length.
+pub fn framework_tile_widths(keepers: usize, takers: usize, out: &mut [f64]) -> Result<(), Error> {
+    super::state::check_counts(keepers, takers)?;
+    let (k, t) = (keepers, takers);
+    check_len("tile widths", state_len(k, t), out.len())?;
+    let mate = |i: usize| if i + 1 == k - 1 { 3.0 } else { 2.0 };
+    let mut i = 0;
+    let mut put = |w: f64| {
+        out[i] = w;
+        i += 1;
+    };
+    put(2.0);
+    (0..k - 1).for_each(|m| put(mate(m)));
+    (0..t).for_each(|j| put(if j == 0 && t == 2 { 2.0 } else { 3.0 }));
+    (0..k - 1).for_each(|m| put(mate(m)));
+    (0..t).for_each(|_| put(3.0));
+    (0..k - 1).for_each(|_| put(4.0));
+    (0..k - 1).for_each(|_| put(ANGLE_TILE_WIDTH));
+    Ok(())
 }
 
 /// What one episode did.
@@ -252,5 +303,37 @@ where
                 });
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tiles::HashedTiles;
+
+    #[test]
+    fn widths_and_features() {
+        let mut w = [0.0; 13];
+        framework_tile_widths(3, 2, &mut w).unwrap();
+        assert_eq!(
+            w,
+            [
+                2.0, 2.0, 3.0, 2.0, 3.0, 2.0, 3.0, 3.0, 3.0, 4.0, 4.0, 10.0, 10.0
+            ]
+        );
+        let tiles = KeepawayTiles::new(3, 2).unwrap();
+        assert_eq!(tiles.tiles_per_action(), 416);
+        let mut h = HashedTiles::new(20).unwrap();
+        let mut f = [0u32; 3 * 416];
+        let mut s = [1.0; 13];
+        tiles.features(&mut h, &s, &mut f).unwrap();
+        assert_ne!(f[..416], f[416..832]);
+        s[3] = f64::NAN;
+        assert!(tiles.features(&mut h, &s, &mut f).is_err());
+        assert!(tiles.features(&mut h, &s[..12], &mut f).is_err());
+        assert!(KeepawayTiles::with_widths(3, 2, &[0.0; 13]).is_err());
+        assert!(KeepawayTiles::with_widths(3, 2, &w).is_ok());
+        assert_eq!(sarsa_config(3, 2).tiles_per_action, 416);
+        sarsa_config(6, 5).validate().unwrap();
     }
 }
