@@ -356,3 +356,72 @@ pub fn predict_ball(ball: &Body, n: u32) -> Vec2 {
     let k = (1.0 - libm::pow(BALL_DECAY, f64::from(n))) / (1.0 - BALL_DECAY);
     ball.pos + ball.vel * k
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Xoshiro256PlusPlus;
+    use rand_core::SeedableRng;
+
+    #[test]
+    fn kick_rate_falls_off_with_direction_and_distance() {
+        let p = Player::default();
+        let front = kick_power_rate(&p, Vec2::new(PLAYER_SIZE + BALL_SIZE, 0.0));
+        assert!((front - KICK_POWER_RATE).abs() < 1e-15);
+        let behind = kick_power_rate(&p, Vec2::new(-(PLAYER_SIZE + BALL_SIZE + 0.7), 0.0));
+        assert!((behind - KICK_POWER_RATE * 0.5).abs() < 1e-12);
+        assert_eq!(kick_power_rate(&p, Vec2::new(1.2, 0.0)), 0.0);
+    }
+
+    #[test]
+    fn full_dashes_approach_the_speed_limit() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut p = Player::default();
+        let mut ball = Body::default();
+        for _ in 0..20 {
+            apply_command(&mut p, &mut ball, Command::Dash(100.0), &mut rng);
+            let before = p.body.vel;
+            move_body(
+                &mut p.body,
+                PLAYER_ACCEL_MAX,
+                PLAYER_SPEED_MAX,
+                0.0,
+                PLAYER_DECAY,
+                &mut rng,
+            );
+            assert!((before + Vec2::new(0.6, 0.0)).norm() >= p.body.vel.norm());
+        }
+        // Steady state without noise: v = 0.6 / (1 − 0.4) = 1.0 m/cycle before decay.
+        assert!((p.body.vel.norm() / PLAYER_DECAY - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn collisions_separate_and_bounce() {
+        let mut b = [
+            Body {
+                pos: Vec2::new(0.0, 0.0),
+                vel: Vec2::new(1.0, 0.0),
+                ..Body::default()
+            },
+            Body {
+                pos: Vec2::new(0.2, 0.0),
+                ..Body::default()
+            },
+        ];
+        collide(&mut b, &[BALL_SIZE, PLAYER_SIZE]);
+        assert!(b[0].pos.dist(b[1].pos) >= BALL_SIZE + PLAYER_SIZE);
+        assert!(
+            (b[0].pos.x + b[1].pos.x - 0.2).abs() < 1e-12,
+            "about the midpoint"
+        );
+        assert_eq!(b[0].vel, Vec2::new(-0.1, 0.0));
+    }
+
+    #[test]
+    fn angles_normalise() {
+        assert_eq!(normalize_deg(190.0), -170.0);
+        assert_eq!(normalize_deg(-180.0), 180.0);
+        assert_eq!(normalize_deg(540.0), 180.0);
+        assert!((Vec2::polar(2.0, 90.0).y - 2.0).abs() < 1e-15);
+    }
+}

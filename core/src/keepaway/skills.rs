@@ -387,3 +387,40 @@ pub fn taker(view: &View<'_>, me: usize) -> Command {
     }
     intercept(p, ball, view.keepers)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pass_speeds_match_the_framework() {
+        for (d, v) in [(5.0, 1.54), (10.0, 1.85), (15.0, 2.09), (25.0, 2.85)] {
+            assert!(
+                (kick_speed_to_travel(d, PASS_END_SPEED) - v).abs() < 0.01,
+                "{d} m"
+            );
+        }
+    }
+
+    #[test]
+    fn cone_and_grid() {
+        let (a, b) = (Vec2::new(0.0, 0.0), Vec2::new(10.0, 0.0));
+        assert!(in_cone(a, b, Vec2::new(5.0, 1.0)));
+        assert!(!in_cone(a, b, Vec2::new(5.0, 2.0)));
+        assert!(!in_cone(a, b, Vec2::new(-1.0, 0.0)));
+        assert!(!in_cone(a, b, Vec2::new(11.0, 0.0)));
+        let g = get_open_grid(Vec2::new(10.0, 12.5));
+        assert_eq!(g[0], Vec2::new(-7.0, -8.75));
+        assert_eq!(g[12], Vec2::new(0.0, 0.0));
+        assert_eq!(g[24], Vec2::new(7.0, 8.75));
+    }
+
+    #[test]
+    fn intercept_counts_turns_and_dashes() {
+        let p = Player::default();
+        assert_eq!(cycles_to_reach(&p, Vec2::new(0.9, 0.0)), 0);
+        let ahead = cycles_to_reach(&p, Vec2::new(5.0, 0.0));
+        let behind = cycles_to_reach(&p, Vec2::new(-5.0, 0.0));
+        assert!(ahead >= 4 && behind == ahead + 1, "{ahead} {behind}");
+    }
+}
