@@ -1,11 +1,14 @@
 //! Calibration of the keepaway simulator: mean episode durations of the random,
-//! always-hold and hand-coded keepers on 3v2 (20 × 20 and 25 × 25 m), and a short
-//! learning curve, beside the public references.
+//! always-hold and hand-coded keepers on 3v2 (20 × 20 and 25 × 25 m) and on the larger
+//! tasks, a learning curve beside the public references, and a reduced 4v3 transfer run.
 //!
 //! `cargo run --release --example keepaway_calibrate -- [episodes] [learning_episodes]`
 
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
-use td_transfer_lab::keepaway::{DurationStats, learning_curve, learning_run, measure_policy};
+use td_transfer::transfer::{Criterion, TransferMethod};
+use td_transfer_lab::keepaway::{
+    DurationStats, freeze, learning_curve, learning_run, measure_policy, train, transfer_run,
+};
 
 fn main() -> Result<(), td_transfer::Error> {
     let args: Vec<usize> = std::env::args()
@@ -85,6 +88,27 @@ fn main() -> Result<(), td_transfer::Error> {
             Some((h, _)) => println!("1000-episode mean first above {threshold} s after {h:.2} h"),
             None => println!("1000-episode mean never above {threshold} s"),
         }
+    }
+    let source_eps = learn_eps.min(1600);
+    println!(
+        "\nReduced 4v3 transfer on 25x25 (seed 3): 3v2 source trained {source_eps} episodes on 25x25"
+    );
+    let (_, source) = train(KeepawayConfig::new(3, 2), source_eps, 3)?;
+    let frozen = freeze(&source, 3, 2)?;
+    for method in [
+        TransferMethod::NoTransfer,
+        TransferMethod::QValueReuse { mapping: 0 },
+        TransferMethod::ValueAddition(Criterion::MeanQ),
+    ] {
+        let eps = transfer_run(KeepawayConfig::new(4, 3), &frozen, (3, 2), method, 1000, 3)?;
+        let first = DurationStats::of(&eps[..200]);
+        let last = DurationStats::of(&eps[800..]);
+        println!(
+            "{:>22}: mean of episodes 1-200 {:.2} s, 801-1000 {:.2} s",
+            method.name(),
+            first.mean_seconds,
+            last.mean_seconds
+        );
     }
     Ok(())
 }

@@ -2,9 +2,13 @@
 //! learning runs over the core's simulator ([`td_transfer::keepaway`]).
 
 use rand_core::SeedableRng;
+use td_transfer::keepaway::learn::run_episode_with;
 use td_transfer::keepaway::learn::{EpisodeSummary, KeepawayTiles, run_episode, sarsa_config};
+use td_transfer::keepaway::mapping::mapping_pool;
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
+use td_transfer::mapping::InterTaskMapping;
 use td_transfer::tiles::HashedTiles;
+use td_transfer::transfer::{FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, SarsaLambda, Xoshiro256PlusPlus};
 
 /// Live-trace capacity of a keeper learner (λ = 0 keeps one decision's tiles live:
@@ -123,14 +127,88 @@ pub fn learning_run(
     episodes: usize,
     seed: u64,
 ) -> Result<Vec<EpisodeSummary>, Error> {
+    train(config, episodes, seed).map(|(eps, _)| eps)
+}
+
+/// A learning run that also returns the trained keepers.
+///
+/// # Errors
+/// The simulator's and learners' errors.
+pub fn train(
+    config: KeepawayConfig,
+    episodes: usize,
+    seed: u64,
+) -> Result<(Vec<EpisodeSummary>, Vec<KeeperAgent>), Error> {
     let config = config.with_policy(KeeperPolicy::Learning);
     let mut sim = Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(config.keepers, config.takers)?;
     let mut indexer = HashedTiles::new(TABLE_BITS)?;
     let mut agents = keeper_agents(config.keepers, config.takers)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..episodes)
+    let eps = (0..episodes)
         .map(|_| run_episode(&mut sim, &mut agents, &tiles, &mut indexer, &mut rng))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((eps, agents))
+}
+
+/// The frozen Q-functions of trained keepers of a `keepers` v `takers` task.
+///
+/// # Errors
+/// The errors of [`KeepawayTiles::q_meta`] and [`FrozenQ::new`].
+pub fn freeze(
+    agents: &[KeeperAgent],
+    keepers: usize,
+    takers: usize,
+) -> Result<Vec<FrozenQ<Vec<f64>>>, Error> {
+    let meta = KeepawayTiles::new(keepers, takers)?.q_meta(TABLE_BITS)?;
+    agents
+        .iter()
+        .map(|a| FrozenQ::new(meta, a.q_function().weights().to_vec()))
+        .collect()
+}
+
+/// A learning run on `target` where target keeper `i` adds the offsets of `method` from
+/// source keeper `i mod Ks` (`sources` frozen on a `source` = (Ks, Ts) task) over all
+/// `C(Kt−1, Ks−1)·C(Tt, Ts)` mappings, which read the positions seen by the keeper.
+///
+/// # Errors
+/// The simulator's, learners' and transfer's errors.
+pub fn transfer_run(
+    target: KeepawayConfig,
+    sources: &[FrozenQ<Vec<f64>>],
+    source: (usize, usize),
+    method: TransferMethod,
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<EpisodeSummary>, Error> {
+    let config = target.with_policy(KeeperPolicy::Learning);
+    let (k, t) = (config.keepers, config.takers);
+    let pool: Vec<InterTaskMapping<_>> = mapping_pool((k, t), source)?.iter().copied().collect();
+    let mut transfers = (0..k)
+        .map(|i| Transfer::new(method, &sources[i % sources.len()], pool.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut sim = Keepaway::new(config)?;
+    let tiles = KeepawayTiles::new(k, t)?;
+    let mut indexer = HashedTiles::new(TABLE_BITS)?;
+    let mut agents = keeper_agents(k, t)?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut mapping_rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut positions = vec![0.0; 2 * (k + t)];
+    (0..episodes)
+        .map(|_| {
+            run_episode_with(
+                &mut sim,
+                &mut agents,
+                &tiles,
+                &mut indexer,
+                &mut rng,
+                |sim, keeper, out| {
+                    sim.positions(keeper, &mut positions)?;
+                    let used = transfers[keeper].offsets(&positions, &mut mapping_rng, out)?;
+                    Ok(used.is_some())
+                },
+            )
+        })
         .collect()
 }
 

@@ -313,3 +313,21 @@ fn learning_keepers_beat_random_keepers() {
         random.mean_seconds
     );
 }
+
+#[test]
+fn reduced_transfer_run_is_deterministic_and_uses_the_source() {
+    use td_transfer::transfer::{Criterion, TransferMethod};
+    use td_transfer_lab::keepaway::{freeze, train, transfer_run};
+    let (_, source) = train(KeepawayConfig::new(3, 2), 150, 4).unwrap();
+    let frozen = freeze(&source, 3, 2).unwrap();
+    let va = TransferMethod::ValueAddition(Criterion::MeanQ);
+    let run = |m| transfer_run(KeepawayConfig::new(4, 3), &frozen, (3, 2), m, 60, 4).unwrap();
+    let a = run(va);
+    assert_eq!(a.len(), 60);
+    assert_eq!(a, run(va));
+    assert_ne!(a, run(TransferMethod::NoTransfer));
+    assert!(
+        freeze(&source, 6, 5).is_err(),
+        "6v5 has 31 > MAX_INPUTS variables"
+    );
+}

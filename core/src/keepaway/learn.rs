@@ -41,14 +41,14 @@ pub fn sarsa_config(keepers: usize, takers: usize) -> SarsaConfig {
 }
 
 /// Turns a keepaway state into the active tiles of every action: variable `v` divided by
-/// its width (3 m or 10°) is tiled by 32 one-dimensional tilings with the ints
+/// its width (the same division as [`crate::transfer::FrozenQ`]) (3 m or 10°) is tiled by 32 one-dimensional tilings with the ints
 /// `[action, v]`, as the framework's `GetTiles1(…, state[v]/width[v], a, v)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KeepawayTiles {
     keepers: usize,
     takers: usize,
     tiling: PerVariableTiling,
-    inv_width: [f64; MAX_STATE],
+    width: [f64; MAX_STATE],
 }
 
 impl KeepawayTiles {
@@ -58,23 +58,23 @@ impl KeepawayTiles {
     /// [`Error::InvalidParameter`] for counts outside 2..=6 keepers, 1..=5 takers.
     pub fn new(keepers: usize, takers: usize) -> Result<Self, Error> {
         super::state::check_counts(keepers, takers)?;
-        let mut inv_width = [0.0; MAX_STATE];
-        for (i, w) in inv_width
+        let mut width = [0.0; MAX_STATE];
+        for (i, w) in width
             .iter_mut()
             .enumerate()
             .take(state_len(keepers, takers))
         {
             *w = if is_angle(keepers, takers, i) {
-                1.0 / ANGLE_TILE_WIDTH
+                ANGLE_TILE_WIDTH
             } else {
-                1.0 / DISTANCE_TILE_WIDTH
+                DISTANCE_TILE_WIDTH
             };
         }
         Ok(Self {
             keepers,
             takers,
             tiling: PerVariableTiling::new(NUM_TILINGS)?,
-            inv_width,
+            width,
         })
     }
 
@@ -94,10 +94,39 @@ impl KeepawayTiles {
                 expected: "finite widths > 0",
             });
         }
-        for (d, w) in tiles.inv_width.iter_mut().zip(widths) {
-            *d = 1.0 / w;
-        }
+        tiles.width[..widths.len()].copy_from_slice(widths);
         Ok(tiles)
+    }
+
+    /// The tile width of each state variable (m or degrees).
+    pub fn widths(&self) -> &[f64] {
+        &self.width[..state_len(self.keepers, self.takers)]
+    }
+
+    /// The frozen-Q description of a learner trained with this coder over
+    /// [`crate::tiles::HashedTiles`] of `2^hash_bits` weights, for transfer.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] when the task has more than
+    /// [`crate::snapshot::MAX_INPUTS`] state variables (5v4 and 6v5 cannot be frozen).
+    pub fn q_meta(&self, hash_bits: u32) -> Result<crate::snapshot::QMeta, Error> {
+        let n = state_len(self.keepers, self.takers);
+        if n > crate::snapshot::MAX_INPUTS {
+            return Err(Error::InvalidParameter {
+                name: "source task",
+                expected: "at most MAX_INPUTS state variables",
+            });
+        }
+        let mut tile_widths = [1.0; crate::snapshot::MAX_INPUTS];
+        tile_widths[..n].copy_from_slice(self.widths());
+        Ok(crate::snapshot::QMeta {
+            num_actions: self.keepers as u32,
+            num_tilings: NUM_TILINGS,
+            layout: crate::snapshot::TileLayout::PerVariable,
+            hash_bits,
+            num_inputs: n as u32,
+            tile_widths,
+        })
     }
 
     /// Active tiles per action, `32 · (4K + 2T − 3)`.
@@ -127,8 +156,8 @@ impl KeepawayTiles {
         )?;
         crate::error::check_finite("state", state)?;
         let mut scaled = [0.0; MAX_STATE];
-        for ((s, x), w) in scaled.iter_mut().zip(state).zip(&self.inv_width) {
-            *s = x * w;
+        for ((s, x), w) in scaled.iter_mut().zip(state).zip(&self.width) {
+            *s = x / w;
         }
         for (a, chunk) in out.chunks_exact_mut(self.tiles_per_action()).enumerate() {
             self.tiling
