@@ -59,6 +59,27 @@
 //! ([`EpisodeEnd::Taken`]; the count is not reset while nobody is near the ball).
 //! *Truncated* after `max_cycles` ([`EpisodeEnd::TimeLimit`]).
 //!
+//! # Choices where the sources differ or are silent
+//! - **Server version**: rcssserver 13 defaults (player speed 1.05 m/cycle, ball speed 3.0
+//!   m/cycle, kick_rand 0.1 with the v12+ polar kick and movement noise, single-leg dash
+//!   with powers −100..100); the seed paper (2014) most likely ran v13–v15. The referee
+//!   is that of ≥ 10.0.4 (4 cycles within 1.085 m), not 9.4.5's 5 cycles.
+//! - **Perception**: full, exact state every cycle (as RoboCup# and the full-state
+//!   option of later forks); the real players see every 150 ms with noise. Episodes with
+//!   good passing are therefore longer than on the server (see the calibration example).
+//! - **Pass end speed** 1.2 m/cycle (the compiled default; `player.conf` is not loaded by
+//!   `keepaway.sh`), `player_when_to_kick` 0.85.
+//! - **Reward** in seconds, tile widths 3 m and 10° by default (the papers); the widths
+//!   of the framework's code are [`learn::framework_tile_widths`].
+//! - **K1** is the deciding keeper (the one with the ball in its kickable area); when two
+//!   keepers can kick, each decides with itself as K1, as each framework client does.
+//! - **Simplifications of the UvA skills**, each documented where it is made:
+//!   interception is a scan of the ball's free roll-out with a turn-then-dash cycle
+//!   count ([`skills::cycles_to_reach`]); a ball in an opponent's kickable area is chased
+//!   where it is ([`skills::intercept`]); `moveToPos` accepts a lateral miss below 0.5 m
+//!   near its target ([`skills::move_to`]); a pass decision takes at most
+//!   [`MAX_PASS_KICKS`] kicks; the marking taker faces the ball instead of turning ±80°.
+//!
 //! # Modules
 //! [`physics`] (server model), [`skills`] (player skills), [`state`] (state variables
 //! and the hand-coded policy), [`learn`] (tile coding and the SMDP Sarsa driver),
@@ -234,7 +255,9 @@ pub struct Keepaway {
 }
 
 impl Keepaway {
-    /// A simulator for `config`; call [`Keepaway::reset`] before stepping.
+    /// A simulator for `config`; call [`Keepaway::reset`] (or [`Keepaway::set_layout`])
+    /// before stepping. Until then [`Keepaway::ended`] reports
+    /// [`EpisodeEnd::TimeLimit`] and [`Keepaway::step`] fails.
     ///
     /// # Errors
     /// The errors of [`KeepawayConfig::validate`].
