@@ -331,3 +331,26 @@ fn reduced_transfer_run_is_deterministic_and_uses_the_source() {
         "6v5 has 31 > MAX_INPUTS variables"
     );
 }
+
+#[test]
+fn same_seed_same_positions_cycle_by_cycle() {
+    let cfg = KeepawayConfig::new(6, 5).with_policy(KeeperPolicy::HandCoded);
+    let (mut a, mut b) = (Keepaway::new(cfg).unwrap(), Keepaway::new(cfg).unwrap());
+    let (mut ra, mut rb) = (
+        Xoshiro256PlusPlus::seed_from_u64(21),
+        Xoshiro256PlusPlus::seed_from_u64(21),
+    );
+    a.reset(&mut ra);
+    b.reset(&mut rb);
+    for _ in 0..300 {
+        let (sa, sb) = (a.step(&mut ra).unwrap(), b.step(&mut rb).unwrap());
+        assert_eq!(sa, sb);
+        assert_eq!(a.ball(), b.ball());
+        assert_eq!(a.keepers(), b.keepers());
+        assert_eq!(a.takers(), b.takers());
+        if let Step::Ended(_) = sa {
+            a.reset(&mut ra);
+            b.reset(&mut rb);
+        }
+    }
+}
