@@ -211,6 +211,12 @@ fn state_variables_of_a_hand_built_position() {
     let mut pos = [0.0; 10];
     sim.positions(1, &mut pos).unwrap();
     assert_eq!(pos, [0.0, 0.0, 3.0, 4.0, -6.0, 0.0, 0.0, 2.0, 4.0, 0.0]);
+    let mut frame = vec![0.0; sim.frame_len()];
+    sim.write_frame(&mut frame).unwrap();
+    assert_eq!(frame.len(), 19);
+    assert_eq!(frame[..7], [0.5, 0.0, 0.0, 0.0, -6.0, 0.0, 0.0]);
+    assert_eq!(frame[16..], [0.0, 2.0, 0.0]);
+    assert!(sim.write_frame(&mut frame[..18]).is_err());
     // The 3v2 → 3v2 nearest-agents mapping recomputes the same state from positions.
     let na = nearest_agents((3, 2), (3, 2)).unwrap();
     let mut mapped = [0.0; 13];

@@ -369,6 +369,30 @@ impl Keepaway {
         &self.takers[..self.config.takers]
     }
 
+    /// Length of [`Keepaway::write_frame`]'s output: `4 + 3 (K + T)`.
+    pub fn frame_len(&self) -> usize {
+        4 + 3 * (self.config.keepers + self.config.takers)
+    }
+
+    /// Writes one drawable frame as plain floats (for a C caller or a browser typed
+    /// array): `[ball.x, ball.y, ball.vx, ball.vy]` (m, m/cycle), then `[x, y, angle]`
+    /// (m, m, degrees) of every keeper in index order, then of every taker.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `out` has [`Keepaway::frame_len`] values.
+    pub fn write_frame(&self, out: &mut [f64]) -> Result<(), Error> {
+        check_len("frame", self.frame_len(), out.len())?;
+        let b = &self.ball;
+        out[..4].copy_from_slice(&[b.pos.x, b.pos.y, b.vel.x, b.vel.y]);
+        for (o, p) in out[4..]
+            .chunks_exact_mut(3)
+            .zip(self.keepers().iter().chain(self.takers()))
+        {
+            o.copy_from_slice(&[p.body.pos.x, p.body.pos.y, p.angle]);
+        }
+        Ok(())
+    }
+
     /// Cycles since the episode started.
     pub fn cycle(&self) -> u32 {
         self.cycle
