@@ -1,0 +1,234 @@
+//! Keepaway on the std side: heap-backed keeper learners, policy measurements and
+//! learning runs over the core's simulator ([`td_transfer::keepaway`]).
+
+use rand_core::SeedableRng;
+use td_transfer::keepaway::learn::run_episode_with;
+use td_transfer::keepaway::learn::{EpisodeSummary, KeepawayTiles, run_episode, sarsa_config};
+use td_transfer::keepaway::mapping::mapping_pool;
+use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
+use td_transfer::mapping::InterTaskMapping;
+use td_transfer::tiles::HashedTiles;
+use td_transfer::transfer::{FrozenQ, Transfer, TransferMethod};
+use td_transfer::{Error, SarsaLambda, Xoshiro256PlusPlus};
+
+/// Live-trace capacity of a keeper learner (λ = 0 keeps one decision's tiles live:
+/// 32 × 31 for 6v5).
+pub const TRACE_CAP: usize = 1024;
+
+/// A keeper learner whose weights and trace map live on the heap.
+pub type KeeperAgent = SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
+
+/// Weight-table size of each keeper learner as a power of two (2^18 weights).
+pub const TABLE_BITS: u32 = 18;
+
+/// Mean and spread of episode durations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DurationStats {
+    /// Episodes measured.
+    pub episodes: usize,
+    /// Mean duration, seconds.
+    pub mean_seconds: f64,
+    /// Standard deviation of the duration, seconds.
+    pub sd_seconds: f64,
+    /// Fraction of episodes that ended with the ball out of the region.
+    pub out_fraction: f64,
+}
+
+impl DurationStats {
+    /// Summarises episode summaries.
+    pub fn of(eps: &[EpisodeSummary]) -> Self {
+        let n = eps.len().max(1) as f64;
+        let mean = eps.iter().map(|e| e.seconds()).sum::<f64>() / n;
+        let var = eps
+            .iter()
+            .map(|e| (e.seconds() - mean).powi(2))
+            .sum::<f64>()
+            / (n - 1.0).max(1.0);
+        let out = eps.iter().filter(|e| e.end == EpisodeEnd::BallOut).count() as f64 / n;
+        Self {
+            episodes: eps.len(),
+            mean_seconds: mean,
+            sd_seconds: var.sqrt(),
+            out_fraction: out,
+        }
+    }
+}
+
+/// One episode of a fixed (non-learning) policy from the start layout.
+///
+/// # Errors
+/// The simulator's errors; [`Error::InvalidParameter`] for the learning policy.
+pub fn fixed_policy_episode(
+    sim: &mut Keepaway,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Result<EpisodeSummary, Error> {
+    sim.reset(rng);
+    loop {
+        match sim.step(rng)? {
+            Step::Cycle => {}
+            Step::Decision { .. } => {
+                return Err(Error::InvalidParameter {
+                    name: "policy",
+                    expected: "a fixed keeper policy",
+                });
+            }
+            Step::Ended(end) => {
+                return Ok(EpisodeSummary {
+                    cycles: sim.cycle(),
+                    end,
+                    decisions: 0,
+                });
+            }
+        }
+    }
+}
+
+/// Runs `episodes` episodes of `policy` on `config`'s task with the seed `seed`.
+///
+/// # Errors
+/// The simulator's errors.
+pub fn measure_policy(
+    config: KeepawayConfig,
+    policy: KeeperPolicy,
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<EpisodeSummary>, Error> {
+    let mut sim = Keepaway::new(config.with_policy(policy))?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..episodes)
+        .map(|_| fixed_policy_episode(&mut sim, &mut rng))
+        .collect()
+}
+
+/// K learning keepers (one zero-initialised [`KeeperAgent`] per keeper) with the paper's
+/// settings ([`sarsa_config`]).
+///
+/// # Errors
+/// The errors of [`SarsaLambda::new`].
+pub fn keeper_agents(keepers: usize, takers: usize) -> Result<Vec<KeeperAgent>, Error> {
+    let size = 1usize << TABLE_BITS;
+    (0..keepers)
+        .map(|_| {
+            SarsaLambda::new(
+                sarsa_config(keepers, takers),
+                vec![0.0; size],
+                vec![0; size],
+            )
+        })
+        .collect()
+}
+
+/// A learning run: `episodes` episodes of Sarsa keepers on `config`'s task.
+///
+/// # Errors
+/// The simulator's and learners' errors.
+pub fn learning_run(
+    config: KeepawayConfig,
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<EpisodeSummary>, Error> {
+    train(config, episodes, seed).map(|(eps, _)| eps)
+}
+
+/// A learning run that also returns the trained keepers.
+///
+/// # Errors
+/// The simulator's and learners' errors.
+pub fn train(
+    config: KeepawayConfig,
+    episodes: usize,
+    seed: u64,
+) -> Result<(Vec<EpisodeSummary>, Vec<KeeperAgent>), Error> {
+    let config = config.with_policy(KeeperPolicy::Learning);
+    let mut sim = Keepaway::new(config)?;
+    let tiles = KeepawayTiles::new(config.keepers, config.takers)?;
+    let mut indexer = HashedTiles::new(TABLE_BITS)?;
+    let mut agents = keeper_agents(config.keepers, config.takers)?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let eps = (0..episodes)
+        .map(|_| run_episode(&mut sim, &mut agents, &tiles, &mut indexer, &mut rng))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((eps, agents))
+}
+
+/// The frozen Q-functions of trained keepers of a `keepers` v `takers` task.
+///
+/// # Errors
+/// The errors of [`KeepawayTiles::q_meta`] and [`FrozenQ::new`].
+pub fn freeze(
+    agents: &[KeeperAgent],
+    keepers: usize,
+    takers: usize,
+) -> Result<Vec<FrozenQ<Vec<f64>>>, Error> {
+    let meta = KeepawayTiles::new(keepers, takers)?.q_meta(TABLE_BITS)?;
+    agents
+        .iter()
+        .map(|a| FrozenQ::new(meta, a.q_function().weights().to_vec()))
+        .collect()
+}
+
+/// A learning run on `target` where target keeper `i` adds the offsets of `method` from
+/// source keeper `i mod Ks` (`sources` frozen on a `source` = (Ks, Ts) task) over all
+/// `C(Kt−1, Ks−1)·C(Tt, Ts)` mappings, which read the positions seen by the keeper.
+///
+/// # Errors
+/// The simulator's, learners' and transfer's errors.
+pub fn transfer_run(
+    target: KeepawayConfig,
+    sources: &[FrozenQ<Vec<f64>>],
+    source: (usize, usize),
+    method: TransferMethod,
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<EpisodeSummary>, Error> {
+    let config = target.with_policy(KeeperPolicy::Learning);
+    let (k, t) = (config.keepers, config.takers);
+    let pool: Vec<InterTaskMapping<_>> = mapping_pool((k, t), source)?.iter().copied().collect();
+    let mut transfers = (0..k)
+        .map(|i| Transfer::new(method, &sources[i % sources.len()], pool.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut sim = Keepaway::new(config)?;
+    let tiles = KeepawayTiles::new(k, t)?;
+    let mut indexer = HashedTiles::new(TABLE_BITS)?;
+    let mut agents = keeper_agents(k, t)?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut mapping_rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut positions = vec![0.0; 2 * (k + t)];
+    (0..episodes)
+        .map(|_| {
+            run_episode_with(
+                &mut sim,
+                &mut agents,
+                &tiles,
+                &mut indexer,
+                &mut rng,
+                |sim, keeper, out| {
+                    sim.positions(keeper, &mut positions)?;
+                    let used = transfers[keeper].offsets(&positions, &mut mapping_rng, out)?;
+                    Ok(used.is_some())
+                },
+            )
+        })
+        .collect()
+}
+
+/// Moving average of episode durations over `window` episodes, against cumulated
+/// simulated hours: `(hours at the window's end, mean seconds)`, one point every
+/// `every` episodes once the window is full (or from the start when it is shorter).
+pub fn learning_curve(eps: &[EpisodeSummary], window: usize, every: usize) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut hours = 0.0;
+    let mut sum = 0.0;
+    for (i, e) in eps.iter().enumerate() {
+        hours += e.seconds() / 3600.0;
+        sum += e.seconds();
+        if i >= window {
+            sum -= eps[i - window].seconds();
+        }
+        let n = (i + 1).min(window);
+        if (i + 1) % every.max(1) == 0 {
+            out.push((hours, sum / n as f64));
+        }
+    }
+    out
+}
