@@ -44,7 +44,7 @@
 /**
  * The most state variables a snapshot (and a frozen source) may have.
  */
-#define TDT_MAX_INPUTS 22
+#define TDT_MAX_INPUTS 32
 
 /**
  * Snapshot layout: all state variables tiled together, ints `[action]`.

@@ -332,10 +332,6 @@ fn reduced_transfer_run_is_deterministic_and_uses_the_source() {
     assert_eq!(a.len(), 60);
     assert_eq!(a, run(va));
     assert_ne!(a, run(TransferMethod::NoTransfer));
-    assert!(
-        freeze(&source, 6, 5).is_err(),
-        "6v5 has 31 > MAX_INPUTS variables"
-    );
 }
 
 #[test]

@@ -57,10 +57,12 @@
 use core::fmt;
 
 use crate::sarsa::MAX_ACTIONS;
-use crate::tiles::MAX_COORDINATES;
 
-/// The most state variables a snapshot can describe.
-pub const MAX_INPUTS: usize = MAX_COORDINATES - 2;
+/// The most state variables a snapshot (and a mapping, a frozen source) can describe: 32,
+/// enough for Keepaway 6v5 (31 variables) as a source. A joint tiling holds fewer
+/// ([`crate::tiles::MAX_COORDINATES`] − 2 with one int), so a joint-layout source with more inputs is
+/// rejected when it is evaluated; a per-variable layout has no such limit.
+pub const MAX_INPUTS: usize = 32;
 
 /// How a snapshot's tile coder groups the state variables.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1168,7 +1170,10 @@ mod tests {
         check(|m| m.hash_bits = 64, shape("hash_bits"));
         check(|m| m.hash_bits = u32::MAX, shape("hash_bits"));
         check(|m| m.num_inputs = 0, shape("num_inputs"));
-        check(|m| m.num_inputs = 23, shape("num_inputs"));
+        check(
+            |m| m.num_inputs = MAX_INPUTS as u32 + 1,
+            shape("num_inputs"),
+        );
         check(|m| m.num_inputs = u32::MAX, shape("num_inputs"));
         check(
             |m| m.tile_widths[1] = 0.0,

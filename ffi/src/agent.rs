@@ -19,7 +19,7 @@ pub const TDT_TRACE_CAPACITY: usize = 2048;
 pub const TDT_MAX_ACTIONS: usize = 16;
 
 /// The most state variables a snapshot (and a frozen source) may have.
-pub const TDT_MAX_INPUTS: usize = 22;
+pub const TDT_MAX_INPUTS: usize = 32;
 
 /// Snapshot layout: all state variables tiled together, ints `[action]`.
 pub const TDT_LAYOUT_JOINT: u32 = 0;

@@ -108,7 +108,7 @@ impl KeepawayTiles {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] when the task has more than
-    /// [`crate::snapshot::MAX_INPUTS`] state variables (5v4 and 6v5 cannot be frozen).
+    /// [`crate::snapshot::MAX_INPUTS`] state variables (32: every task up to 6v5 fits).
     pub fn q_meta(&self, hash_bits: u32) -> Result<crate::snapshot::QMeta, Error> {
         let n = state_len(self.keepers, self.takers);
         if n > crate::snapshot::MAX_INPUTS {
