@@ -33,12 +33,17 @@ const MIX: u64 = 0x9E37_79B9_7F4A_7C15;
 /// h *= 0xC4CEB9FE1A85EC53; h ^= h >> 33`.
 #[inline]
 pub fn hash_coordinates_seeded(seed: u64, coords: &[i64]) -> u64 {
-    let mut h = seed ^ coords.len() as u64;
-    for &c in coords {
-        h = (h ^ c as u64).wrapping_mul(MIX);
-        h ^= h >> 32;
-    }
+    let h = coords
+        .iter()
+        .fold(seed ^ coords.len() as u64, |h, &c| mix(h, c as u64));
     fmix64(h)
+}
+
+/// One coordinate step of the version-1 hash.
+#[inline(always)]
+pub(crate) fn mix(h: u64, c: u64) -> u64 {
+    let h = (h ^ c).wrapping_mul(MIX);
+    h ^ (h >> 32)
 }
 
 /// The version-1 tile hash of a coordinate vector: [`hash_coordinates_seeded`] with
@@ -57,8 +62,8 @@ pub fn table_index(hash: u64, bits: u32) -> u32 {
     (hash >> (64 - bits)) as u32
 }
 
-#[inline]
-fn fmix64(mut h: u64) -> u64 {
+#[inline(always)]
+pub(crate) fn fmix64(mut h: u64) -> u64 {
     h ^= h >> 33;
     h = h.wrapping_mul(0xFF51_AFD7_ED55_8CCD);
     h ^= h >> 33;

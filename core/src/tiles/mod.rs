@@ -13,6 +13,7 @@
 
 mod collision;
 mod coords;
+mod fast;
 mod hash;
 mod iht;
 
@@ -36,6 +37,56 @@ pub trait TileIndexer {
     /// # Errors
     /// Implementation-specific; see each implementor.
     fn index(&mut self, coords: &[i64]) -> Result<u32, Error>;
+
+    /// The indices of every tiling of a joint tiling: `out[t]` is the index of tiling
+    /// `t`'s coordinates ([`for_each_tiling`]) of `floats` with `ints` appended, for
+    /// `out.len() == num_tilings`.
+    ///
+    /// The provided method calls [`TileIndexer::index`] once per tiling; an indexer may
+    /// override it with a faster computation of the same indices ([`HashedTiles`] does).
+    /// [`JointTiling::tiles`] and [`PerVariableTiling::tiles`] call it.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] when `out.len() != num_tilings`, the errors of
+    /// [`for_each_tiling`] and of [`TileIndexer::index`].
+    fn joint_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        ints: &[i64],
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        crate::error::check_len("tile output", num_tilings as usize, out.len())?;
+        for_each_tiling(num_tilings, floats, ints, |t, coords| {
+            out[t as usize] = self.index(coords)?;
+            Ok(())
+        })
+    }
+
+    /// [`TileIndexer::joint_tiles`] of `floats` with the single int `a` for every action
+    /// `a` in `0..num_actions`, written action-major to
+    /// `out[a · num_tilings .. (a + 1) · num_tilings]`.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`, and the
+    /// errors of [`TileIndexer::joint_tiles`].
+    fn joint_action_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        let n = num_tilings as usize;
+        crate::error::check_len("feature output", num_actions * n, out.len())?;
+        if n == 0 {
+            return self.joint_tiles(num_tilings, floats, &[], out);
+        }
+        for (a, chunk) in out.chunks_exact_mut(n).enumerate() {
+            self.joint_tiles(num_tilings, floats, &[a as i64], chunk)?;
+        }
+        Ok(())
+    }
 }
 
 /// Hashing into `2^bits` entries with the version-1 tile hash and no memory: the fast
@@ -76,6 +127,30 @@ impl TileIndexer for HashedTiles {
     #[inline]
     fn index(&mut self, coords: &[i64]) -> Result<u32, Error> {
         Ok(table_index(hash_coordinates(coords), self.bits))
+    }
+
+    /// The same indices as the provided method, without a per-tiling coordinate vector
+    /// or division.
+    fn joint_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        ints: &[i64],
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        fast::joint_tiles(self.bits, num_tilings, floats, ints, out)
+    }
+
+    /// The same indices as the provided method; each tiling's hash prefix is computed
+    /// once and finished for every action.
+    fn joint_action_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        fast::joint_action_tiles(self.bits, num_tilings, floats, num_actions, out)
     }
 }
 
@@ -166,11 +241,7 @@ impl JointTiling {
         ints: &[i64],
         out: &mut [u32],
     ) -> Result<(), Error> {
-        crate::error::check_len("tile output", self.num_tilings as usize, out.len())?;
-        for_each_tiling(self.num_tilings, floats, ints, |t, coords| {
-            out[t as usize] = indexer.index(coords)?;
-            Ok(())
-        })
+        indexer.joint_tiles(self.num_tilings, floats, ints, out)
     }
 
     /// The features of every action for a learner: for action `a` in `0..num_actions`,
@@ -188,12 +259,7 @@ impl JointTiling {
         num_actions: usize,
         out: &mut [u32],
     ) -> Result<(), Error> {
-        let n = self.num_tilings as usize;
-        crate::error::check_len("feature output", num_actions * n, out.len())?;
-        for (a, chunk) in out.chunks_exact_mut(n).enumerate() {
-            self.tiles(indexer, floats, &[a as i64], chunk)?;
-        }
-        Ok(())
+        indexer.joint_action_tiles(self.num_tilings, floats, num_actions, out)
     }
 }
 
@@ -257,10 +323,7 @@ impl PerVariableTiling {
         let all_ints = &mut all_ints[..=ints.len()];
         for (v, (&x, chunk)) in floats.iter().zip(out.chunks_exact_mut(n)).enumerate() {
             all_ints[ints.len()] = v as i64;
-            for_each_tiling(self.num_tilings, &[x], all_ints, |t, coords| {
-                chunk[t as usize] = indexer.index(coords)?;
-                Ok(())
-            })?;
+            indexer.joint_tiles(self.num_tilings, &[x], all_ints, chunk)?;
         }
         Ok(())
     }

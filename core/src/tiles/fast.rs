@@ -1,0 +1,289 @@
+//! The fast path of [`super::HashedTiles`] over joint tilings: the same indices as
+//! [`super::for_each_tiling`] followed by [`super::hash_coordinates`], computed without a
+//! coordinate buffer, without an integer division per tiling and coordinate, and with the
+//! hash state of each tiling's prefix `[t, q_0 … q_{d-1}]` shared by every action.
+//!
+//! Two facts make it exact:
+//! - tiling `t`'s coordinate in dimension `i` is `⌊(q_i + t·(1 + 2i)) / n⌋`; between
+//!   consecutive tilings the numerator grows by `k_i = 1 + 2i`, so the quotient and the
+//!   Euclidean remainder can be carried forward with one add and one compare
+//!   ([`FloorStep`]) instead of a division;
+//! - the version-1 hash is a left fold over the coordinates after a seed that depends only
+//!   on the vector's length, so the state after the prefix can be finished once per action
+//!   int.
+//!
+//! `tests` checks both against the reference computation on random inputs.
+
+use super::coords::{MAX_COORDINATES, quantize};
+use super::hash::{HASH_SEED, fmix64, mix};
+use crate::error::{Error, check_len};
+
+/// `⌊(q + t·k) / n⌋` for `t = 0, 1, 2, …`, one step at a time.
+#[derive(Debug, Clone, Copy)]
+struct FloorStep {
+    quot: i64,
+    rem: i64,
+    step_quot: i64,
+    step_rem: i64,
+    n: i64,
+}
+
+impl FloorStep {
+    #[inline]
+    fn new(q: i64, k: i64, n: i64) -> Self {
+        Self {
+            quot: q.div_euclid(n),
+            rem: q.rem_euclid(n),
+            step_quot: k / n,
+            step_rem: k % n,
+            n,
+        }
+    }
+
+    /// The current quotient, then advances to the next tiling.
+    #[inline(always)]
+    fn next(&mut self) -> i64 {
+        let q = self.quot;
+        let rem = self.rem + self.step_rem;
+        let wrap = i64::from(rem >= self.n);
+        self.rem = rem - wrap * self.n;
+        self.quot += self.step_quot + wrap;
+        q
+    }
+}
+
+/// Validates the inputs shared by every call and quantises the floats into `q`.
+#[inline]
+fn prepare(
+    num_tilings: u32,
+    floats: &[f64],
+    extra_ints: usize,
+    q: &mut [i64; MAX_COORDINATES],
+) -> Result<usize, Error> {
+    let len = 1 + floats.len() + extra_ints;
+    if len > MAX_COORDINATES {
+        return Err(Error::InvalidParameter {
+            name: "floats and ints",
+            expected: "at most MAX_COORDINATES - 1 values in all",
+        });
+    }
+    quantize(num_tilings, floats, &mut q[..floats.len()])?;
+    Ok(len)
+}
+
+/// Calls `finish(t, h)` with the hash state `h` after the prefix `[t, q_0 … q_{D-1}]` of
+/// every tiling `t` in `0..num_tilings`, for a fixed dimension `D` (so that everything
+/// stays in registers).
+///
+/// With `q_i = Q_i·n + R_i` (`0 ≤ R_i < n`) the coordinate is
+/// `Q_i + ⌊(R_i + t·k_i) / n⌋` with `k_i = 1 + 2i`, and the numerator `x` is below
+/// `n·(1 + k_i) ≤ 2D·n`. For `m = ⌈2^32 / n⌉`, `⌊x·m / 2^32⌋ = ⌊x / n⌋` whenever
+/// `x < 2^32 / n` (write `m·n = 2^32 + e` with `0 ≤ e < n`; then
+/// `x·m / 2^32 = ⌊x/n⌋ + (x mod n)/n + x·e/(n·2^32)` and the last two terms add to less
+/// than 1), so the division becomes a multiply and a shift when `2D·n² ≤ 2^32`; the caller
+/// checks it.
+#[inline(always)]
+fn for_each_prefix_fixed<const D: usize>(
+    num_tilings: u32,
+    q: &[i64; MAX_COORDINATES],
+    seed: u64,
+    mut finish: impl FnMut(usize, u64),
+) {
+    let n = i64::from(num_tilings);
+    let m = (1u64 << 32).div_ceil(u64::from(num_tilings));
+    let whole: [i64; D] = core::array::from_fn(|i| q[i].div_euclid(n));
+    let rem: [u64; D] = core::array::from_fn(|i| q[i].rem_euclid(n) as u64);
+    for t in 0..num_tilings as usize {
+        let mut h = mix(seed, t as u64);
+        for i in 0..D {
+            let x = rem[i] + t as u64 * (1 + 2 * i as u64);
+            h = mix(h, whole[i].wrapping_add(((x * m) >> 32) as i64) as u64);
+        }
+        finish(t, h);
+    }
+}
+
+/// [`for_each_prefix_fixed`] for any dimension `d ≤ MAX_COORDINATES - 1`.
+#[inline(always)]
+fn for_each_prefix_dyn(num_tilings: u32, q: &[i64], seed: u64, mut finish: impl FnMut(usize, u64)) {
+    let n = i64::from(num_tilings);
+    let mut steps = [FloorStep::new(0, 1, 1); MAX_COORDINATES];
+    let steps = &mut steps[..q.len()];
+    for (i, (s, &qi)) in steps.iter_mut().zip(q).enumerate() {
+        *s = FloorStep::new(qi, 1 + 2 * i as i64, n);
+    }
+    for t in 0..num_tilings as usize {
+        let mut h = mix(seed, t as u64);
+        for s in steps.iter_mut() {
+            h = mix(h, s.next() as u64);
+        }
+        finish(t, h);
+    }
+}
+
+/// Dispatches on the dimension `d` to an unrolled loop for the paper's 1-, 2- and 4-D
+/// tilings.
+#[inline(always)]
+fn for_each_prefix(
+    num_tilings: u32,
+    q: &[i64; MAX_COORDINATES],
+    d: usize,
+    seed: u64,
+    finish: impl FnMut(usize, u64),
+) {
+    // The multiply-shift division of `for_each_prefix_fixed` is exact for 2D·n² ≤ 2^32.
+    let n = u64::from(num_tilings);
+    let small = |dims: u64| 2 * dims * n * n <= 1 << 32;
+    match d {
+        1 if small(1) => for_each_prefix_fixed::<1>(num_tilings, q, seed, finish),
+        2 if small(2) => for_each_prefix_fixed::<2>(num_tilings, q, seed, finish),
+        4 if small(4) => for_each_prefix_fixed::<4>(num_tilings, q, seed, finish),
+        _ => for_each_prefix_dyn(num_tilings, &q[..d], seed, finish),
+    }
+}
+
+/// [`super::JointTiling::tiles`] with [`super::HashedTiles`]: one index per tiling of
+/// `floats` with `ints` appended.
+pub(crate) fn joint_tiles(
+    bits: u32,
+    num_tilings: u32,
+    floats: &[f64],
+    ints: &[i64],
+    out: &mut [u32],
+) -> Result<(), Error> {
+    check_len("tile output", num_tilings as usize, out.len())?;
+    let mut q = [0i64; MAX_COORDINATES];
+    let len = prepare(num_tilings, floats, ints.len(), &mut q)?;
+    let seed = HASH_SEED ^ len as u64;
+    let shift = 64 - bits;
+    if let &[int] = ints {
+        // The common case (the action as the one int), without a loop over the ints.
+        for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {
+            out[t] = (fmix64(mix(p, int as u64)) >> shift) as u32;
+        });
+    } else {
+        for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {
+            let h = ints.iter().fold(p, |h, &c| mix(h, c as u64));
+            // `t < num_tilings == out.len()`.
+            out[t] = (fmix64(h) >> shift) as u32;
+        });
+    }
+    Ok(())
+}
+
+/// [`super::JointTiling::action_tiles`] with [`super::HashedTiles`]: the tiles of `floats`
+/// with the int `a` for every action `a`, action-major.
+pub(crate) fn joint_action_tiles(
+    bits: u32,
+    num_tilings: u32,
+    floats: &[f64],
+    num_actions: usize,
+    out: &mut [u32],
+) -> Result<(), Error> {
+    let n = num_tilings as usize;
+    check_len("feature output", num_actions * n, out.len())?;
+    let mut q = [0i64; MAX_COORDINATES];
+    let len = prepare(num_tilings, floats, 1, &mut q)?;
+    let seed = HASH_SEED ^ len as u64;
+    let shift = 64 - bits;
+    for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {
+        // `a · n + t < num_actions · n == out.len()`.
+        for (a, o) in out.iter_mut().skip(t).step_by(n).enumerate() {
+            *o = (fmix64(mix(p, a as u64)) >> shift) as u32;
+        }
+    });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Xoshiro256PlusPlus;
+    use crate::rng::uniform_f64;
+    use crate::tiles::{HashedTiles, TileIndexer, for_each_tiling};
+    use rand_core::SeedableRng;
+
+    fn reference(bits: u32, n: u32, floats: &[f64], ints: &[i64], out: &mut [u32]) {
+        let mut h = HashedTiles::new(bits).unwrap();
+        for_each_tiling(n, floats, ints, |t, c| {
+            out[t as usize] = h.index(c)?;
+            Ok(())
+        })
+        .unwrap();
+    }
+
+    #[test]
+    fn floor_step_is_floor_division() {
+        for n in 1..20i64 {
+            for k in [1i64, 3, 5, 7, 23, 45] {
+                for q in -60..60i64 {
+                    let mut s = FloorStep::new(q, k, n);
+                    for t in 0..3 * n {
+                        assert_eq!(s.next(), (q + t * k).div_euclid(n), "q={q} k={k} n={n}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn multiply_shift_is_floor_division_within_the_bound() {
+        for d in [1u64, 2, 4] {
+            let largest = (1..=70_000u64)
+                .rev()
+                .find(|&n| 2 * d * n * n <= 1 << 32)
+                .unwrap();
+            for n in (1..300).chain([largest - 1, largest]) {
+                let m = (1u64 << 32).div_ceil(n);
+                let limit = 2 * d * n;
+                let stride = (limit / 5000).max(1);
+                for x in (0..limit).step_by(stride as usize).chain(limit - n..limit) {
+                    assert_eq!((x * m) >> 32, x / n, "d={d} n={n} x={x}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fast_path_gives_the_reference_indices() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut want = [0u32; 200];
+        let mut got = [0u32; 200];
+        let mut all = [0u32; 200 * 3];
+        for case in 0..3000 {
+            let d = [1, 2, 3, 4, 5, 7][case % 6];
+            let n = [1u32, 2, 3, 8, 14, 32, 65, 130, 200][case % 9];
+            let bits = [1u32, 12, 20, 32][case % 4];
+            let mut floats = [0.0; 8];
+            for f in floats[..d].iter_mut() {
+                *f = (uniform_f64(&mut rng) - 0.5) * 2e3;
+            }
+            let ints_all = [case as i64 % 5, -7, 1 << 40];
+            let ints = &ints_all[..case % 4];
+            let floats = &floats[..d];
+            let n_us = n as usize;
+            reference(bits, n, floats, ints, &mut want[..n_us]);
+            joint_tiles(bits, n, floats, ints, &mut got[..n_us]).unwrap();
+            assert_eq!(&got[..n_us], &want[..n_us], "case {case}");
+            joint_action_tiles(bits, n, floats, 3, &mut all[..3 * n_us]).unwrap();
+            for a in 0..3 {
+                reference(bits, n, floats, &[a as i64], &mut want[..n_us]);
+                assert_eq!(
+                    &all[a * n_us..(a + 1) * n_us],
+                    &want[..n_us],
+                    "case {case} action {a}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fast_path_reports_the_reference_errors() {
+        let mut out = [0u32; 4];
+        assert!(joint_tiles(8, 4, &[f64::NAN], &[], &mut out).is_err());
+        assert!(joint_tiles(8, 4, &[1.0], &[], &mut out[..3]).is_err());
+        assert!(joint_tiles(8, 0, &[1.0], &[], &mut out[..0]).is_err());
+        assert!(joint_tiles(8, 4, &[0.0; 24], &[], &mut out).is_err());
+        assert!(joint_action_tiles(8, 2, &[1e300], 2, &mut out).is_err());
+    }
+}

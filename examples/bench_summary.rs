@@ -1,0 +1,208 @@
+//! One-run summary of the core's hot paths (issue 7): every workload of `benches/core.rs`
+//! timed with `std::time::Instant` as the median of repeated batches, with the ratio
+//! against a baseline measured in the same run.
+//!
+//! ```text
+//! cargo run --release --example bench_summary            # the table
+//! cargo run --release --example bench_summary -- NAME N  # N calls of one workload only
+//! ```
+//! The second form is for instruction counts (`valgrind --tool=callgrind`), which are
+//! stable on a loaded machine where wall times are not.
+
+use rand_core::SeedableRng;
+use std::hint::black_box;
+use std::time::Instant;
+use td_transfer::Xoshiro256PlusPlus;
+use td_transfer::mountain_car::MountainCar3D;
+use td_transfer::rng::uniform_f64;
+use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
+
+/// [`HashedTiles`] through the trait's provided per-tiling path: the reference
+/// computation (coordinate vector, then hash), as the core did before the fast path.
+struct Reference(HashedTiles);
+
+impl TileIndexer for Reference {
+    fn table_size(&self) -> usize {
+        self.0.table_size()
+    }
+    fn index(&mut self, coords: &[i64]) -> Result<u32, td_transfer::Error> {
+        self.0.index(coords)
+    }
+}
+
+fn mc3d_states(n: usize, seed: u64) -> Vec<[f64; 4]> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let p = |r: &mut Xoshiro256PlusPlus| -1.2 + 1.8 * uniform_f64(r);
+            let v = |r: &mut Xoshiro256PlusPlus| -0.07 + 0.14 * uniform_f64(r);
+            MountainCar3D::tile_inputs([p(&mut rng), p(&mut rng), v(&mut rng), v(&mut rng)])
+        })
+        .collect()
+}
+
+/// A workload: a name, a baseline name (or none) and a closure doing one call.
+type Work = (&'static str, Option<&'static str>, Box<dyn FnMut()>);
+
+fn workloads() -> Vec<Work> {
+    let mut w: Vec<Work> = Vec::new();
+    let states = mc3d_states(4096, 1);
+    let tiling = JointTiling::new(14).unwrap();
+    for fast in [false, true] {
+        let states = states.clone();
+        let mut out = [0u32; 14];
+        let mut i = 0usize;
+        let mut fast_ix = HashedTiles::new(20).unwrap();
+        let mut ref_ix = Reference(HashedTiles::new(20).unwrap());
+        let name = if fast {
+            "tiles/joint_4d_14_tilings_2^20"
+        } else {
+            "tiles/joint_4d_14_tilings_2^20 (reference)"
+        };
+        w.push((
+            name,
+            fast.then_some("tiles/joint_4d_14_tilings_2^20 (reference)"),
+            Box::new(move || {
+                let s = &states[i & 4095];
+                i += 1;
+                let a = [(i % 5) as i64];
+                if fast {
+                    tiling.tiles(&mut fast_ix, black_box(s), &a, &mut out)
+                } else {
+                    tiling.tiles(&mut ref_ix, black_box(s), &a, &mut out)
+                }
+                .unwrap();
+                black_box(&out);
+            }),
+        ));
+    }
+    for fast in [false, true] {
+        let states = states.clone();
+        let mut out = [0u32; 70];
+        let mut i = 0usize;
+        let mut fast_ix = HashedTiles::new(20).unwrap();
+        let mut ref_ix = Reference(HashedTiles::new(20).unwrap());
+        let name = if fast {
+            "tiles/joint_4d_14_tilings_5_actions_2^20"
+        } else {
+            "tiles/joint_4d_14_tilings_5_actions_2^20 (reference)"
+        };
+        w.push((
+            name,
+            fast.then_some("tiles/joint_4d_14_tilings_5_actions_2^20 (reference)"),
+            Box::new(move || {
+                let s = &states[i & 4095];
+                i += 1;
+                if fast {
+                    tiling.action_tiles(&mut fast_ix, black_box(s), 5, &mut out)
+                } else {
+                    tiling.action_tiles(&mut ref_ix, black_box(s), 5, &mut out)
+                }
+                .unwrap();
+                black_box(&out);
+            }),
+        ));
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+    let kv: Vec<[f64; 19]> = (0..1024)
+        .map(|_| core::array::from_fn(|_| 40.0 * uniform_f64(&mut rng)))
+        .collect();
+    let per = PerVariableTiling::new(32).unwrap();
+    for fast in [false, true] {
+        let kv = kv.clone();
+        let mut out = vec![0u32; 32 * 19];
+        let mut i = 0usize;
+        let mut fast_ix = HashedTiles::new(20).unwrap();
+        let mut ref_ix = Reference(HashedTiles::new(20).unwrap());
+        let name = if fast {
+            "tiles/per_variable_1d_32_tilings_19_vars_2^20"
+        } else {
+            "tiles/per_variable_1d_32_tilings_19_vars_2^20 (reference)"
+        };
+        w.push((
+            name,
+            fast.then_some("tiles/per_variable_1d_32_tilings_19_vars_2^20 (reference)"),
+            Box::new(move || {
+                let s = &kv[i & 1023];
+                i += 1;
+                let a = [(i % 3) as i64];
+                if fast {
+                    per.tiles(&mut fast_ix, black_box(s), &a, &mut out)
+                } else {
+                    per.tiles(&mut ref_ix, black_box(s), &a, &mut out)
+                }
+                .unwrap();
+                black_box(&out);
+            }),
+        ));
+    }
+    w
+}
+
+/// Median nanoseconds per call over `batches` batches of `per_batch` calls.
+fn measure(f: &mut dyn FnMut(), per_batch: usize, batches: usize) -> f64 {
+    for _ in 0..per_batch {
+        f();
+    }
+    let mut t: Vec<f64> = (0..batches)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..per_batch {
+                f();
+            }
+            start.elapsed().as_nanos() as f64 / per_batch as f64
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// Calls per batch so that one batch takes about 2 ms.
+fn calibrate(f: &mut dyn FnMut()) -> usize {
+    let mut n = 16;
+    loop {
+        let start = Instant::now();
+        for _ in 0..n {
+            f();
+        }
+        if start.elapsed().as_micros() >= 2000 || n >= 1 << 24 {
+            return n;
+        }
+        n *= 2;
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut work = workloads();
+    if let [name, n] = &args[..] {
+        let n: usize = n.parse().expect("a call count");
+        let (_, _, f) = work
+            .iter_mut()
+            .find(|(w, _, _)| w == name)
+            .unwrap_or_else(|| panic!("no workload {name}"));
+        for _ in 0..n {
+            f();
+        }
+        return;
+    }
+    let mut medians: Vec<(&str, f64)> = Vec::new();
+    println!("| workload | median ns/call | baseline | ratio |");
+    println!("|---|---:|---|---:|");
+    for (name, base, f) in work.iter_mut() {
+        let per_batch = calibrate(f.as_mut());
+        let m = measure(f.as_mut(), per_batch, 31);
+        medians.push((name, m));
+        let (base_name, ratio) = match base {
+            Some(b) => {
+                let bm = medians.iter().find(|(n, _)| n == b).map(|x| x.1);
+                (
+                    *b,
+                    bm.map_or(String::from("-"), |bm| format!("{:.2}×", m / bm)),
+                )
+            }
+            None => ("-", String::from("-")),
+        };
+        println!("| {name} | {m:.1} | {base_name} | {ratio} |");
+    }
+}
