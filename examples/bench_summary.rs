@@ -16,6 +16,13 @@ use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
+use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer_lab::mountain_car::NoOffsets;
+
+#[path = "../benches/support/mc3d.rs"]
+#[allow(dead_code, unreachable_pub, missing_docs)]
+mod mc3d;
+use mc3d::{Eager, Lazy, Mc3dLoop};
 
 /// [`HashedTiles`] through the trait's provided per-tiling path: the reference
 /// computation (coordinate vector, then hash), as the core did before the fast path.
@@ -31,13 +38,9 @@ impl TileIndexer for Reference {
 }
 
 fn mc3d_states(n: usize, seed: u64) -> Vec<[f64; 4]> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            let p = |r: &mut Xoshiro256PlusPlus| -1.2 + 1.8 * uniform_f64(r);
-            let v = |r: &mut Xoshiro256PlusPlus| -0.07 + 0.14 * uniform_f64(r);
-            MountainCar3D::tile_inputs([p(&mut rng), p(&mut rng), v(&mut rng), v(&mut rng)])
-        })
+    mc3d::mc3d_states(n, seed)
+        .into_iter()
+        .map(MountainCar3D::tile_inputs)
         .collect()
 }
 
@@ -136,6 +139,65 @@ fn workloads() -> Vec<Work> {
             }),
         ));
     }
+    for bits in [16u32, 20] {
+        let eager_name: &'static str = if bits == 16 {
+            "sarsa/mc3d_step_eager_2^16"
+        } else {
+            "sarsa/mc3d_step_eager_2^20"
+        };
+        let lazy_name: &'static str = if bits == 16 {
+            "sarsa/mc3d_step_lazy_2^16"
+        } else {
+            "sarsa/mc3d_step_lazy_2^20"
+        };
+        let mut e = Mc3dLoop::<Eager, _>::new(NoOffsets, bits);
+        w.push((eager_name, None, Box::new(move || e.step())));
+        let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
+        w.push((lazy_name, Some(eager_name), Box::new(move || l.step())));
+    }
+    let src: &'static _ = Box::leak(Box::new(mc3d::source()));
+    let pool: &'static _ = Box::leak(Box::new(td_transfer::mountain_car::mapping_pool()));
+    let va = || {
+        Transfer::new(
+            TransferMethod::ValueAddition(Criterion::MeanQ),
+            src,
+            &pool[..],
+        )
+        .unwrap()
+    };
+    for cached in [false, true] {
+        let mut t = va();
+        let states = mc3d::mc3d_states(4096, 2);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut out = [0.0; 5];
+        let mut i = 0usize;
+        let name = if cached {
+            "transfer/value_addition_decision_7_mappings_cached"
+        } else {
+            "transfer/value_addition_decision_7_mappings_naive"
+        };
+        w.push((
+            name,
+            cached.then_some("transfer/value_addition_decision_7_mappings_naive"),
+            Box::new(move || {
+                i += 1;
+                let s = black_box(&states[i & 4095]);
+                if cached {
+                    t.offsets(s, &mut rng, &mut out)
+                } else {
+                    t.offsets_naive(s, &mut rng, &mut out)
+                }
+                .unwrap();
+                black_box(&out);
+            }),
+        ));
+    }
+    let mut l = Mc3dLoop::<Lazy, _>::new(va(), 20);
+    w.push((
+        "sarsa/mc3d_step_value_addition_lazy_2^20",
+        Some("sarsa/mc3d_step_lazy_2^20"),
+        Box::new(move || l.step()),
+    ));
     w
 }
 

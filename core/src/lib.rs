@@ -10,6 +10,7 @@
 //! | [`tiles`] | tiles3-compatible tile coding, the fixed tile hash, tiles3's IHT, collision tables |
 //! | [`qfunction`] | linear action values over tiles |
 //! | [`traces`] | sparse replacing eligibility traces |
+//! | [`lazy_traces`] | the same traces with lazily applied updates, and the O(active tiles) Sarsa(λ) |
 //! | [`policy`] | ε-greedy selection with random tie-breaking |
 //! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs |
 //! | [`mountain_car`] | Mountain Car 2D and 3D |
@@ -27,6 +28,7 @@
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod lazy_traces;
 pub mod mapping;
 pub mod mountain_car;
 pub mod policy;
@@ -39,5 +41,6 @@ pub mod traces;
 pub mod transfer;
 
 pub use error::Error;
+pub use lazy_traces::LazySarsaLambda;
 pub use rng::Xoshiro256PlusPlus;
 pub use sarsa::{Observation, SarsaConfig, SarsaLambda};

@@ -27,6 +27,14 @@ pub const MAX_SOURCE_TILES: usize = 1024;
 /// The most mappings a pool may hold (Keepaway 6v5 from 3v2 has 100).
 pub const MAX_MAPPINGS: usize = 128;
 
+/// The most tiles of all actions together that [`FrozenQ`] evaluates in one pass for a
+/// joint tiling (Mountain Car 2D: 3 actions × 14 tilings).
+const JOINT_SOURCE_TILES: usize = 256;
+
+/// The largest pool whose Value-Addition decision shares the source values of coinciding
+/// mapped states (Mountain Car's pool has 7 mappings); larger pools take the naive loop.
+pub const VALUE_ADDITION_CACHE: usize = 8;
+
 /// A source-task action-value function that can be queried but does not learn.
 pub trait SourceQ {
     /// Number of source actions.
@@ -120,8 +128,27 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> SourceQ for FrozenQ<W> {
         }
         let scaled = &scaled[..n_in];
         let mut hasher = HashedTiles::new(self.meta.hash_bits)?;
+        let n = self.meta.tiles_per_action();
+        let actions = out.len();
+        if self.meta.layout == TileLayout::Joint && actions * n <= JOINT_SOURCE_TILES {
+            // Every action's tiles in one call: the per-tiling prefix hash is shared. A
+            // small buffer, since zeroing a large one would cost more than the hashing.
+            let mut tiles = [0u32; JOINT_SOURCE_TILES];
+            let tiles = &mut tiles[..actions * n];
+            JointTiling::new(self.meta.num_tilings)?.action_tiles(
+                &mut hasher,
+                scaled,
+                actions,
+                tiles,
+            )?;
+            self.q.check_tiles(tiles)?;
+            for (v, t) in out.iter_mut().zip(tiles.chunks_exact(n)) {
+                *v = self.q.value_of_checked(t);
+            }
+            return Ok(());
+        }
         let mut tiles = [0u32; MAX_SOURCE_TILES];
-        let tiles = &mut tiles[..self.meta.tiles_per_action()];
+        let tiles = &mut tiles[..n];
         for (a, v) in out.iter_mut().enumerate() {
             let ints = [a as i64];
             match self.meta.layout {
@@ -141,6 +168,14 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> SourceQ for FrozenQ<W> {
             *v = self.q.value(tiles)?;
         }
         Ok(())
+    }
+}
+
+/// The score of a mapping's source values under `criterion`.
+fn score(criterion: Criterion, v: &[f64]) -> f64 {
+    match criterion {
+        Criterion::MeanQ => v.iter().sum::<f64>() / v.len() as f64,
+        Criterion::MaxQ => v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     }
 }
 
@@ -367,7 +402,6 @@ where
         let mut src_state = [0.0; MAX_INPUTS];
         let src_state = &mut src_state[..self.source.num_inputs()];
         let mut values = [0.0; MAX_ACTIONS];
-        let mut best_values = [0.0; MAX_ACTIONS];
         let chosen = match self.method {
             TransferMethod::NoTransfer => {
                 out.fill(0.0);
@@ -376,22 +410,8 @@ where
             TransferMethod::QValueReuse { mapping } => mapping,
             TransferMethod::RandomMapping => uniform_below(rng, maps.len() as u64) as usize,
             TransferMethod::ValueAddition(criterion) => {
-                let mut best = f64::NEG_INFINITY;
-                let mut best_i = 0;
-                for (i, m) in maps.iter().enumerate() {
-                    m.state.map_state(target_state, src_state)?;
-                    self.source.values(src_state, &mut values[..n_src])?;
-                    let v = &values[..n_src];
-                    let score = match criterion {
-                        Criterion::MeanQ => v.iter().sum::<f64>() / n_src as f64,
-                        Criterion::MaxQ => v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                    };
-                    if score > best {
-                        best = score;
-                        best_i = i;
-                        best_values = values;
-                    }
-                }
+                let (best_i, best_values) =
+                    self.best_mapping_cached(criterion, target_state, src_state)?;
                 self.apply(best_i, &best_values[..n_src], target_state, out);
                 return Ok(Some(best_i));
             }
@@ -400,6 +420,109 @@ where
         self.source.values(src_state, &mut values[..n_src])?;
         self.apply(chosen, &values[..n_src], target_state, out);
         Ok(Some(chosen))
+    }
+
+    /// [`Transfer::offsets`] computed by the naive loop of Algorithm 1: the source values
+    /// of every mapping's source state, even when two mappings give the same state. The
+    /// reference for the cached default; equal to it bit for bit.
+    ///
+    /// # Errors
+    /// As [`Transfer::offsets`].
+    pub fn offsets_naive<R: Rng + ?Sized>(
+        &mut self,
+        target_state: &[f64],
+        rng: &mut R,
+        out: &mut [f64],
+    ) -> Result<Option<usize>, Error> {
+        let TransferMethod::ValueAddition(criterion) = self.method else {
+            return self.offsets(target_state, rng, out);
+        };
+        check_len("target state", self.usage.target_len, target_state.len())?;
+        check_len("offsets", self.target_actions, out.len())?;
+        check_finite("target state", target_state)?;
+        let n_src = self.source.num_actions();
+        let mut src_state = [0.0; MAX_INPUTS];
+        let src_state = &mut src_state[..self.source.num_inputs()];
+        let mut values = [0.0; MAX_ACTIONS];
+        let mut best_values = [0.0; MAX_ACTIONS];
+        let mut best = f64::NEG_INFINITY;
+        let mut best_i = 0;
+        for (i, m) in self.pool.as_ref().iter().enumerate() {
+            m.state.map_state(target_state, src_state)?;
+            self.source.values(src_state, &mut values[..n_src])?;
+            let score = score(criterion, &values[..n_src]);
+            if score > best {
+                best = score;
+                best_i = i;
+                best_values = values;
+            }
+        }
+        self.apply(best_i, &best_values[..n_src], target_state, out);
+        Ok(Some(best_i))
+    }
+
+    /// The best mapping and its source values, computing the source values once per
+    /// distinct mapped source state (states compared bit for bit), then scoring every
+    /// mapping in pool order exactly as the naive loop does. Pools of more than
+    /// [`VALUE_ADDITION_CACHE`] mappings take the naive loop.
+    fn best_mapping_cached(
+        &self,
+        criterion: Criterion,
+        target_state: &[f64],
+        src_state: &mut [f64],
+    ) -> Result<(usize, [f64; MAX_ACTIONS]), Error> {
+        let n_src = self.source.num_actions();
+        let d = src_state.len();
+        let maps = self.pool.as_ref();
+        let mut best = f64::NEG_INFINITY;
+        let mut best_i = 0usize;
+        if maps.len() > VALUE_ADDITION_CACHE {
+            let mut values = [0.0; MAX_ACTIONS];
+            let mut best_values = [0.0; MAX_ACTIONS];
+            for (i, m) in maps.iter().enumerate() {
+                m.state.map_state(target_state, src_state)?;
+                self.source.values(src_state, &mut values[..n_src])?;
+                let score = score(criterion, &values[..n_src]);
+                if score > best {
+                    best = score;
+                    best_i = i;
+                    best_values = values;
+                }
+            }
+            return Ok((best_i, best_values));
+        }
+        let mut states = [[0.0f64; MAX_INPUTS]; VALUE_ADDITION_CACHE];
+        let mut scores = [0.0f64; VALUE_ADDITION_CACHE];
+        let mut values = [[0.0f64; MAX_ACTIONS]; VALUE_ADDITION_CACHE];
+        let mut distinct = 0usize;
+        let mut best_k = 0usize;
+        for (i, m) in maps.iter().enumerate() {
+            m.state.map_state(target_state, src_state)?;
+            let same = |s: &[f64; MAX_INPUTS]| {
+                s[..d]
+                    .iter()
+                    .zip(src_state.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            };
+            let k = match states[..distinct].iter().position(same) {
+                Some(k) => k,
+                None => {
+                    // `distinct < maps.len() ≤ VALUE_ADDITION_CACHE`.
+                    let k = distinct;
+                    distinct += 1;
+                    states[k][..d].copy_from_slice(src_state);
+                    self.source.values(src_state, &mut values[k][..n_src])?;
+                    scores[k] = score(criterion, &values[k][..n_src]);
+                    k
+                }
+            };
+            if scores[k] > best {
+                best = scores[k];
+                best_i = i;
+                best_k = k;
+            }
+        }
+        Ok((best_i, values[best_k]))
     }
 
     fn apply(

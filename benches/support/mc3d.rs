@@ -1,0 +1,182 @@
+//! The MC3D learning loop shared by `benches/core.rs` and `examples/bench_summary.rs`:
+//! environment, the tiles of all 5 actions, optional transfer offsets, and one learner
+//! step, with either the eager or the lazy Sarsa(λ).
+
+use rand_core::SeedableRng;
+use td_transfer::mountain_car::MountainCar3D;
+use td_transfer::rng::uniform_f64;
+use td_transfer::snapshot::QMeta;
+use td_transfer::tiles::{HashedTiles, JointTiling};
+use td_transfer::transfer::FrozenQ;
+use td_transfer::{
+    Error, LazySarsaLambda, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus,
+};
+use td_transfer_lab::mountain_car::{LearningRun, Offsets, TRACE_CAP};
+
+/// The eager reference learner.
+pub type Eager = SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
+/// The lazy learner.
+pub type Lazy = LazySarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
+
+/// The calls a learning loop makes.
+pub trait Agent {
+    fn make(config: SarsaConfig, size: usize) -> Self;
+    fn start(&mut self, o: Observation<'_>, rng: &mut Xoshiro256PlusPlus) -> Result<usize, Error>;
+    fn step(
+        &mut self,
+        r: f64,
+        o: Observation<'_>,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Result<usize, Error>;
+    fn end(&mut self, r: f64) -> Result<(), Error>;
+    fn truncate(
+        &mut self,
+        r: f64,
+        o: Observation<'_>,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Result<(), Error>;
+    fn live(&self) -> usize;
+}
+
+macro_rules! agent {
+    ($t:ty, $new:path) => {
+        impl Agent for $t {
+            fn make(config: SarsaConfig, size: usize) -> Self {
+                $new(config, vec![0.0; size], vec![0; size]).unwrap()
+            }
+            fn start(
+                &mut self,
+                o: Observation<'_>,
+                rng: &mut Xoshiro256PlusPlus,
+            ) -> Result<usize, Error> {
+                self.start_episode(o, rng)
+            }
+            fn step(
+                &mut self,
+                r: f64,
+                o: Observation<'_>,
+                rng: &mut Xoshiro256PlusPlus,
+            ) -> Result<usize, Error> {
+                <$t>::step(self, r, 1, o, rng)
+            }
+            fn end(&mut self, r: f64) -> Result<(), Error> {
+                self.end_episode(r)
+            }
+            fn truncate(
+                &mut self,
+                r: f64,
+                o: Observation<'_>,
+                rng: &mut Xoshiro256PlusPlus,
+            ) -> Result<(), Error> {
+                self.truncate_episode(r, 1, o, rng)
+            }
+            fn live(&self) -> usize {
+                self.traces().live()
+            }
+        }
+    };
+}
+agent!(Eager, SarsaLambda::new);
+agent!(Lazy, LazySarsaLambda::new);
+
+/// One MC3D learner in the middle of a run.
+pub struct Mc3dLoop<A, O> {
+    offsets: O,
+    offset: [f64; 5],
+    has_offset: bool,
+    env: MountainCar3D,
+    pub agent: A,
+    tiling: JointTiling,
+    indexer: HashedTiles,
+    rng: Xoshiro256PlusPlus,
+    features: [u32; 70],
+    action: usize,
+}
+
+fn view<'a>(features: &'a [u32], offset: &'a [f64], has_offset: bool) -> Observation<'a> {
+    let o = Observation::new(features);
+    if has_offset { o.with_offset(offset) } else { o }
+}
+
+impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
+    /// The paper's MC3D settings over `2^bits` weights, warmed up by 20 500 steps so that
+    /// the trace list is in its steady state.
+    pub fn new(offsets: O, bits: u32) -> Self {
+        let settings = LearningRun::paper_mc3d(1);
+        let mut s = Self {
+            offsets,
+            offset: [0.0; 5],
+            has_offset: false,
+            env: MountainCar3D::new(settings.max_steps).unwrap(),
+            agent: A::make(settings.config, 1 << bits),
+            tiling: JointTiling::new(14).unwrap(),
+            indexer: HashedTiles::new(bits).unwrap(),
+            rng: Xoshiro256PlusPlus::seed_from_u64(5),
+            features: [0; 70],
+            action: 0,
+        };
+        s.start();
+        for _ in 0..20_500 {
+            s.step();
+        }
+        s
+    }
+
+    fn observe(&mut self, state: [f64; 4]) {
+        self.has_offset = self
+            .offsets
+            .offsets(&state, &mut self.rng, &mut self.offset)
+            .unwrap();
+        let obs = MountainCar3D::tile_inputs(state);
+        self.tiling
+            .action_tiles(&mut self.indexer, &obs, 5, &mut self.features)
+            .unwrap();
+    }
+
+    fn start(&mut self) {
+        let state = self.env.reset();
+        self.observe(state);
+        let o = view(&self.features, &self.offset, self.has_offset);
+        self.action = self.agent.start(o, &mut self.rng).unwrap();
+    }
+
+    /// One environment step and one learner step.
+    pub fn step(&mut self) {
+        let t = self.env.step(self.action).unwrap();
+        if t.terminated {
+            self.agent.end(t.reward).unwrap();
+            return self.start();
+        }
+        self.observe(t.observation);
+        let o = view(&self.features, &self.offset, self.has_offset);
+        if t.truncated {
+            self.agent.truncate(t.reward, o, &mut self.rng).unwrap();
+            return self.start();
+        }
+        self.action = self.agent.step(t.reward, o, &mut self.rng).unwrap();
+    }
+}
+
+/// A frozen 14-tiling MC2D source with weights drawn uniformly from [-100, 0), standing in
+/// for a trained one (the cost of a lookup does not depend on the values).
+pub fn source() -> FrozenQ<Vec<f64>> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    let meta: QMeta =
+        td_transfer_lab::mc_transfer::source_meta(&LearningRun::paper_mc2d(1)).unwrap();
+    let weights = (0..meta.num_weights())
+        .map(|_| -100.0 * uniform_f64(&mut rng))
+        .collect();
+    FrozenQ::new(meta, weights).unwrap()
+}
+
+/// Random MC3D states (unscaled).
+pub fn mc3d_states(n: usize, seed: u64) -> Vec<[f64; 4]> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let p = |r: &mut Xoshiro256PlusPlus| -1.2 + 1.8 * uniform_f64(r);
+            let v = |r: &mut Xoshiro256PlusPlus| -0.07 + 0.14 * uniform_f64(r);
+            [p(&mut rng), p(&mut rng), v(&mut rng), v(&mut rng)]
+        })
+        .collect()
+}

@@ -1,0 +1,298 @@
+//! The lazy Sarsa(λ) ([`LazySarsaLambda`]) against the eager reference ([`SarsaLambda`]):
+//! the same Q-values up to a rounding bound over a long replayed sequence, and
+//! statistically indistinguishable MC3D learning curves over 30 seeds.
+
+use rand_core::SeedableRng;
+use td_transfer::lazy_traces::trace_lifetime;
+use td_transfer::mountain_car::MountainCar3D;
+use td_transfer::rng::{uniform_below, uniform_f64};
+use td_transfer::tiles::{HashedTiles, JointTiling};
+use td_transfer::{
+    Error, LazySarsaLambda, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus,
+};
+use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
+use td_transfer_lab::welch::welch_t_test;
+
+const CAP: usize = 2048;
+type Eager = SarsaLambda<Vec<f64>, Vec<u32>, CAP>;
+type Lazy = LazySarsaLambda<Vec<f64>, Vec<u32>, CAP>;
+
+/// Replays one fixed sequence of (features, action, reward, episode end) through both
+/// learners. ε = 1 makes the action a function of the random stream alone, so both see the
+/// same decisions. The sequence uses a small table (2^10 weights, 5 × 14 active tiles) so
+/// that traces are often replaced, cleared by other actions, and expire.
+///
+/// The bound: both learners add the same products `a_u = step_u · p_j` to a weight (`p_j`
+/// the trace, bit for bit the same); the lazy one sums the at most `L` terms of one trace
+/// lifetime first (error ≤ `L·ε·Σ_window |a_u|`) and adds the sum once, the eager one adds
+/// them one by one (error ≤ `ε·(|w| + |a_u|)` each). One weight's windows are disjoint and
+/// it gets at most `K` additions in `K` steps, so a weight is off by at most
+/// `ε·((2L + 2)·Σ_k |step_k| + 2·K·W)` (`W` the largest |weight| so far) and a Q-value
+/// (`n` weights) by `n` times that.
+#[test]
+fn replayed_sequence_gives_the_same_q_values_within_rounding() {
+    const N: usize = 14;
+    const ACTIONS: usize = 5;
+    const TABLE: usize = 1 << 10;
+    let mut config = SarsaConfig::new(ACTIONS, N);
+    config.alpha = 0.2;
+    config.epsilon = 1.0;
+    config.epsilon_decay = 1.0;
+    config.gamma = 0.99;
+    let mut eager: Eager = SarsaLambda::new(config, vec![0.0; TABLE], vec![0; TABLE]).unwrap();
+    let mut lazy: Lazy = LazySarsaLambda::new(config, vec![0.0; TABLE], vec![0; TABLE]).unwrap();
+    let d = config.gamma * config.lambda;
+    let l = trace_lifetime(d, config.min_trace).unwrap() as f64;
+    let mut w_max = 0.0f64;
+    let (mut rng_e, mut rng_l) = (
+        Xoshiro256PlusPlus::seed_from_u64(7),
+        Xoshiro256PlusPlus::seed_from_u64(7),
+    );
+    let mut seq = Xoshiro256PlusPlus::seed_from_u64(8);
+    let mut features = [0u32; ACTIONS * N];
+    let draw = |seq: &mut Xoshiro256PlusPlus, f: &mut [u32]| {
+        for x in f.iter_mut() {
+            *x = uniform_below(seq, TABLE as u64) as u32;
+        }
+    };
+    let (mut qe, mut ql) = ([0.0; ACTIONS], [0.0; ACTIONS]);
+    let (mut steps, mut episodes, mut abs_steps, mut worst, mut worst_ratio) =
+        (0u64, 0u64, 0.0f64, 0.0f64, 0.0f64);
+    let mut q_prev = 0.0;
+    let mut in_episode = false;
+    while steps < 200_000 {
+        draw(&mut seq, &mut features);
+        let obs = Observation::new(&features);
+        eager.q_values(obs, &mut qe).unwrap();
+        lazy.q_values(obs, &mut ql).unwrap();
+        w_max = eager
+            .q_function()
+            .weights()
+            .iter()
+            .fold(w_max, |m, w| m.max(w.abs()));
+        let per_weight = f64::EPSILON * ((2.0 * l + 2.0) * abs_steps + 2.0 * steps as f64 * w_max);
+        let tol = N as f64 * per_weight;
+        for (a, b) in qe.iter().zip(&ql) {
+            let diff = (a - b).abs();
+            worst = worst.max(diff);
+            if tol > 0.0 {
+                worst_ratio = worst_ratio.max(diff / tol);
+            }
+            assert!(diff <= tol, "step {steps}: {a} vs {b}, bound {tol:e}");
+        }
+        if !in_episode {
+            let a = eager.start_episode(obs, &mut rng_e).unwrap();
+            assert_eq!(lazy.start_episode(obs, &mut rng_l).unwrap(), a);
+            eager.q_values(obs, &mut qe).unwrap();
+            q_prev = qe[a];
+            in_episode = true;
+            continue;
+        }
+        let reward = if uniform_f64(&mut seq) < 0.9 {
+            -1.0
+        } else {
+            5.0 * uniform_f64(&mut seq)
+        };
+        let end = uniform_below(&mut seq, 400);
+        let delta_bound =
+            reward.abs() + qe.iter().fold(0.0f64, |m, q| m.max(q.abs())) + q_prev.abs();
+        abs_steps += config.alpha / N as f64 * delta_bound;
+        steps += 1;
+        match end {
+            0 => {
+                eager.end_episode(reward).unwrap();
+                lazy.end_episode(reward).unwrap();
+                in_episode = false;
+                episodes += 1;
+                // Between episodes the lazy weights are complete.
+                let we = eager.q_function().weights();
+                let wl = lazy.q_function().weights();
+                for (x, y) in we.iter().zip(wl) {
+                    assert!((x - y).abs() <= per_weight, "weights {x} vs {y}");
+                }
+            }
+            1 => {
+                eager.truncate_episode(reward, 1, obs, &mut rng_e).unwrap();
+                lazy.truncate_episode(reward, 1, obs, &mut rng_l).unwrap();
+                in_episode = false;
+                episodes += 1;
+            }
+            _ => {
+                let a = eager.step(reward, 1, obs, &mut rng_e).unwrap();
+                assert_eq!(lazy.step(reward, 1, obs, &mut rng_l).unwrap(), a);
+                eager.q_values(obs, &mut qe).unwrap();
+                q_prev = qe[a];
+            }
+        }
+        assert_eq!(eager.traces().live(), lazy.traces().live(), "step {steps}");
+    }
+    assert_eq!(eager.traces().evictions(), 0);
+    assert!(episodes > 500, "{episodes} episodes");
+    eprintln!(
+        "{steps} steps, {episodes} episodes: largest |Q_eager − Q_lazy| = {worst:e}, \
+         at most {worst_ratio:.2e} of the rounding bound"
+    );
+}
+
+/// The traces themselves are the eager ones, bit for bit, step by step.
+#[test]
+fn traces_are_the_eager_traces() {
+    let mut config = SarsaConfig::new(2, 2);
+    config.lambda = 0.5;
+    config.gamma = 0.9;
+    config.epsilon = 1.0;
+    let mut e: SarsaLambda<[f64; 8], [u32; 8], 16> =
+        SarsaLambda::new(config, [0.0; 8], [0; 8]).unwrap();
+    let mut l: LazySarsaLambda<[f64; 8], [u32; 8], 16> =
+        LazySarsaLambda::new(config, [0.0; 8], [0; 8]).unwrap();
+    let (mut re, mut rl) = (
+        Xoshiro256PlusPlus::seed_from_u64(1),
+        Xoshiro256PlusPlus::seed_from_u64(1),
+    );
+    let mut seq = Xoshiro256PlusPlus::seed_from_u64(2);
+    let mut f = [0u32; 4];
+    let mut draw = |f: &mut [u32; 4]| {
+        f.iter_mut()
+            .for_each(|x| *x = uniform_below(&mut seq, 8) as u32)
+    };
+    draw(&mut f);
+    e.start_episode(Observation::new(&f), &mut re).unwrap();
+    l.start_episode(Observation::new(&f), &mut rl).unwrap();
+    for _ in 0..1000 {
+        draw(&mut f);
+        e.step(-1.0, 1, Observation::new(&f), &mut re).unwrap();
+        l.step(-1.0, 1, Observation::new(&f), &mut rl).unwrap();
+        for i in 0..8 {
+            assert_eq!(e.traces().get(i), l.traces().get(i));
+        }
+    }
+    // SMDP durations other than 1 with γ < 1 are refused, without a change.
+    assert!(matches!(
+        l.step(-1.0, 3, Observation::new(&f), &mut rl),
+        Err(Error::InvalidParameter { .. })
+    ));
+}
+
+/// One MC3D run of `episodes` episodes with the paper's settings (14 tilings, 2^20 weights,
+/// α = 0.2, λ = 0.95, ε = 0.5 decayed ×0.99 — `LearningRun::paper_mc3d`) for either
+/// learner; returns the steps of each episode.
+fn mc3d_curve(lazy: bool, seed: u64, episodes: usize) -> Vec<f64> {
+    let settings = td_transfer_lab::mountain_car::LearningRun::paper_mc3d(episodes);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let tiling = JointTiling::new(14).unwrap();
+    let mut hashed = HashedTiles::new(20).unwrap();
+    let mut env = MountainCar3D::new(settings.max_steps).unwrap();
+    let size = 1 << 20;
+    let mut eager: Option<Eager> =
+        (!lazy).then(|| SarsaLambda::new(settings.config, vec![0.0; size], vec![0; size]).unwrap());
+    let mut lz: Option<Lazy> = lazy
+        .then(|| LazySarsaLambda::new(settings.config, vec![0.0; size], vec![0; size]).unwrap());
+    let mut features = [0u32; 70];
+    let mut curve = Vec::with_capacity(episodes);
+    for _ in 0..episodes {
+        let s = env.reset();
+        tiling
+            .action_tiles(
+                &mut hashed,
+                &MountainCar3D::tile_inputs(s),
+                5,
+                &mut features,
+            )
+            .unwrap();
+        let obs = Observation::new(&features);
+        let mut action = match (&mut eager, &mut lz) {
+            (Some(e), _) => e.start_episode(obs, &mut rng),
+            (_, Some(l)) => l.start_episode(obs, &mut rng),
+            _ => unreachable!(),
+        }
+        .unwrap();
+        let mut steps = 0;
+        loop {
+            let t = env.step(action).unwrap();
+            steps += 1;
+            if t.terminated {
+                match (&mut eager, &mut lz) {
+                    (Some(e), _) => e.end_episode(t.reward),
+                    (_, Some(l)) => l.end_episode(t.reward),
+                    _ => unreachable!(),
+                }
+                .unwrap();
+                break;
+            }
+            tiling
+                .action_tiles(
+                    &mut hashed,
+                    &MountainCar3D::tile_inputs(t.observation),
+                    5,
+                    &mut features,
+                )
+                .unwrap();
+            let obs = Observation::new(&features);
+            if t.truncated {
+                match (&mut eager, &mut lz) {
+                    (Some(e), _) => e.truncate_episode(t.reward, 1, obs, &mut rng),
+                    (_, Some(l)) => l.truncate_episode(t.reward, 1, obs, &mut rng),
+                    _ => unreachable!(),
+                }
+                .unwrap();
+                break;
+            }
+            action = match (&mut eager, &mut lz) {
+                (Some(e), _) => e.step(t.reward, 1, obs, &mut rng),
+                (_, Some(l)) => l.step(t.reward, 1, obs, &mut rng),
+                _ => unreachable!(),
+            }
+            .unwrap();
+        }
+        curve.push(f64::from(steps));
+    }
+    curve
+}
+
+/// 30 seeds × 200 MC3D episodes per learner: the per-seed mean steps of episodes 1–200 do
+/// not differ significantly (Welch, two-sided, 5 %), and the two learners' first episodes
+/// are identical (no rounding difference has flipped a choice yet).
+#[test]
+fn mc3d_learning_curves_are_indistinguishable() {
+    const SEEDS: usize = 30;
+    const EPISODES: usize = 200;
+    let runs = run_parallel(
+        2 * SEEDS,
+        default_threads(),
+        |i| {
+            mc3d_curve(
+                i % 2 == 1,
+                trial_seed(
+                    std::env::var("LAZY_SEED").map_or(77, |s| s.parse().unwrap()),
+                    i / 2,
+                ),
+                EPISODES,
+            )
+        },
+        |_, _| {},
+    );
+    let mean = |c: &Vec<f64>| c.iter().sum::<f64>() / c.len() as f64;
+    let eager: Vec<f64> = runs.iter().step_by(2).map(mean).collect();
+    let lazy: Vec<f64> = runs.iter().skip(1).step_by(2).map(mean).collect();
+    let identical = (0..SEEDS)
+        .filter(|&s| runs[2 * s] == runs[2 * s + 1])
+        .count();
+    let first_same = (0..SEEDS)
+        .filter(|&s| runs[2 * s][0] == runs[2 * s + 1][0])
+        .count();
+    let w = welch_t_test(&eager, &lazy).expect("welch");
+    eprintln!(
+        "MC3D, {SEEDS} seeds × {EPISODES} episodes: eager {:.1}, lazy {:.1} mean steps, \
+         Welch t = {:.3}, p = {:.3}; {identical} seeds identical throughout, {first_same} \
+         with an identical first episode",
+        mean(&eager),
+        mean(&lazy),
+        w.t,
+        w.p_two_sided
+    );
+    assert!(w.p_two_sided > 0.05, "curves differ: p = {}", w.p_two_sided);
+    assert!(
+        first_same >= SEEDS / 2,
+        "only {first_same} identical first episodes"
+    );
+}
