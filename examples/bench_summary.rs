@@ -44,8 +44,19 @@ fn mc3d_states(n: usize, seed: u64) -> Vec<[f64; 4]> {
         .collect()
 }
 
-/// A workload: a name, a baseline name (or none) and a closure doing one call.
-type Work = (&'static str, Option<&'static str>, Box<dyn FnMut()>);
+/// One call of a workload.
+type Call = Box<dyn FnMut()>;
+/// A workload: a name, a baseline name (or none) and the setup that returns one call.
+type Work = (
+    &'static str,
+    Option<&'static str>,
+    Box<dyn FnOnce() -> Call>,
+);
+
+/// Boxes a setup closure.
+fn setup(f: impl FnOnce() -> Call + 'static) -> Box<dyn FnOnce() -> Call> {
+    Box::new(f)
+}
 
 fn workloads() -> Vec<Work> {
     let mut w: Vec<Work> = Vec::new();
@@ -65,17 +76,19 @@ fn workloads() -> Vec<Work> {
         w.push((
             name,
             fast.then_some("tiles/joint_4d_14_tilings_2^20 (reference)"),
-            Box::new(move || {
-                let s = &states[i & 4095];
-                i += 1;
-                let a = [(i % 5) as i64];
-                if fast {
-                    tiling.tiles(&mut fast_ix, black_box(s), &a, &mut out)
-                } else {
-                    tiling.tiles(&mut ref_ix, black_box(s), &a, &mut out)
-                }
-                .unwrap();
-                black_box(&out);
+            setup(move || {
+                Box::new(move || {
+                    let s = &states[i & 4095];
+                    i += 1;
+                    let a = [(i % 5) as i64];
+                    if fast {
+                        tiling.tiles(&mut fast_ix, black_box(s), &a, &mut out)
+                    } else {
+                        tiling.tiles(&mut ref_ix, black_box(s), &a, &mut out)
+                    }
+                    .unwrap();
+                    black_box(&out);
+                })
             }),
         ));
     }
@@ -93,16 +106,18 @@ fn workloads() -> Vec<Work> {
         w.push((
             name,
             fast.then_some("tiles/joint_4d_14_tilings_5_actions_2^20 (reference)"),
-            Box::new(move || {
-                let s = &states[i & 4095];
-                i += 1;
-                if fast {
-                    tiling.action_tiles(&mut fast_ix, black_box(s), 5, &mut out)
-                } else {
-                    tiling.action_tiles(&mut ref_ix, black_box(s), 5, &mut out)
-                }
-                .unwrap();
-                black_box(&out);
+            setup(move || {
+                Box::new(move || {
+                    let s = &states[i & 4095];
+                    i += 1;
+                    if fast {
+                        tiling.action_tiles(&mut fast_ix, black_box(s), 5, &mut out)
+                    } else {
+                        tiling.action_tiles(&mut ref_ix, black_box(s), 5, &mut out)
+                    }
+                    .unwrap();
+                    black_box(&out);
+                })
             }),
         ));
     }
@@ -125,17 +140,19 @@ fn workloads() -> Vec<Work> {
         w.push((
             name,
             fast.then_some("tiles/per_variable_1d_32_tilings_19_vars_2^20 (reference)"),
-            Box::new(move || {
-                let s = &kv[i & 1023];
-                i += 1;
-                let a = [(i % 3) as i64];
-                if fast {
-                    per.tiles(&mut fast_ix, black_box(s), &a, &mut out)
-                } else {
-                    per.tiles(&mut ref_ix, black_box(s), &a, &mut out)
-                }
-                .unwrap();
-                black_box(&out);
+            setup(move || {
+                Box::new(move || {
+                    let s = &kv[i & 1023];
+                    i += 1;
+                    let a = [(i % 3) as i64];
+                    if fast {
+                        per.tiles(&mut fast_ix, black_box(s), &a, &mut out)
+                    } else {
+                        per.tiles(&mut ref_ix, black_box(s), &a, &mut out)
+                    }
+                    .unwrap();
+                    black_box(&out);
+                })
             }),
         ));
     }
@@ -150,14 +167,26 @@ fn workloads() -> Vec<Work> {
         } else {
             "sarsa/mc3d_step_lazy_2^20"
         };
-        let mut e = Mc3dLoop::<Eager, _>::new(NoOffsets, bits);
-        w.push((eager_name, None, Box::new(move || e.step())));
-        let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
-        w.push((lazy_name, Some(eager_name), Box::new(move || l.step())));
+        w.push((
+            eager_name,
+            None,
+            setup(move || {
+                let mut e = Mc3dLoop::<Eager, _>::new(NoOffsets, bits);
+                Box::new(move || e.step())
+            }),
+        ));
+        w.push((
+            lazy_name,
+            Some(eager_name),
+            setup(move || {
+                let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
+                Box::new(move || l.step())
+            }),
+        ));
     }
     let src: &'static _ = Box::leak(Box::new(mc3d::source()));
     let pool: &'static _ = Box::leak(Box::new(td_transfer::mountain_car::mapping_pool()));
-    let va = || {
+    let va = move || {
         Transfer::new(
             TransferMethod::ValueAddition(Criterion::MeanQ),
             src,
@@ -166,7 +195,6 @@ fn workloads() -> Vec<Work> {
         .unwrap()
     };
     for cached in [false, true] {
-        let mut t = va();
         let states = mc3d::mc3d_states(4096, 2);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
         let mut out = [0.0; 5];
@@ -179,24 +207,29 @@ fn workloads() -> Vec<Work> {
         w.push((
             name,
             cached.then_some("transfer/value_addition_decision_7_mappings_naive"),
-            Box::new(move || {
-                i += 1;
-                let s = black_box(&states[i & 4095]);
-                if cached {
-                    t.offsets(s, &mut rng, &mut out)
-                } else {
-                    t.offsets_naive(s, &mut rng, &mut out)
-                }
-                .unwrap();
-                black_box(&out);
+            setup(move || {
+                let mut t = va();
+                Box::new(move || {
+                    i += 1;
+                    let s = black_box(&states[i & 4095]);
+                    if cached {
+                        t.offsets(s, &mut rng, &mut out)
+                    } else {
+                        t.offsets_naive(s, &mut rng, &mut out)
+                    }
+                    .unwrap();
+                    black_box(&out);
+                })
             }),
         ));
     }
-    let mut l = Mc3dLoop::<Lazy, _>::new(va(), 20);
     w.push((
         "sarsa/mc3d_step_value_addition_lazy_2^20",
         Some("sarsa/mc3d_step_lazy_2^20"),
-        Box::new(move || l.step()),
+        setup(move || {
+            let mut l = Mc3dLoop::<Lazy, _>::new(va(), 20);
+            Box::new(move || l.step())
+        }),
     ));
     w
 }
@@ -236,13 +269,14 @@ fn calibrate(f: &mut dyn FnMut()) -> usize {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut work = workloads();
+    let work = workloads();
     if let [name, n] = &args[..] {
         let n: usize = n.parse().expect("a call count");
-        let (_, _, f) = work
-            .iter_mut()
+        let (_, _, make) = work
+            .into_iter()
             .find(|(w, _, _)| w == name)
             .unwrap_or_else(|| panic!("no workload {name}"));
+        let mut f = make();
         for _ in 0..n {
             f();
         }
@@ -251,15 +285,16 @@ fn main() {
     let mut medians: Vec<(&str, f64)> = Vec::new();
     println!("| workload | median ns/call | baseline | ratio |");
     println!("|---|---:|---|---:|");
-    for (name, base, f) in work.iter_mut() {
+    for (name, base, make) in work {
+        let mut f = make();
         let per_batch = calibrate(f.as_mut());
         let m = measure(f.as_mut(), per_batch, 31);
         medians.push((name, m));
         let (base_name, ratio) = match base {
             Some(b) => {
-                let bm = medians.iter().find(|(n, _)| n == b).map(|x| x.1);
+                let bm = medians.iter().find(|(n, _)| *n == b).map(|x| x.1);
                 (
-                    *b,
+                    b,
                     bm.map_or(String::from("-"), |bm| format!("{:.2}×", m / bm)),
                 )
             }

@@ -188,8 +188,8 @@ pub(crate) fn joint_action_tiles(
     let shift = 64 - bits;
     for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {
         // `a · n + t < num_actions · n == out.len()`.
-        for (a, o) in out.iter_mut().skip(t).step_by(n).enumerate() {
-            *o = (fmix64(mix(p, a as u64)) >> shift) as u32;
+        for a in 0..num_actions {
+            out[a * n + t] = (fmix64(mix(p, a as u64)) >> shift) as u32;
         }
     });
     Ok(())
