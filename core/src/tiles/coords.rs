@@ -35,11 +35,15 @@ pub fn quantize(num_tilings: u32, floats: &[f64], out: &mut [i64]) -> Result<(),
                 what: "tile-coding input",
             });
         }
-        let scaled = libm::floor(x * n);
+        // ⌊s⌋ is in [−2^53, 2^53) exactly when s is, and there the truncating cast is
+        // exact, so one compare corrects it to the floor (the same value as
+        // `libm::floor`, without the call).
+        let scaled = x * n;
         if !(-QUANT_LIMIT..QUANT_LIMIT).contains(&scaled) {
             return Err(Error::CoordinateOutOfRange);
         }
-        *q = scaled as i64;
+        let t = scaled as i64;
+        *q = if (t as f64) > scaled { t - 1 } else { t };
     }
     Ok(())
 }
@@ -153,6 +157,7 @@ fn check_tilings(num_tilings: u32) -> Result<(), Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand_core::SeedableRng;
 
     fn coords_of(num_tilings: u32, floats: &[f64], ints: &[i64]) -> [[i64; 3]; 4] {
         let mut all = [[0i64; 3]; 4];
@@ -174,6 +179,35 @@ mod tests {
         assert_eq!([p[0][1], p[1][1], p[2][1], p[3][1]], [0, 0, 0, 0]);
         let m = coords_of(4, &[-0.1], &[]);
         assert_eq!([m[0][1], m[1][1], m[2][1], m[3][1]], [-1, 0, 0, 0]);
+    }
+
+    #[test]
+    fn quantize_is_libm_floor() {
+        let mut rng = crate::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut q = [0i64; 1];
+        let specials = [0.0, -0.0, 0.5, -0.5, -1.0, 1.0, -1e-300, 4503599627370495.5];
+        for i in 0..200_000 {
+            let x = match i {
+                i if i < specials.len() => specials[i],
+                _ => {
+                    let e = crate::rng::uniform_below(&mut rng, 60) as i32 - 20;
+                    (crate::rng::uniform_f64(&mut rng) - 0.5) * libm::pow(2.0, f64::from(e))
+                }
+            };
+            for n in [1u32, 3, 14, 32] {
+                // The previous definition: floor first, then the range check.
+                let f = libm::floor(x * f64::from(n));
+                let want = if (-QUANT_LIMIT..QUANT_LIMIT).contains(&f) {
+                    Ok(f as i64)
+                } else {
+                    Err(Error::CoordinateOutOfRange)
+                };
+                let got = quantize(n, &[x], &mut q).map(|()| q[0]);
+                assert_eq!(got, want, "x = {x}, n = {n}");
+            }
+        }
+        assert!(quantize(1, &[-QUANT_LIMIT], &mut q).is_ok());
+        assert!(quantize(1, &[QUANT_LIMIT], &mut q).is_err());
     }
 
     #[test]

@@ -52,6 +52,25 @@ impl FloorStep {
     }
 }
 
+/// `(q.div_euclid(n), q.rem_euclid(n))` for `|q| ≤ 2^53` and `n ≥ 1` without an integer
+/// division (tens of cycles each): an estimate from `q · (1/n)` in floating point, which
+/// is within a few units of the quotient (`q` and `n` are exact as `f64`), corrected with
+/// exact integer arithmetic.
+#[inline(always)]
+fn floor_div_rem(q: i64, n: i64, inv: f64) -> (i64, i64) {
+    let mut d = (q as f64 * inv) as i64;
+    let mut r = q - d * n;
+    while r < 0 {
+        d -= 1;
+        r += n;
+    }
+    while r >= n {
+        d += 1;
+        r -= n;
+    }
+    (d, r)
+}
+
 /// Validates the inputs shared by every call and quantises the floats into `q`.
 #[inline]
 fn prepare(
@@ -91,8 +110,14 @@ fn for_each_prefix_fixed<const D: usize>(
 ) {
     let n = i64::from(num_tilings);
     let m = (1u64 << 32).div_ceil(u64::from(num_tilings));
-    let whole: [i64; D] = core::array::from_fn(|i| q[i].div_euclid(n));
-    let rem: [u64; D] = core::array::from_fn(|i| q[i].rem_euclid(n) as u64);
+    let inv = 1.0 / f64::from(num_tilings);
+    let mut whole = [0i64; D];
+    let mut rem = [0u64; D];
+    for i in 0..D {
+        let (w, r) = floor_div_rem(q[i], n, inv);
+        whole[i] = w;
+        rem[i] = r as u64;
+    }
     for t in 0..num_tilings as usize {
         let mut h = mix(seed, t as u64);
         for i in 0..D {
@@ -223,6 +248,26 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn float_estimate_gives_the_euclidean_quotient() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(12);
+        let limit = 1i64 << 53;
+        for i in 0..300_000u64 {
+            let n = 1 + (i % 300) as i64;
+            let q = match i % 3 {
+                0 => crate::rng::uniform_below(&mut rng, 2 * limit as u64 + 1) as i64 - limit,
+                1 => crate::rng::uniform_below(&mut rng, 2001) as i64 - 1000,
+                _ => [limit, -limit, limit - 1, -limit + 1, 0, -1][(i / 3 % 6) as usize],
+            };
+            let inv = 1.0 / n as f64;
+            assert_eq!(
+                floor_div_rem(q, n, inv),
+                (q.div_euclid(n), q.rem_euclid(n)),
+                "q = {q}, n = {n}"
+            );
         }
     }
 
