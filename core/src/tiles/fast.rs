@@ -52,6 +52,16 @@ impl FloorStep {
     }
 }
 
+/// `⌈2^32 / n⌉` for `1 ≤ n < 2^16` without an integer division: `2^32 / n` is an integer
+/// or at least `1/n ≥ 2^−16` away from one, and the `f64` quotient is within `2^−20` of it,
+/// so its ceiling (truncation plus one compare) is exact.
+#[inline(always)]
+fn ceil_2_32_over(n: u32) -> u64 {
+    let e = 4_294_967_296.0 / f64::from(n);
+    let t = e as u64;
+    if (t as f64) < e { t + 1 } else { t }
+}
+
 /// `(q.div_euclid(n), q.rem_euclid(n))` for `|q| ≤ 2^53` and `n ≥ 1` without an integer
 /// division (tens of cycles each): an estimate from `q · (1/n)` in floating point, which
 /// is within a few units of the quotient (`q` and `n` are exact as `f64`), corrected with
@@ -109,7 +119,7 @@ fn for_each_prefix_fixed<const D: usize>(
     mut finish: impl FnMut(usize, u64),
 ) {
     let n = i64::from(num_tilings);
-    let m = (1u64 << 32).div_ceil(u64::from(num_tilings));
+    let m = ceil_2_32_over(num_tilings);
     let inv = 1.0 / f64::from(num_tilings);
     let mut whole = [0i64; D];
     let mut rem = [0u64; D];
@@ -118,11 +128,30 @@ fn for_each_prefix_fixed<const D: usize>(
         whole[i] = w;
         rem[i] = r as u64;
     }
-    for t in 0..num_tilings as usize {
+    let coord = |i: usize, t: usize| {
+        let x = rem[i] + t as u64 * (1 + 2 * i as u64);
+        whole[i].wrapping_add(((x * m) >> 32) as i64) as u64
+    };
+    // Two tilings per iteration: their hash chains are independent, and side by side in
+    // one loop body the processor overlaps them (each chain is a sequence of dependent
+    // multiplies, so one tiling alone leaves most of the core idle).
+    let nt = num_tilings as usize;
+    let mut t = 0;
+    while t + 1 < nt {
+        let mut a = mix(seed, t as u64);
+        let mut b = mix(seed, t as u64 + 1);
+        for i in 0..D {
+            a = mix(a, coord(i, t));
+            b = mix(b, coord(i, t + 1));
+        }
+        finish(t, a);
+        finish(t + 1, b);
+        t += 2;
+    }
+    if t < nt {
         let mut h = mix(seed, t as u64);
         for i in 0..D {
-            let x = rem[i] + t as u64 * (1 + 2 * i as u64);
-            h = mix(h, whole[i].wrapping_add(((x * m) >> 32) as i64) as u64);
+            h = mix(h, coord(i, t));
         }
         finish(t, h);
     }
@@ -182,9 +211,14 @@ pub(crate) fn joint_tiles(
     let seed = HASH_SEED ^ len as u64;
     let shift = 64 - bits;
     if let &[int] = ints {
-        // The common case (the action as the one int), without a loop over the ints.
+        // The common cases (the action; the action and the variable of a per-variable
+        // tiling), without a loop over the ints.
         for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {
             out[t] = (fmix64(mix(p, int as u64)) >> shift) as u32;
+        });
+    } else if let &[i0, i1] = ints {
+        for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {
+            out[t] = (fmix64(mix(mix(p, i0 as u64), i1 as u64)) >> shift) as u32;
         });
     } else {
         for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {
@@ -267,6 +301,17 @@ mod tests {
                 floor_div_rem(q, n, inv),
                 (q.div_euclid(n), q.rem_euclid(n)),
                 "q = {q}, n = {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn float_ceiling_is_exact() {
+        for n in 1..(1u32 << 16) {
+            assert_eq!(
+                ceil_2_32_over(n),
+                (1u64 << 32).div_ceil(u64::from(n)),
+                "n = {n}"
             );
         }
     }
