@@ -185,11 +185,12 @@ struct Clock {
 }
 
 impl Clock {
-    fn tick(&mut self, terminated: bool) -> Result<bool, Error> {
+    /// Counts a step and returns whether it truncates the episode.
+    fn tick(&mut self, terminated: bool) -> bool {
         self.steps += 1;
         let truncated = !terminated && self.steps >= self.max_steps;
         self.over = terminated || truncated;
-        Ok(truncated)
+        truncated
     }
 
     fn check_running(&self, action: usize, actions: usize) -> Result<(), Error> {
@@ -265,7 +266,7 @@ impl MountainCar2D {
         let (x, v) = axis_step(x, v, action as f64 - 1.0, false);
         self.state = [x, v];
         let terminated = x >= GOAL_POSITION;
-        let truncated = self.clock.tick(terminated)?;
+        let truncated = self.clock.tick(terminated);
         Ok(Transition {
             observation: self.state,
             reward: -1.0,
@@ -362,7 +363,7 @@ impl MountainCar3D {
         let (y, vy) = axis_step(y, vy, py, true);
         self.state = [x, y, vx, vy];
         let terminated = x >= GOAL_POSITION && y >= GOAL_POSITION;
-        let truncated = self.clock.tick(terminated)?;
+        let truncated = self.clock.tick(terminated);
         Ok(Transition {
             observation: self.state,
             reward: -1.0,
