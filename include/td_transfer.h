@@ -57,6 +57,96 @@
 #define TDT_LAYOUT_PER_VARIABLE 1
 
 /**
+ * Keeper policy: the keeper with the ball waits for `tdt_keepaway_decide`.
+ */
+#define TDT_KEEPAWAY_POLICY_LEARNING 0
+
+/**
+ * Keeper policy: uniformly random actions.
+ */
+#define TDT_KEEPAWAY_POLICY_RANDOM 1
+
+/**
+ * Keeper policy: always HoldBall.
+ */
+#define TDT_KEEPAWAY_POLICY_ALWAYS_HOLD 2
+
+/**
+ * Keeper policy: the framework's hand-coded policy.
+ */
+#define TDT_KEEPAWAY_POLICY_HAND_CODED 3
+
+/**
+ * `tdt_keepaway_event::kind`: a learning keeper must decide (`tdt_keepaway_decide`).
+ */
+#define TDT_KEEPAWAY_DECISION 0
+
+/**
+ * `tdt_keepaway_event::kind`: one cycle ran, the episode goes on.
+ */
+#define TDT_KEEPAWAY_CYCLE 1
+
+/**
+ * `tdt_keepaway_event::kind`: the cycle ended the episode (`tdt_keepaway_reset` next).
+ */
+#define TDT_KEEPAWAY_ENDED 2
+
+/**
+ * `tdt_keepaway_event::end`: the episode has not ended.
+ */
+#define TDT_KEEPAWAY_END_NONE 0
+
+/**
+ * `tdt_keepaway_event::end`: the ball left the region (terminal).
+ */
+#define TDT_KEEPAWAY_END_BALL_OUT 1
+
+/**
+ * `tdt_keepaway_event::end`: a taker took the ball (terminal).
+ */
+#define TDT_KEEPAWAY_END_TAKEN 2
+
+/**
+ * `tdt_keepaway_event::end`: the cycle limit passed (truncation: bootstrap).
+ */
+#define TDT_KEEPAWAY_END_TIME_LIMIT 3
+
+/**
+ * The most keepers (6v5).
+ */
+#define TDT_KEEPAWAY_MAX_KEEPERS 6
+
+/**
+ * The most takers (6v5).
+ */
+#define TDT_KEEPAWAY_MAX_TAKERS 5
+
+/**
+ * One-dimensional tilings per state variable of the keepaway features.
+ */
+#define TDT_KEEPAWAY_NUM_TILINGS 32
+
+/**
+ * Tile width of a distance variable, m.
+ */
+#define TDT_KEEPAWAY_DISTANCE_TILE_WIDTH 3.0
+
+/**
+ * Tile width of an angle variable, degrees.
+ */
+#define TDT_KEEPAWAY_ANGLE_TILE_WIDTH 10.0
+
+/**
+ * log2 of the weight table of a keeper learner in the Rust experiments.
+ */
+#define TDT_KEEPAWAY_TABLE_BITS 18
+
+/**
+ * Cycles per episode before truncation (one simulated hour).
+ */
+#define TDT_KEEPAWAY_MAX_CYCLES 36000
+
+/**
  * Tile width of a position, in position units (1.7 / 8).
  */
 #define TDT_MC_POSITION_TILE_WIDTH 0.2125
@@ -216,6 +306,20 @@ typedef enum tdt_status {
 typedef struct tdt_agent tdt_agent;
 
 /**
+ * A keepaway simulator (the core's `td_transfer::keepaway::Keepaway`) and its own
+ * xoshiro256++ generator. Create with `tdt_keepaway_new`, free with `tdt_keepaway_free`.
+ */
+typedef struct tdt_keepaway tdt_keepaway;
+
+/**
+ * A transfer method bound to a copy of a keepaway source Q-function and the pool of all
+ * subset mappings from a `Kt v Tt` target to a `Ks v Ts` source, reading the target
+ * keeper's positions (`tdt_keepaway_positions`). Create with
+ * `tdt_keepaway_transfer_new`, free with `tdt_keepaway_transfer_free`.
+ */
+typedef struct tdt_keepaway_transfer tdt_keepaway_transfer;
+
+/**
  * Mountain Car 2D (state `[x, ẋ]`, actions Left, Neutral, Right) or 3D (state
  * `[x, y, ẋ, ẏ]`, actions Neutral, West, East, South, North), as in the core's
  * `td_transfer::mountain_car`. Create with `tdt_mountain_car_new`, free with
@@ -284,6 +388,33 @@ typedef struct tdt_sarsa_config {
    */
   uint64_t seed;
 } tdt_sarsa_config;
+
+/**
+ * What `tdt_keepaway_step` did.
+ */
+typedef struct tdt_keepaway_event {
+  /**
+   * `TDT_KEEPAWAY_DECISION`, `TDT_KEEPAWAY_CYCLE` or `TDT_KEEPAWAY_ENDED`.
+   */
+  uint32_t kind;
+  /**
+   * For a decision: the keeper (index into the simulator's keepers) that decides.
+   */
+  uint32_t keeper;
+  /**
+   * For a decision: whether this keeper decided before in this episode.
+   */
+  bool has_previous;
+  /**
+   * For a decision with `has_previous`: cycles since that decision (the SMDP reward is
+   * `cycles · 0.1` s over `cycles` steps).
+   */
+  uint32_t since_last;
+  /**
+   * For an end: a `TDT_KEEPAWAY_END_*` value; `TDT_KEEPAWAY_END_NONE` otherwise.
+   */
+  uint32_t end;
+} tdt_keepaway_event;
 
 /**
  * The result of one Mountain Car step.
@@ -606,6 +737,329 @@ enum tdt_status tdt_agent_load(struct tdt_agent *agent, const uint8_t *buf, size
  * `agent` must be NULL or a live handle; `path` NULL or a NUL-terminated string.
  */
 enum tdt_status tdt_agent_load_file(struct tdt_agent *agent, const char *path);
+
+/**
+ * Creates a `keepers` v `takers` keepaway task (2..=6 keepers, 1..=5 takers) on a
+ * `region_m × region_m` m region (5..=100; the paper's is 25) with keeper policy `policy`
+ * (`TDT_KEEPAWAY_POLICY_*`), truncated after `TDT_KEEPAWAY_MAX_CYCLES` cycles, whose
+ * generator is seeded with `seed`, and stores it in `*out_sim`. Call
+ * `tdt_keepaway_reset` before stepping.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts, region —
+ * NaN included — or policy out of range). On error `*out_sim` is not written.
+ *
+ * # Safety
+ * `out_sim` must be NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_new(uint32_t keepers,
+                                 uint32_t takers,
+                                 double region_m,
+                                 uint32_t policy,
+                                 uint64_t seed,
+                                 struct tdt_keepaway **out_sim);
+
+/**
+ * Frees a keepaway simulator. NULL does nothing.
+ *
+ * # Safety
+ * `sim` must be NULL or a handle from `tdt_keepaway_new` that was not freed yet.
+ */
+void tdt_keepaway_free(struct tdt_keepaway *sim);
+
+/**
+ * Stores the task's sizes: state variables `4K + 2T − 3` (`*out_state_len`), actions `K`
+ * (`*out_actions`), positions `2 (K + T)` (`*out_positions_len`) and frame values
+ * `4 + 3 (K + T)` (`*out_frame_len`).
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_shape(const struct tdt_keepaway *sim,
+                                   size_t *out_state_len,
+                                   uint32_t *out_actions,
+                                   size_t *out_positions_len,
+                                   size_t *out_frame_len);
+
+/**
+ * Starts an episode from the framework's random start layout, drawing from the
+ * simulator's generator.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle.
+ */
+enum tdt_status tdt_keepaway_reset(struct tdt_keepaway *sim);
+
+/**
+ * Runs the current cycle's keeper decisions and, once all are made, the cycle, and
+ * describes what happened in `*out_event`. With `TDT_KEEPAWAY_DECISION` nothing has run:
+ * read the keeper's state (`tdt_keepaway_state_vars`, `tdt_keepaway_positions`), call
+ * `tdt_keepaway_decide`, then step again.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (the episode ended, or
+ * was never started: reset first). On error the simulator is unchanged.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; `out_event` NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_step(struct tdt_keepaway *sim, struct tdt_keepaway_event *out_event);
+
+/**
+ * Supplies the decision of `keeper` after a `TDT_KEEPAWAY_DECISION` event: 0 = HoldBall,
+ * `a ≥ 1` = pass to the `a`-th closest teammate.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (unknown keeper),
+ * `TDT_STATUS_UNKNOWN_ACTION` (`action ≥ K`), `TDT_STATUS_EPISODE_STATE` (the keeper is not
+ * waiting for a decision). On error the simulator is unchanged.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle.
+ */
+enum tdt_status tdt_keepaway_decide(struct tdt_keepaway *sim, uint32_t keeper, uint32_t action);
+
+/**
+ * Writes the `4K + 2T − 3` state variables seen by `keeper` as the ball holder into `out`
+ * (distances in m, angles in degrees; the framework's order).
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (unknown keeper),
+ * `TDT_STATUS_LENGTH_MISMATCH`.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; `out` valid for `out_len` writes.
+ */
+enum tdt_status tdt_keepaway_state_vars(const struct tdt_keepaway *sim,
+                                        uint32_t keeper,
+                                        double *out,
+                                        size_t out_len);
+
+/**
+ * Writes the positions seen by `keeper` as the ball holder into `out`:
+ * `[K1.x, K1.y, K2.x, K2.y, …, T1.x, T1.y, …]` (`2 (K + T)` values, m), teammates and
+ * takers sorted by distance to K1: the observation of `tdt_keepaway_transfer_offsets`.
+ *
+ * Errors: as `tdt_keepaway_state_vars`.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; `out` valid for `out_len` writes.
+ */
+enum tdt_status tdt_keepaway_positions(const struct tdt_keepaway *sim,
+                                       uint32_t keeper,
+                                       double *out,
+                                       size_t out_len);
+
+/**
+ * Writes one drawable frame into `out` (`4 + 3 (K + T)` values): `[ball.x, ball.y,
+ * ball.vx, ball.vy]` (m, m/cycle), then `[x, y, body angle°]` of every keeper in index
+ * order, then of every taker.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; `out` valid for `out_len` writes.
+ */
+enum tdt_status tdt_keepaway_frame(const struct tdt_keepaway *sim, double *out, size_t out_len);
+
+/**
+ * Stores the cycles (of 100 ms) since the episode started in `*out_cycle` and the
+ * duration in seconds in `*out_seconds`.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_time(const struct tdt_keepaway *sim,
+                                  uint32_t *out_cycle,
+                                  double *out_seconds);
+
+/**
+ * Stores in `*out_decided` whether `keeper` decided in this episode and, if so, in
+ * `*out_cycles` the cycles since its last decision (at the episode's end: its final SMDP
+ * reward × 10; `*out_cycles` is not written otherwise).
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (unknown keeper).
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_cycles_since_decision(const struct tdt_keepaway *sim,
+                                                   uint32_t keeper,
+                                                   bool *out_decided,
+                                                   uint32_t *out_cycles);
+
+/**
+ * Fills `*out` with the keepaway learner's settings for `keepers` v `takers` (the
+ * framework's `LinearSarsaAgent`: `K` actions, `32 (4K + 2T − 3)` tiles per action,
+ * α = 0.125, λ = 0, γ = 1, ε = 0.01 not decayed, minimum trace 0.01), `table_bits`
+ * `TDT_KEEPAWAY_TABLE_BITS` and seed 0.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts).
+ *
+ * # Safety
+ * `out` must be NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_sarsa_config(uint32_t keepers,
+                                          uint32_t takers,
+                                          struct tdt_sarsa_config *out);
+
+/**
+ * Writes the tile width of each of the `4K + 2T − 3` state variables (3 m for a distance,
+ * 10° for an angle) into `out`: the widths to give `tdt_agent_save` with
+ * `TDT_LAYOUT_PER_VARIABLE` and `TDT_KEEPAWAY_NUM_TILINGS` tilings.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts),
+ * `TDT_STATUS_LENGTH_MISMATCH`.
+ *
+ * # Safety
+ * `out` must be valid for `out_len` writes.
+ */
+enum tdt_status tdt_keepaway_tile_widths(uint32_t keepers,
+                                         uint32_t takers,
+                                         double *out,
+                                         size_t out_len);
+
+/**
+ * Writes the learner's features of a `keepers` v `takers` state (`4K + 2T − 3` values, as
+ * `tdt_keepaway_state_vars` writes them) into `out` (`K · 32 (4K + 2T − 3)` indices,
+ * action-major, the layout `tdt_agent_step` expects): each variable divided by its width
+ * (3 m or 10°) is tiled by 32 one-dimensional tilings with the ints `[action, variable]`
+ * and hashed into a table of `2^hash_bits` weights, as the core's `KeepawayTiles` over
+ * `HashedTiles`.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts or
+ * `hash_bits` outside `1..=32`), `TDT_STATUS_LENGTH_MISMATCH`, `TDT_STATUS_NON_FINITE`,
+ * `TDT_STATUS_COORDINATE_OUT_OF_RANGE`. On error `out` is not written.
+ *
+ * # Safety
+ * The arrays must be valid for their lengths.
+ */
+enum tdt_status tdt_keepaway_features(uint32_t keepers,
+                                      uint32_t takers,
+                                      uint32_t hash_bits,
+                                      const double *state,
+                                      size_t state_len,
+                                      uint32_t *out,
+                                      size_t out_len);
+
+/**
+ * Binds transfer method `method` (`TDT_METHOD_*`; Q-value reuse uses the nearest-agents
+ * mapping, pool index 0) to a copy of `source` (a keeper of a `source_keepers` v
+ * `source_takers` task, saved with `TDT_LAYOUT_PER_VARIABLE`) and to all
+ * `C(Kt − 1, Ks − 1) · C(Tt, Ts)` subset mappings from a `target_keepers` v
+ * `target_takers` task (the core's `keepaway::mapping::mapping_pool`: teammate subsets
+ * outermost, then taker subsets, the first the nearest-agents mapping), and stores the
+ * new handle in `*out_transfer`. `seed` seeds the generator `TDT_METHOD_RANDOM_MAPPING`
+ * draws from. `source` may be freed afterwards.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown method,
+ * counts out of range, a source larger than the target, a source whose actions or state
+ * variables are not those of `Ks v Ts`); `TDT_STATUS_TABLE_FULL` (more than
+ * `TDT_MAX_MAPPINGS` mappings); `TDT_STATUS_OUT_OF_MEMORY`. On error `*out_transfer` is
+ * not written.
+ *
+ * # Safety
+ * `source` must be NULL or a live handle; `out_transfer` NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_transfer_new(const struct tdt_source *source,
+                                          uint32_t target_keepers,
+                                          uint32_t target_takers,
+                                          uint32_t source_keepers,
+                                          uint32_t source_takers,
+                                          uint32_t method,
+                                          uint64_t seed,
+                                          struct tdt_keepaway_transfer **out_transfer);
+
+/**
+ * Frees a keepaway transfer. NULL does nothing.
+ *
+ * # Safety
+ * `transfer` must be NULL or a handle from `tdt_keepaway_transfer_new` that was not
+ * freed yet.
+ */
+void tdt_keepaway_transfer_free(struct tdt_keepaway_transfer *transfer);
+
+/**
+ * Writes the offsets for the target keeper whose positions are `positions` (`2 (Kt + Tt)`
+ * values from `tdt_keepaway_positions`) into `out`, one per target action (`Kt`), to be
+ * passed to `tdt_agent_start_episode` / `_step` / `_truncate_episode`, and records the
+ * choice in the usage statistics. When `out_mapping` is not NULL it receives the pool
+ * index used, or −1 for no transfer.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`,
+ * `TDT_STATUS_NON_FINITE` (a NaN or infinite position). On error nothing is written or
+ * recorded.
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; the arrays valid for their lengths;
+ * `out_mapping` NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_transfer_offsets(struct tdt_keepaway_transfer *transfer,
+                                              const double *positions,
+                                              size_t positions_len,
+                                              double *out,
+                                              size_t out_len,
+                                              int32_t *out_mapping);
+
+/**
+ * Stores the number of mappings in the pool in `*out`.
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_transfer_num_mappings(const struct tdt_keepaway_transfer *transfer,
+                                                   size_t *out);
+
+/**
+ * Stores the number of decisions recorded (calls of `tdt_keepaway_transfer_offsets` that
+ * used a mapping) in `*out`.
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_transfer_usage_decisions(const struct tdt_keepaway_transfer *transfer,
+                                                      uint64_t *out);
+
+/**
+ * Stores in `*out` how many decisions chose mapping `mapping`.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_transfer_usage_chosen(const struct tdt_keepaway_transfer *transfer,
+                                                   size_t mapping,
+                                                   uint64_t *out);
+
+/**
+ * Stores in `*out` the share of decisions, in `[0, 1]`, that chose mapping `mapping` (0
+ * before any decision).
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ */
+enum tdt_status tdt_keepaway_transfer_usage_share(const struct tdt_keepaway_transfer *transfer,
+                                                  size_t mapping,
+                                                  double *out);
+
+/**
+ * Describes mapping `mapping`: writes the kept teammates' distance ranks (1 = closest to
+ * the ball holder; `Ks − 1` values) into `out_teammates` and the kept takers' ranks
+ * (0 = closest; `Ts` values) into `out_takers`.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool),
+ * `TDT_STATUS_LENGTH_MISMATCH`. On error nothing is written.
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; the arrays valid for their lengths.
+ */
+enum tdt_status tdt_keepaway_transfer_mapping(const struct tdt_keepaway_transfer *transfer,
+                                              size_t mapping,
+                                              uint32_t *out_teammates,
+                                              size_t teammates_len,
+                                              uint32_t *out_takers,
+                                              size_t takers_len);
 
 /**
  * Creates Mountain Car with `dimensions` 2 or 3, capped at `max_steps ≥ 1` steps per

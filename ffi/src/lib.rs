@@ -6,9 +6,9 @@
 //! shows how to compile and link against `libtd_transfer`.
 //!
 //! Conventions of every function:
-//! - opaque handles (`tdt_agent`, `tdt_source`, `tdt_transfer`, `tdt_mountain_car`) are
-//!   made by a `_new` (or `_from_*`) function and released by `_free`, and `_free(NULL)`
-//!   does nothing;
+//! - opaque handles (`tdt_agent`, `tdt_source`, `tdt_transfer`, `tdt_mountain_car`,
+//!   `tdt_keepaway`, `tdt_keepaway_transfer`) are made by a `_new` (or `_from_*`)
+//!   function and released by `_free`, and `_free(NULL)` does nothing;
 //! - every fallible function returns a [`status::tdt_status`]; a required pointer that is
 //!   NULL gives `TDT_STATUS_NULL_POINTER`, an array may be NULL only when its length is 0;
 //! - a panic never crosses into C: it becomes `TDT_STATUS_PANIC`;
@@ -24,6 +24,7 @@
 pub mod agent;
 mod boundary;
 mod io;
+pub mod keepaway;
 pub mod mountain_car;
 pub mod status;
 pub mod tiles;

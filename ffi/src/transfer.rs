@@ -66,6 +66,13 @@ pub struct tdt_transfer {
     rng: Xoshiro256PlusPlus,
 }
 
+impl tdt_source {
+    /// The frozen Q-function.
+    pub(crate) fn q(&self) -> &FrozenQ<Vec<f64>> {
+        &self.q
+    }
+}
+
 fn source_from(bytes: &[u8]) -> Result<tdt_source, Fail> {
     let meta = snapshot::decode_meta(bytes)?;
     let mut weights = try_vec("source weights", 0.0, meta.num_weights())?;
@@ -197,7 +204,7 @@ pub unsafe extern "C" fn tdt_source_values(
     })
 }
 
-fn method(method: u32, reuse_mapping: u32) -> Result<TransferMethod, Fail> {
+pub(crate) fn method(method: u32, reuse_mapping: u32) -> Result<TransferMethod, Fail> {
     Ok(match method {
         TDT_METHOD_NO_TRANSFER => TransferMethod::NoTransfer,
         TDT_METHOD_Q_VALUE_REUSE => TransferMethod::QValueReuse {
