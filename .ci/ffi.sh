@@ -9,7 +9,8 @@
 #    detection on), and under valgrind (any error or leak fails).
 # 4. ffi/install.sh installs into a temporary prefix and a host is built with pkg-config.
 #
-# Environment: FFI_EPISODES="SOURCE TARGET" (default "50 30") sets the example runs.
+# Environment: FFI_EPISODES="SOURCE TARGET" (default "50 30") sets the Mountain Car runs,
+# FFI_KEEPAWAY_EPISODES="SOURCE TARGET" (default "150 100") the keepaway 3v2 -> 4v3 run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -19,6 +20,7 @@ skip() { printf '\n!!! SKIPPED: %s\n' "$*"; skipped+=("$*"); }
 
 CBINDGEN_VERSION=0.29.4
 read -r -a episodes <<<"${FFI_EPISODES:-50 30}"
+read -r -a ka_episodes <<<"${FFI_KEEPAWAY_EPISODES:-150 100}"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -54,19 +56,23 @@ for kind in static dynamic; do
   cc_c -O2 -g examples/c/mc_transfer.c -o "$bin/mc_transfer-$kind" "${link[@]}"
   cc_c -O2 -g examples/c/golden_tiles.c -o "$bin/golden_tiles-$kind" "${link[@]}"
   cc_cpp -O2 -g examples/cpp/mc_demo.cpp -o "$bin/mc_demo-$kind" "${link[@]}"
+  cc_cpp -O2 -g examples/cpp/keepaway_smdp.cpp -o "$bin/keepaway_smdp-$kind" "${link[@]}"
 done
 san=(-O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
 cc_c "${san[@]}" examples/c/mc_transfer.c -o "$bin/mc_transfer-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
 cc_c "${san[@]}" examples/c/golden_tiles.c -o "$bin/golden_tiles-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
 cc_cpp "${san[@]}" examples/cpp/mc_demo.cpp -o "$bin/mc_demo-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
+cc_cpp "${san[@]}" examples/cpp/keepaway_smdp.cpp -o "$bin/keepaway_smdp-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
 
-# Runs the three hosts with the prefix command "$@" and binary suffix $suffix.
+# Runs the four hosts with the prefix command "$@" and binary suffix $suffix.
 run_hosts() {
   local suffix=$1
   shift
   "$@" "$bin/golden_tiles-$suffix" tests/data
   "$@" "$bin/mc_transfer-$suffix" "${episodes[@]}" 1 "$work/source-$suffix.tdtq"
   "$@" "$bin/mc_demo-$suffix" "${episodes[@]}" 1
+  mkdir -p "$work/keepaway-$suffix"
+  "$@" "$bin/keepaway_smdp-$suffix" "${ka_episodes[@]}" 1 "$work/keepaway-$suffix"
 }
 
 step "run the hosts (static)"

@@ -5,8 +5,8 @@
 // library's last-error text. Nothing else is thrown except std::bad_alloc from the
 // std::vector / std::string the wrapper allocates. Destructors never throw.
 //
-// Ownership: Agent, Source, Transfer and MountainCar own one handle each; they are
-// movable and not copyable, and free their handle in the destructor. A moved-from object
+// Ownership: Agent, Source, Transfer, MountainCar, Keepaway and KeepawayTransfer own one
+// handle each; they are movable and not copyable, and free their handle in the destructor. A moved-from object
 // holds no handle; calling a method on it throws tdt::Error with TDT_STATUS_NULL_POINTER.
 //
 // Threads: a handle must be used by one thread at a time; distinct handles are
@@ -24,6 +24,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tdt {
@@ -351,6 +352,172 @@ class MountainCar {
     detail::Handle<tdt_mountain_car, tdt_mountain_car_free> handle_;
     size_t state_len_ = 0;
     uint32_t actions_ = 0;
+};
+
+/// The keepaway learner's settings for `keepers` v `takers` (tdt_keepaway_sarsa_config).
+inline tdt_sarsa_config keepaway_sarsa_config(uint32_t keepers, uint32_t takers) {
+    tdt_sarsa_config c{};
+    check(tdt_keepaway_sarsa_config(keepers, takers, &c));
+    return c;
+}
+
+/// The tile width of each keepaway state variable (tdt_keepaway_tile_widths).
+inline std::vector<double> keepaway_tile_widths(uint32_t keepers, uint32_t takers) {
+    std::vector<double> w(4 * keepers + 2 * takers - 3);
+    check(tdt_keepaway_tile_widths(keepers, takers, w.data(), w.size()));
+    return w;
+}
+
+/// The tile coder a keepaway snapshot records: 32 one-dimensional tilings per variable.
+inline TileCoder keepaway_tile_coder(uint32_t keepers, uint32_t takers) {
+    return TileCoder{TDT_LAYOUT_PER_VARIABLE, TDT_KEEPAWAY_NUM_TILINGS,
+                     keepaway_tile_widths(keepers, takers)};
+}
+
+/// The learner's features of a keepaway state (tdt_keepaway_features).
+inline std::vector<uint32_t> keepaway_features(uint32_t keepers, uint32_t takers,
+                                               uint32_t hash_bits, const double *state,
+                                               size_t state_len) {
+    std::vector<uint32_t> out(static_cast<size_t>(keepers) * TDT_KEEPAWAY_NUM_TILINGS *
+                              state_len);
+    check(tdt_keepaway_features(keepers, takers, hash_bits, state, state_len, out.data(),
+                                out.size()));
+    return out;
+}
+
+/// The keepaway simulator (tdt_keepaway).
+class Keepaway {
+  public:
+    Keepaway(uint32_t keepers, uint32_t takers, double region_m = 25.0,
+             uint32_t policy = TDT_KEEPAWAY_POLICY_LEARNING, uint64_t seed = 0)
+        : keepers_(keepers), takers_(takers) {
+        tdt_keepaway *p = nullptr;
+        check(tdt_keepaway_new(keepers, takers, region_m, policy, seed, &p));
+        handle_.reset(p);
+        uint32_t actions = 0;
+        check(tdt_keepaway_shape(p, &state_len_, &actions, &positions_len_, &frame_len_));
+    }
+
+    uint32_t keepers() const noexcept { return keepers_; }
+    uint32_t takers() const noexcept { return takers_; }
+    size_t state_len() const noexcept { return state_len_; }
+    size_t positions_len() const noexcept { return positions_len_; }
+
+    void reset() { check(tdt_keepaway_reset(handle_.get())); }
+
+    /// One step: a decision to make, a cycle, or the episode's end.
+    tdt_keepaway_event step() {
+        tdt_keepaway_event e{};
+        check(tdt_keepaway_step(handle_.get(), &e));
+        return e;
+    }
+
+    void decide(uint32_t keeper, uint32_t action) {
+        check(tdt_keepaway_decide(handle_.get(), keeper, action));
+    }
+
+    /// The state variables seen by `keeper` as the ball holder.
+    std::vector<double> state_vars(uint32_t keeper) const {
+        std::vector<double> s(state_len_);
+        check(tdt_keepaway_state_vars(handle_.get(), keeper, s.data(), s.size()));
+        return s;
+    }
+
+    /// The positions seen by `keeper` (holder, teammates, takers, sorted by distance).
+    std::vector<double> positions(uint32_t keeper) const {
+        std::vector<double> p(positions_len_);
+        check(tdt_keepaway_positions(handle_.get(), keeper, p.data(), p.size()));
+        return p;
+    }
+
+    /// Ball (x, y, vx, vy), then (x, y, angle) of every keeper and taker.
+    std::vector<double> frame() const {
+        std::vector<double> f(frame_len_);
+        check(tdt_keepaway_frame(handle_.get(), f.data(), f.size()));
+        return f;
+    }
+
+    /// Seconds since the episode started.
+    double seconds() const {
+        uint32_t cycle = 0;
+        double s = 0.0;
+        check(tdt_keepaway_time(handle_.get(), &cycle, &s));
+        return s;
+    }
+
+    /// Cycles since `keeper`'s last decision, or -1 if it has not decided this episode.
+    long cycles_since_decision(uint32_t keeper) const {
+        bool decided = false;
+        uint32_t cycles = 0;
+        check(tdt_keepaway_cycles_since_decision(handle_.get(), keeper, &decided, &cycles));
+        return decided ? static_cast<long>(cycles) : -1;
+    }
+
+    tdt_keepaway *get() const noexcept { return handle_.get(); }
+
+  private:
+    detail::Handle<tdt_keepaway, tdt_keepaway_free> handle_;
+    uint32_t keepers_;
+    uint32_t takers_;
+    size_t state_len_ = 0;
+    size_t positions_len_ = 0;
+    size_t frame_len_ = 0;
+};
+
+/// A transfer method over all keepaway subset mappings from a `Kt v Tt` target to a
+/// `Ks v Ts` source (tdt_keepaway_transfer); it reads the target keeper's positions.
+class KeepawayTransfer {
+  public:
+    KeepawayTransfer(const Source &source, uint32_t target_keepers, uint32_t target_takers,
+                     uint32_t source_keepers, uint32_t source_takers,
+                     uint32_t method = TDT_METHOD_VALUE_ADDITION_MEAN, uint64_t seed = 0)
+        : actions_(target_keepers), source_keepers_(source_keepers),
+          source_takers_(source_takers) {
+        tdt_keepaway_transfer *p = nullptr;
+        check(tdt_keepaway_transfer_new(source.get(), target_keepers, target_takers,
+                                        source_keepers, source_takers, method, seed, &p));
+        handle_.reset(p);
+    }
+
+    /// The offsets for a keeper's positions; `chosen` (if given) gets the mapping or -1.
+    std::vector<double> offsets(const double *positions, size_t len, int32_t *chosen = nullptr) {
+        std::vector<double> out(actions_);
+        check(tdt_keepaway_transfer_offsets(handle_.get(), positions, len, out.data(),
+                                            out.size(), chosen));
+        return out;
+    }
+
+    size_t num_mappings() const {
+        size_t n = 0;
+        check(tdt_keepaway_transfer_num_mappings(handle_.get(), &n));
+        return n;
+    }
+
+    uint64_t decisions() const {
+        uint64_t d = 0;
+        check(tdt_keepaway_transfer_usage_decisions(handle_.get(), &d));
+        return d;
+    }
+
+    uint64_t chosen(size_t mapping) const {
+        uint64_t c = 0;
+        check(tdt_keepaway_transfer_usage_chosen(handle_.get(), mapping, &c));
+        return c;
+    }
+
+    /// The kept teammates' ranks (1 = closest) and takers' ranks (0 = closest).
+    std::pair<std::vector<uint32_t>, std::vector<uint32_t>> mapping(size_t i) const {
+        std::vector<uint32_t> mates(source_keepers_ - 1), takers(source_takers_);
+        check(tdt_keepaway_transfer_mapping(handle_.get(), i, mates.data(), mates.size(),
+                                            takers.data(), takers.size()));
+        return {mates, takers};
+    }
+
+  private:
+    detail::Handle<tdt_keepaway_transfer, tdt_keepaway_transfer_free> handle_;
+    size_t actions_;
+    uint32_t source_keepers_;
+    uint32_t source_takers_;
 };
 
 } // namespace tdt
