@@ -10,7 +10,7 @@
 # 4. ffi/install.sh installs into a temporary prefix and a host is built with pkg-config.
 #
 # Environment: FFI_EPISODES="SOURCE TARGET" (default "50 30") sets the Mountain Car runs,
-# FFI_KEEPAWAY_EPISODES="SOURCE TARGET" (default "150 100") the keepaway 3v2 -> 4v3 run.
+# FFI_KEEPAWAY_EPISODES="SOURCE TARGET" (default "600 300") the keepaway 3v2 -> 4v3 run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,7 +20,7 @@ skip() { printf '\n!!! SKIPPED: %s\n' "$*"; skipped+=("$*"); }
 
 CBINDGEN_VERSION=0.29.4
 read -r -a episodes <<<"${FFI_EPISODES:-50 30}"
-read -r -a ka_episodes <<<"${FFI_KEEPAWAY_EPISODES:-150 100}"
+read -r -a ka_episodes <<<"${FFI_KEEPAWAY_EPISODES:-600 300}"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 

@@ -1,6 +1,6 @@
 // Keepaway 3v2 -> 4v3 with Value-Addition, through a drop-in SMDPAgent.
 //
-// Usage: keepaway_smdp [source_episodes=150] [target_episodes=100] [seed=1] [dir=.]
+// Usage: keepaway_smdp [source_episodes=600] [target_episodes=300] [seed=1] [dir=.]
 //
 // TdtSmdpAgent has exactly the methods of the UT keepaway framework's SMDPAgent
 // (startEpisode, step, endEpisode), backed by td-transfer: a Sarsa agent with the
@@ -165,8 +165,8 @@ unsigned long arg(int argc, char **argv, int i, unsigned long fallback) {
 
 int main(int argc, char **argv) {
     try {
-        const unsigned long source_episodes = arg(argc, argv, 1, 150);
-        const unsigned long target_episodes = arg(argc, argv, 2, 100);
+        const unsigned long source_episodes = arg(argc, argv, 1, 600);
+        const unsigned long target_episodes = arg(argc, argv, 2, 300);
         const uint64_t seed = arg(argc, argv, 3, 1);
         const std::string dir = argc > 4 ? argv[4] : ".";
 
