@@ -1,6 +1,7 @@
 // Keepaway 3v2 -> 4v3 with Value-Addition, through a drop-in SMDPAgent.
 //
 // Usage: keepaway_smdp [source_episodes=600] [target_episodes=300] [seed=1] [dir=.]
+//                      [baseline=0]
 //
 // TdtSmdpAgent has exactly the methods of the UT keepaway framework's SMDPAgent
 // (startEpisode, step, endEpisode), backed by td-transfer: a Sarsa agent with the
@@ -13,7 +14,8 @@
 //   2. load the snapshots as frozen sources and train 4v3 keepers with Value-Addition
 //      (mean) over the C(3,2) * C(3,2) = 9 mappings, keeper i using source i mod 3;
 //   3. print the moving average of episode duration (s) against simulated hours, and
-//      the mapping usage.
+//      the mapping usage;
+//   4. with baseline=1, also train 4v3 keepers without transfer (same seeds) to compare.
 #include "td_transfer.hpp"
 
 #include <cmath>
@@ -169,6 +171,7 @@ int main(int argc, char **argv) {
         const unsigned long target_episodes = arg(argc, argv, 2, 300);
         const uint64_t seed = arg(argc, argv, 3, 1);
         const std::string dir = argc > 4 ? argv[4] : ".";
+        const bool baseline = arg(argc, argv, 5, 0) != 0;
 
         // 1. 3v2 source keepers.
         tdt::Keepaway sim3(3, 2, 25.0, TDT_KEEPAWAY_POLICY_LEARNING, seed);
@@ -233,6 +236,16 @@ int main(int argc, char **argv) {
                                         static_cast<double>(total)
                                   : 0.0,
                         m == 0 ? "  (nearest agents)" : "");
+        }
+
+        // 4. The same 4v3 learners without transfer.
+        if (baseline) {
+            tdt::Keepaway sim(4, 3, 25.0, TDT_KEEPAWAY_POLICY_LEARNING, seed + 1);
+            std::vector<TdtSmdpAgent> keepers;
+            for (uint32_t i = 0; i < 4; ++i) {
+                keepers.emplace_back(19, 4, 3, seed * 100 + 10 + i);
+            }
+            learn("4v3", sim, keepers, target_episodes);
         }
         return 0;
     } catch (const std::exception &e) {
