@@ -7,6 +7,7 @@
 //! episodes and summarises.
 
 pub mod keepaway;
+pub mod keepaway_experiment;
 pub mod mc_report;
 pub mod mc_transfer;
 pub mod mountain_car;
