@@ -657,8 +657,8 @@ pub fn merge(parts: Vec<Records>) -> Result<Records, String> {
 /// One threshold setting's results for one condition.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RowResult {
-    /// Per trial (in [`Analysis::trials`] order): time-to-threshold (hours; the run length
-    /// when censored) and whether it was censored.
+    /// Per trial (in [`Analysis::trials`] order): time-to-threshold (hours; the cap
+    /// `max_hours` when censored) and whether it was censored.
     pub ttt: Vec<(f64, bool)>,
     /// Per trial: total time = source hours + time-to-threshold.
     pub total: Vec<f64>,
@@ -778,10 +778,8 @@ pub fn analyse(records: &Records) -> Analysis {
                             let cy = &run(t, ci).cycles;
                             match time_to_threshold(cy, th, WINDOW) {
                                 Some(h) => (h, false),
-                                None => (
-                                    cy.iter().map(|&x| f64::from(x)).sum::<f64>() * 0.1 / 3600.0,
-                                    true,
-                                ),
+                                // Censored: the cap, a lower bound (runs end just after it).
+                                None => (records.max_hours, true),
                             }
                         })
                         .collect();
@@ -907,6 +905,14 @@ fn claims(a: &Analysis, ti: usize) -> Vec<String> {
     let none_t = ttts(&r[0]);
     let mut out = Vec::new();
     let mm = Method::MultipleMappings;
+    let censored: usize = r.iter().map(|x| x.ttt.iter().filter(|c| c.1).count()).sum();
+    let runs: usize = r.iter().map(|x| x.ttt.len()).sum();
+    if censored == runs {
+        out.push(format!(
+            "every run is censored at this threshold (cap {:.2} h): no claim is testable; the lines below compare lower bounds only",
+            a.results[ti][0].ttt.first().map_or(f64::NAN, |x| x.0)
+        ));
+    }
     match spec.table {
         3 => {
             let rows: Vec<usize> = (1..r.len()).collect();
@@ -921,13 +927,17 @@ fn claims(a: &Analysis, ti: usize) -> Vec<String> {
                     "time-to-threshold",
                 ));
             }
-            if let Some(m) = find(spec, (3, 2), 1600, mm) {
-                out.push(compare(
-                    "total time lower at a middle amount of source training (1600 episodes)",
-                    &r[m].total,
-                    &r[0].total,
-                    "total",
-                ));
+            for eps in [800, 1600] {
+                if let Some(m) = find(spec, (3, 2), eps, mm) {
+                    out.push(compare(
+                        &format!(
+                            "total time lower at a middle amount of source training ({eps} episodes; the paper's best is 1600)"
+                        ),
+                        &r[m].total,
+                        &r[0].total,
+                        "total",
+                    ));
+                }
             }
         }
         4 | 5 => {
