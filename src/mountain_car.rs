@@ -237,11 +237,6 @@ where
     }
 }
 
-fn view<'a>(features: &'a [u32], offset: &'a [f64], has_offset: bool) -> Observation<'a> {
-    let o = Observation::new(features);
-    if has_offset { o.with_offset(offset) } else { o }
-}
-
 /// Runs one episode and returns its length in steps. `offsets` is consulted at every
 /// decision, before the features, and its values join the agent's.
 ///
@@ -272,7 +267,13 @@ where
         Ok(has)
     };
     let has = observe(env.reset(), rng, &mut features, &mut offset)?;
-    let mut action = agent.start_episode(view(&features, &offset, has), rng)?;
+    let mut action = agent.start_episode(
+        Observation {
+            features: &features,
+            q_offset: has.then_some(&offset[..]),
+        },
+        rng,
+    )?;
     let mut steps = 0u32;
     loop {
         let (obs, reward, terminated, truncated) = env.step(action)?;
@@ -283,10 +284,26 @@ where
         }
         let has = observe(obs, rng, &mut features, &mut offset)?;
         if truncated {
-            agent.truncate_episode(reward, 1, view(&features, &offset, has), rng)?;
+            agent.truncate_episode(
+                reward,
+                1,
+                Observation {
+                    features: &features,
+                    q_offset: has.then_some(&offset[..]),
+                },
+                rng,
+            )?;
             return Ok(steps);
         }
-        action = agent.step(reward, 1, view(&features, &offset, has), rng)?;
+        action = agent.step(
+            reward,
+            1,
+            Observation {
+                features: &features,
+                q_offset: has.then_some(&offset[..]),
+            },
+            rng,
+        )?;
     }
 }
 

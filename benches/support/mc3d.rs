@@ -93,11 +93,6 @@ pub struct Mc3dLoop<A, O> {
     action: usize,
 }
 
-fn view<'a>(features: &'a [u32], offset: &'a [f64], has_offset: bool) -> Observation<'a> {
-    let o = Observation::new(features);
-    if has_offset { o.with_offset(offset) } else { o }
-}
-
 impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
     /// The paper's MC3D settings over `2^bits` weights, warmed up by 20 500 steps so that
     /// the trace list is in its steady state.
@@ -136,7 +131,10 @@ impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
     fn start(&mut self) {
         let state = self.env.reset();
         self.observe(state);
-        let o = view(&self.features, &self.offset, self.has_offset);
+        let o = Observation {
+            features: &self.features,
+            q_offset: self.has_offset.then_some(&self.offset[..]),
+        };
         self.action = self.agent.start(o, &mut self.rng).unwrap();
     }
 
@@ -148,7 +146,10 @@ impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
             return self.start();
         }
         self.observe(t.observation);
-        let o = view(&self.features, &self.offset, self.has_offset);
+        let o = Observation {
+            features: &self.features,
+            q_offset: self.has_offset.then_some(&self.offset[..]),
+        };
         if t.truncated {
             self.agent.truncate(t.reward, o, &mut self.rng).unwrap();
             return self.start();

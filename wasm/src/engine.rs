@@ -236,11 +236,6 @@ pub struct Runner<T: Task> {
     last_mapping: Option<usize>,
 }
 
-fn view<'a>(features: &'a [u32], offset: &'a [f64], has_offset: bool) -> Observation<'a> {
-    let o = Observation::new(features);
-    if has_offset { o.with_offset(offset) } else { o }
-}
-
 impl<T: Task> Runner<T> {
     /// A fresh zero-weight learner with its own generator seeded from `seed`.
     ///
@@ -293,7 +288,10 @@ impl<T: Task> Runner<T> {
         if !self.running {
             let obs = self.env.reset();
             self.observe(obs, offsets)?;
-            let o = view(&self.features, &self.offset, self.has_offset);
+            let o = Observation {
+                features: &self.features,
+                q_offset: self.has_offset.then_some(&self.offset[..]),
+            };
             self.action = self.agent.start_episode(o, &mut self.rng)?;
             self.running = true;
             self.steps_in_episode = 0;
@@ -306,7 +304,10 @@ impl<T: Task> Runner<T> {
             return Ok(Some(self.finish()));
         }
         self.observe(obs, offsets)?;
-        let o = view(&self.features, &self.offset, self.has_offset);
+        let o = Observation {
+            features: &self.features,
+            q_offset: self.has_offset.then_some(&self.offset[..]),
+        };
         if truncated {
             self.agent.truncate_episode(reward, 1, o, &mut self.rng)?;
             return Ok(Some(self.finish()));
