@@ -2,13 +2,13 @@
 //! - `keepaway/4v3_hand_coded_one_simulated_second`: ten cycles (one simulated second)
 //!   of 4v3 on 25 × 25 m with the hand-coded keepers, episodes restarted as they end;
 //!   simulated seconds per wall second = 1 s / the reported time;
-//! - `keepaway/6v5_from_3v2_value_addition_decision_100_mappings_{naive,default}`: one
+//! - `keepaway/6v5_from_3v2_value_addition_decision_100_mappings_{naive,cached}`: one
 //!   Value-Addition (mean-Q) decision of a 6v5 keeper from a 3v2 source (trained 300
-//!   episodes, 32 tilings per variable, 2^18 weights) over all 100 mappings
-//!   (`Transfer::offsets_naive` and the default `Transfer::offsets`), on positions
-//!   recorded from hand-coded 6v5 play. With 100 mappings the default takes the naive
-//!   loop (its distinct-state cache covers pools of at most
-//!   `td_transfer::transfer::VALUE_ADDITION_CACHE` mappings), so the two should agree.
+//!   episodes, 32 tilings per variable, 2^18 weights) over all 100 mappings, on positions
+//!   recorded from hand-coded 6v5 play: `Transfer::offsets_naive` (every mapping's 13
+//!   variables × 3 actions × 32 tilings) and the default `Transfer::offsets`, which
+//!   computes each distinct (variable, value) term once (`tests/keepaway_value_addition.rs`
+//!   proves the two equal bit for bit).
 //!
 //! Run with `cargo bench --bench keepaway`.
 
@@ -82,7 +82,7 @@ fn decision(c: &mut Bench) {
         },
     );
     c.bench_function(
-        "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_default",
+        "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_cached",
         |b| {
             b.iter(|| {
                 i += 1;

@@ -38,6 +38,7 @@ pub mod qfunction;
 pub mod rng;
 pub mod sarsa;
 pub mod snapshot;
+mod term_cache;
 pub mod tiles;
 pub mod traces;
 pub mod transfer;

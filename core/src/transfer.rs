@@ -16,7 +16,8 @@ use crate::qfunction::LinearQ;
 use crate::rng::uniform_below;
 use crate::sarsa::MAX_ACTIONS;
 use crate::snapshot::{MAX_INPUTS, QMeta, TileLayout};
-use crate::tiles::{HashedTiles, JointTiling, PerVariableTiling};
+use crate::term_cache::TermCache;
+use crate::tiles::{HashedTiles, JointTiling, fast};
 use core::marker::PhantomData;
 use rand_core::Rng;
 
@@ -46,6 +47,30 @@ pub trait SourceQ {
     /// # Errors
     /// [`Error::LengthMismatch`] for wrong lengths, [`Error::NonFinite`] for a NaN state.
     fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), Error>;
+
+    /// Whether the values are *separable*: [`SourceQ::values`] is, for every action,
+    /// `0 + term(0, s_0) + term(1, s_1) + …` summed in variable order, with the terms of
+    /// [`SourceQ::variable_term`] (one-dimensional tilings per variable). Value-Addition
+    /// then computes each distinct (variable, value) term once per decision and gets the
+    /// same values bit for bit. `false` unless overridden.
+    fn is_separable(&self) -> bool {
+        false
+    }
+
+    /// Writes the term of state variable `variable` at value `x` for every source action
+    /// into `out` (see [`SourceQ::is_separable`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] when the values are not separable (the default) or
+    /// `variable` is not below [`SourceQ::num_inputs`]; [`Error::LengthMismatch`] for a
+    /// wrong `out`; [`Error::NonFinite`] for a NaN `x`.
+    fn variable_term(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
+        let _ = (variable, x, out);
+        Err(Error::InvalidParameter {
+            name: "source Q",
+            expected: "separable values (a per-variable tile layout)",
+        })
+    }
 }
 
 impl<T: SourceQ + ?Sized> SourceQ for &T {
@@ -57,6 +82,12 @@ impl<T: SourceQ + ?Sized> SourceQ for &T {
     }
     fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), Error> {
         (**self).values(state, out)
+    }
+    fn is_separable(&self) -> bool {
+        (**self).is_separable()
+    }
+    fn variable_term(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
+        (**self).variable_term(variable, x, out)
     }
 }
 
@@ -147,27 +178,64 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> SourceQ for FrozenQ<W> {
             }
             return Ok(());
         }
+        if self.meta.layout == TileLayout::PerVariable {
+            out.fill(0.0);
+            let mut term = [0.0; MAX_ACTIONS];
+            let term = &mut term[..actions];
+            for (i, &x) in scaled.iter().enumerate() {
+                self.term_of_scaled(i, x, term)?;
+                for (v, t) in out.iter_mut().zip(term.iter()) {
+                    *v += t;
+                }
+            }
+            return Ok(());
+        }
         let mut tiles = [0u32; MAX_SOURCE_TILES];
         let tiles = &mut tiles[..n];
+        let joint = JointTiling::new(self.meta.num_tilings)?;
         for (a, v) in out.iter_mut().enumerate() {
-            let ints = [a as i64];
-            match self.meta.layout {
-                TileLayout::Joint => JointTiling::new(self.meta.num_tilings)?.tiles(
-                    &mut hasher,
-                    scaled,
-                    &ints,
-                    tiles,
-                )?,
-                TileLayout::PerVariable => PerVariableTiling::new(self.meta.num_tilings)?.tiles(
-                    &mut hasher,
-                    scaled,
-                    &ints,
-                    tiles,
-                )?,
-            }
+            joint.tiles(&mut hasher, scaled, &[a as i64], tiles)?;
             *v = self.q.value(tiles)?;
         }
         Ok(())
+    }
+
+    /// `true` for the per-variable layout, whose [`SourceQ::values`] add the terms of
+    /// [`SourceQ::variable_term`] in variable order.
+    fn is_separable(&self) -> bool {
+        self.meta.layout == TileLayout::PerVariable
+    }
+
+    fn variable_term(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
+        if !self.is_separable() || variable >= self.num_inputs() {
+            return Err(Error::InvalidParameter {
+                name: "source variable term",
+                expected: "a per-variable layout and a variable below num_inputs",
+            });
+        }
+        check_len("source term", self.num_actions(), out.len())?;
+        check_finite("source state", &[x])?;
+        self.term_of_scaled(variable, x / self.meta.tile_widths[variable], out)
+    }
+}
+
+impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
+    /// The per-variable term of `variable` at `x` (already divided by its tile width) for
+    /// every action: the sum, tilings in order from 0.0, of the weights of its
+    /// `num_tilings` tiles. Indices come from a `2^hash_bits`-entry hash and the table has
+    /// `2^hash_bits` weights (checked by `FrozenQ::new`), so every index is in range.
+    fn term_of_scaled(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
+        let w = self.q.weights();
+        out.fill(0.0);
+        fast::for_each_variable_action_tile(
+            self.meta.hash_bits,
+            self.meta.num_tilings,
+            x,
+            variable,
+            0,
+            out.len(),
+            |a, _, i| out[a] += w[i as usize],
+        )
     }
 }
 
@@ -319,6 +387,7 @@ pub struct Transfer<Q, P, S> {
     pool: P,
     usage: MappingUsage,
     target_actions: usize,
+    terms: TermCache,
     mapping: PhantomData<fn() -> S>,
 }
 
@@ -372,6 +441,7 @@ where
             source,
             pool,
             target_actions,
+            terms: TermCache::new(),
             mapping: PhantomData,
         })
     }
@@ -410,8 +480,11 @@ where
             TransferMethod::QValueReuse { mapping } => mapping,
             TransferMethod::RandomMapping => uniform_below(rng, maps.len() as u64) as usize,
             TransferMethod::ValueAddition(criterion) => {
-                let (best_i, best_values) =
-                    self.best_mapping_cached(criterion, target_state, src_state)?;
+                let (best_i, best_values) = if self.source.is_separable() {
+                    self.best_mapping_by_terms(criterion, target_state, src_state)?
+                } else {
+                    self.best_mapping_cached(criterion, target_state, src_state)?
+                };
                 self.apply(best_i, &best_values[..n_src], target_state, out);
                 return Ok(Some(best_i));
             }
@@ -523,6 +596,50 @@ where
             }
         }
         Ok((best_i, values[best_k]))
+    }
+
+    /// The best mapping and its source values for a separable source: every mapping's
+    /// values are summed from per-variable terms in variable order, as
+    /// [`SourceQ::values`] sums them, with each distinct (variable, value) term computed
+    /// once per decision.
+    fn best_mapping_by_terms(
+        &mut self,
+        criterion: Criterion,
+        target_state: &[f64],
+        src_state: &mut [f64],
+    ) -> Result<(usize, [f64; MAX_ACTIONS]), Error> {
+        let n_src = self.source.num_actions();
+        let mut best = f64::NEG_INFINITY;
+        let mut best_i = 0usize;
+        let mut best_values = [0.0; MAX_ACTIONS];
+        let mut scratch = [0.0; MAX_ACTIONS];
+        self.terms.clear(n_src);
+        for (i, m) in self.pool.as_ref().iter().enumerate() {
+            m.state.map_state(target_state, src_state)?;
+            check_finite("mapped source state", src_state)?;
+            let mut values = [0.0; MAX_ACTIONS];
+            for (v, &x) in src_state.iter().enumerate() {
+                let source = &self.source;
+                self.terms
+                    .add_term(v, x, &mut values[..n_src], &mut scratch, |t| {
+                        source.variable_term(v, x, t)
+                    })?;
+            }
+            let score = score(criterion, &values[..n_src]);
+            if score > best {
+                best = score;
+                best_i = i;
+                best_values = values;
+            }
+        }
+        Ok((best_i, best_values))
+    }
+
+    /// Distinct (variable, value) source terms the last Value-Addition decision over a
+    /// separable source computed (0 for other sources and methods): a measure of how much
+    /// the mappings share.
+    pub fn distinct_terms(&self) -> usize {
+        self.terms.entries()
     }
 
     fn apply(

@@ -159,11 +159,8 @@ impl KeepawayTiles {
         for ((s, x), w) in scaled.iter_mut().zip(state).zip(&self.width) {
             *s = x / w;
         }
-        for (a, chunk) in out.chunks_exact_mut(self.tiles_per_action()).enumerate() {
-            self.tiling
-                .tiles(indexer, &scaled[..n], &[a as i64], chunk)?;
-        }
-        Ok(())
+        self.tiling
+            .action_tiles(indexer, &scaled[..n], self.keepers, out)
     }
 }
 

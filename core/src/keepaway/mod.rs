@@ -598,7 +598,12 @@ impl Keepaway {
         })
     }
 
-    fn keeper_command(&self, i: usize, fastest: (usize, u32)) -> (Command, bool) {
+    fn keeper_command(
+        &self,
+        i: usize,
+        fastest: (usize, u32),
+        field: &skills::OpenField,
+    ) -> (Command, bool) {
         let view = self.view();
         let p = &self.keepers[i];
         if let Some(action) = self.memory[i].now {
@@ -616,20 +621,22 @@ impl Keepaway {
         if fastest.0 == i {
             (skills::intercept(p, &self.ball, self.takers()), false)
         } else {
-            (skills::get_open(&view, i, fastest.1), false)
+            (skills::get_open(&view, i, field), false)
         }
     }
 
     fn run_cycle<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         let (k, t) = (self.config.keepers, self.config.takers);
         let fastest = skills::fastest_to_ball(self.keepers(), &self.ball);
+        let field =
+            skills::OpenField::new(&self.view(), skills::pass_origin(&self.ball, fastest.1));
         let mut kc = [(Command::None, false); MAX_KEEPERS];
         for (i, c) in kc.iter_mut().enumerate().take(k) {
-            *c = self.keeper_command(i, fastest);
+            *c = self.keeper_command(i, fastest, &field);
         }
         let mut tc = [Command::None; MAX_TAKERS];
         for (j, c) in tc.iter_mut().enumerate().take(t) {
-            *c = skills::taker(&self.view(), j);
+            *c = skills::taker(&self.view(), j, fastest.0);
         }
         for (i, &(c, _)) in kc.iter().enumerate().take(k) {
             physics::apply_command(&mut self.keepers[i], &mut self.ball, c, rng);

@@ -25,9 +25,12 @@ impl Vec2 {
         Self::new(r * libm::cos(a), r * libm::sin(a))
     }
 
-    /// Length, in the vector's unit.
+    /// Length, in the vector's unit. The square root of the squared sum (correctly
+    /// rounded by IEEE 754, so the same on every platform) rather than `hypot`, which
+    /// rescales to avoid overflow at a cost the per-cycle scans feel; field coordinates are
+    /// far below the 1e150 m where the squares would overflow.
     pub fn norm(self) -> f64 {
-        libm::hypot(self.x, self.y)
+        libm::sqrt(self.x * self.x + self.y * self.y)
     }
 
     /// Direction in degrees, in (−180, 180]; 0 for the zero vector.
@@ -351,10 +354,36 @@ pub fn move_player<R: Rng + ?Sized>(b: &mut Body, rng: &mut R) {
     );
 }
 
+/// Cycles of free ball movement whose travel factor [`ball_travel`] reads from a table.
+const BALL_TRAVEL_CYCLES: usize = 64;
+
+/// `Σ_{j<n} 0.94^j` for `n < 64`, the powers by repeated multiplication in a const
+/// evaluation (IEEE arithmetic, the same on every platform).
+const BALL_TRAVEL: [f64; BALL_TRAVEL_CYCLES] = {
+    let mut table = [0.0; BALL_TRAVEL_CYCLES];
+    let mut power = 1.0;
+    let mut n = 1;
+    while n < BALL_TRAVEL_CYCLES {
+        power *= BALL_DECAY;
+        table[n] = (1.0 - power) / (1.0 - BALL_DECAY);
+        n += 1;
+    }
+    table
+};
+
+/// How far a free ball travels in `n` cycles, in units of its current velocity:
+/// `(1 − 0.94^n) / (1 − 0.94)`. The interception scans evaluate it for every cycle of
+/// their horizon, so the first 64 values come from a table.
+pub fn ball_travel(n: u32) -> f64 {
+    match BALL_TRAVEL.get(n as usize) {
+        Some(&k) => k,
+        None => (1.0 - libm::pow(BALL_DECAY, f64::from(n))) / (1.0 - BALL_DECAY),
+    }
+}
+
 /// The ball's position after `n` cycles without kicks or noise, m.
 pub fn predict_ball(ball: &Body, n: u32) -> Vec2 {
-    let k = (1.0 - libm::pow(BALL_DECAY, f64::from(n))) / (1.0 - BALL_DECAY);
-    ball.pos + ball.vel * k
+    ball.pos + ball.vel * ball_travel(n)
 }
 
 #[cfg(test)]
@@ -362,6 +391,19 @@ mod tests {
     use super::*;
     use crate::rng::Xoshiro256PlusPlus;
     use rand_core::SeedableRng;
+
+    #[test]
+    fn ball_travel_table_matches_the_closed_form() {
+        for n in 0..80u32 {
+            let exact = (1.0 - libm::pow(BALL_DECAY, f64::from(n))) / (1.0 - BALL_DECAY);
+            assert!(
+                (ball_travel(n) - exact).abs() <= 1e-13 * exact.max(1.0),
+                "{n}"
+            );
+        }
+        assert_eq!(ball_travel(0), 0.0);
+        assert_eq!(ball_travel(1), 1.0);
+    }
 
     #[test]
     fn kick_rate_falls_off_with_direction_and_distance() {

@@ -5,6 +5,7 @@
 use super::physics::{
     Body, Command, Player, Vec2, kick_power_rate, normalize_deg, predict_ball, server::*,
 };
+use super::{MAX_KEEPERS, MAX_TAKERS};
 
 /// Angle in degrees beyond which `moveToPos` turns instead of dashing when getting open
 /// (the framework's `when_to_turn` of 7°).
@@ -72,14 +73,26 @@ pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
 /// a sixth of the kickable margin): the turns needed, then dashes at full power from its
 /// current forward speed, each speed capped at 1.05 m/cycle and decayed by 0.4.
 pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
+    count_cycles_to_reach(p, target, u32::MAX)
+}
+
+/// [`cycles_to_reach`], counting no further than `limit + 1`: the interception scan only
+/// asks whether the count is at most `limit`, and stopping there saves most of the loop.
+fn count_cycles_to_reach(p: &Player, target: Vec2, limit: u32) -> u32 {
     let rel = target - p.body.pos;
     let reach = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
     let mut left = rel.norm() - reach;
     if left <= 0.0 {
         return 0;
     }
-    let ang = libm::fabs(normalize_deg(rel.dir() - p.angle));
     let mut speed = p.body.vel.norm();
+    // Every cycle below shortens `left` by at most the larger of the current and the
+    // maximum speed, so a target farther than `limit` such steps is out of reach without
+    // the direction (an atan2) or the loops; the margin covers the loops' rounding.
+    if limit < u32::MAX && left > f64::from(limit) * speed.max(PLAYER_SPEED_MAX) + 1e-9 {
+        return limit.saturating_add(1);
+    }
+    let ang = libm::fabs(normalize_deg(rel.dir() - p.angle));
     let mut cycles = 0;
     let mut ang_left = if ang > GET_OPEN_TURN_DEG { ang } else { 0.0 };
     while ang_left > 0.0 && cycles < 4 {
@@ -93,7 +106,7 @@ pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
     } else {
         0.0
     };
-    while left > 0.0 && cycles < 200 {
+    while left > 0.0 && cycles < 200 && cycles <= limit {
         forward = (forward + MAX_POWER * DASH_POWER_RATE).min(PLAYER_SPEED_MAX);
         left -= forward;
         forward *= PLAYER_DECAY;
@@ -107,7 +120,7 @@ pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
 pub fn intercept_point(p: &Player, ball: &Body) -> (u32, Vec2) {
     for i in 1..=INTERCEPT_HORIZON {
         let b = predict_ball(ball, i);
-        if cycles_to_reach(p, b) <= i {
+        if count_cycles_to_reach(p, b, i) <= i {
             return (i, b);
         }
     }
@@ -284,43 +297,85 @@ pub fn get_open_grid(half: Vec2) -> [Vec2; 25] {
     out
 }
 
+/// The GetOpen grid scored once per cycle for every keeper that gets open: which of the
+/// 25 points have a pass lane from the receiving point free of takers (the same for every
+/// keeper), and each player's `1/dist` to each point, from which a keeper's congestion is
+/// summed over the others in the order keepers then takers.
+#[derive(Debug, Clone)]
+pub struct OpenField {
+    points: [Vec2; 25],
+    free: [bool; 25],
+    inverse: [[f64; 25]; MAX_KEEPERS + MAX_TAKERS],
+    players: usize,
+}
+
+impl OpenField {
+    /// Scores the grid of `view` for passes received at `from`.
+    pub fn new(view: &View<'_>, from: Vec2) -> Self {
+        let points = get_open_grid(view.half);
+        let mut free = [true; 25];
+        for (f, &point) in free.iter_mut().zip(&points) {
+            *f = !view.takers.iter().any(|t| in_cone(from, point, t.body.pos));
+        }
+        let mut inverse = [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS];
+        let players = view.keepers.iter().chain(view.takers.iter());
+        for (row, o) in inverse.iter_mut().zip(players) {
+            for (inv, &point) in row.iter_mut().zip(&points) {
+                let d = o.body.pos.dist(point);
+                // A player standing exactly on a point adds nothing, as in the framework.
+                if d > 0.0 {
+                    *inv = 1.0 / d;
+                }
+            }
+        }
+        Self {
+            points,
+            free,
+            inverse,
+            players: (view.keepers.len() + view.takers.len()).min(MAX_KEEPERS + MAX_TAKERS),
+        }
+    }
+
+    /// The free point with the least congestion `Σ 1/dist` over every player but keeper
+    /// `me` (ties: the first in grid order); the region's centre when no point is free.
+    pub fn best_for(&self, me: usize) -> Vec2 {
+        let mut best = (f64::INFINITY, Vec2::default());
+        for (j, &point) in self.points.iter().enumerate() {
+            if !self.free[j] {
+                continue;
+            }
+            let mut congestion = 0.0;
+            for (o, row) in self.inverse[..self.players].iter().enumerate() {
+                if o != me {
+                    congestion += row[j];
+                }
+            }
+            if congestion < best.0 {
+                best = (congestion, point);
+            }
+        }
+        best.1
+    }
+}
+
 /// `getOpenForPassFromInRectangle`: the grid point with the least congestion
 /// `Σ 1/dist(player, point)` over every other player, among the points whose pass lane
 /// from `from` holds no taker; the region's centre when none is free.
 pub fn get_open_point(view: &View<'_>, me: usize, from: Vec2) -> Vec2 {
-    let mut best = (f64::INFINITY, Vec2::default());
-    for point in get_open_grid(view.half) {
-        if view.takers.iter().any(|t| in_cone(from, point, t.body.pos)) {
-            continue;
-        }
-        let mut congestion = 0.0;
-        let others = view
-            .keepers
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != me)
-            .map(|(_, p)| p)
-            .chain(view.takers.iter());
-        for o in others {
-            let d = o.body.pos.dist(point);
-            if d > 0.0 {
-                congestion += 1.0 / d;
-            }
-        }
-        if congestion < best.0 {
-            best = (congestion, point);
-        }
-    }
-    best.1
+    OpenField::new(view, from).best_for(me)
 }
 
-/// GetOpen for keeper `me` when keeper `fastest` goes to the ball: stand at the
-/// least-congested free grid point seen from where `fastest` will get the ball; within
-/// 1.5 m of it, face the ball.
-pub fn get_open(view: &View<'_>, me: usize, fastest_cycles: u32) -> Command {
+/// Where the keepers that get open expect the pass from: the ball's position when the
+/// keeper fastest to it, `fastest_cycles` away, gets there (the scan's horizon at most).
+pub fn pass_origin(ball: &Body, fastest_cycles: u32) -> Vec2 {
+    predict_ball(ball, fastest_cycles.min(INTERCEPT_HORIZON))
+}
+
+/// GetOpen for keeper `me`: stand at its least-congested free point of `field` (scored
+/// for passes from [`pass_origin`]); within 1.5 m of it, face the ball.
+pub fn get_open(view: &View<'_>, me: usize, field: &OpenField) -> Command {
     let p = &view.keepers[me];
-    let from = predict_ball(view.ball, fastest_cycles.min(INTERCEPT_HORIZON));
-    let point = get_open_point(view, me, from);
+    let point = field.best_for(me);
     if p.body.pos.dist(point) < 1.5 {
         turn_body_to(p, view.ball.pos)
     } else {
@@ -328,7 +383,8 @@ pub fn get_open(view: &View<'_>, me: usize, fastest_cycles: u32) -> Command {
     }
 }
 
-/// The taker behaviour of `KeepawayPlayer::taker()` for taker `me`.
+/// The taker behaviour of `KeepawayPlayer::taker()` for taker `me`, given the keeper
+/// fastest to the ball ([`fastest_to_ball`] of the keepers, computed once per cycle).
 ///
 /// 1. ball kickable and `me` the taker closest to the ball: hold it (ratio 0.3);
 /// 2. with more than two takers, a taker not among the two closest to the ball marks the
@@ -337,7 +393,7 @@ pub fn get_open(view: &View<'_>, me: usize, fastest_cycles: u32) -> Command {
 ///    within 2 m of that point;
 /// 3. if another taker is the player closest to the ball and can kick it, face the ball;
 /// 4. otherwise intercept.
-pub fn taker(view: &View<'_>, me: usize) -> Command {
+pub fn taker(view: &View<'_>, me: usize, fastest_keeper: usize) -> Command {
     let p = &view.takers[me];
     let ball = view.ball;
     let d_me = p.body.pos.dist(ball.pos);
@@ -352,7 +408,7 @@ pub fn taker(view: &View<'_>, me: usize) -> Command {
         return hold_ball(p, ball, view.keepers, 0.3);
     }
     if view.takers.len() > 2 && rank >= 2 {
-        let (with_ball, _) = fastest_to_ball(view.keepers, ball);
+        let with_ball = fastest_keeper;
         let from = view.keepers[with_ball].body.pos;
         let mut best = (usize::MAX, with_ball);
         for (k, keeper) in view.keepers.iter().enumerate() {

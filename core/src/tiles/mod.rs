@@ -13,7 +13,7 @@
 
 mod collision;
 mod coords;
-mod fast;
+pub(crate) mod fast;
 mod hash;
 mod iht;
 
@@ -87,6 +87,37 @@ pub trait TileIndexer {
         }
         Ok(())
     }
+
+    /// The tiles of a [`PerVariableTiling`] of `floats` with the single int `a` for every
+    /// action `a` in `0..num_actions`, written action-major: action `a`'s
+    /// `num_tilings · floats.len()` tiles (variable-major) start at
+    /// `a · num_tilings · floats.len()`.
+    ///
+    /// The provided method calls [`PerVariableTiling::tiles`] once per action;
+    /// [`HashedTiles`] overrides it with the same indices, hashing each tiling's prefix
+    /// once for all actions.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings ·
+    /// floats.len()`, and the errors of [`PerVariableTiling::tiles`].
+    fn per_variable_action_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        let tiling = PerVariableTiling::new(num_tilings)?;
+        let per_action = tiling.active_tiles(floats.len());
+        crate::error::check_len("feature output", num_actions * per_action, out.len())?;
+        if per_action == 0 {
+            return tiling.tiles(self, floats, &[], out);
+        }
+        for (a, chunk) in out.chunks_exact_mut(per_action).enumerate() {
+            tiling.tiles(self, floats, &[a as i64], chunk)?;
+        }
+        Ok(())
+    }
 }
 
 /// Hashing into `2^bits` entries with the version-1 tile hash and no memory: the fast
@@ -151,6 +182,31 @@ impl TileIndexer for HashedTiles {
         out: &mut [u32],
     ) -> Result<(), Error> {
         fast::joint_action_tiles(self.bits, num_tilings, floats, num_actions, out)
+    }
+
+    fn per_variable_action_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        let n = PerVariableTiling::new(num_tilings)?.num_tilings() as usize;
+        let per_action = n * floats.len();
+        crate::error::check_len("feature output", num_actions * per_action, out.len())?;
+        for (v, &x) in floats.iter().enumerate() {
+            fast::for_each_variable_action_tile(
+                self.bits,
+                num_tilings,
+                x,
+                v,
+                0,
+                num_actions,
+                // `a · per_action + v · n + t < num_actions · per_action == out.len()`.
+                |a, t, i| out[a * per_action + v * n + t] = i,
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -327,6 +383,24 @@ impl PerVariableTiling {
         }
         Ok(())
     }
+
+    /// The features of every action for a learner: for action `a` in `0..num_actions`,
+    /// the tiles of `floats` with the int `a` ([`PerVariableTiling::tiles`]), written to
+    /// the `a`-th block of `num_tilings · floats.len()` values of `out` (the layout of
+    /// [`crate::sarsa::Observation::features`]).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] for a wrong `out`, and the errors of
+    /// [`PerVariableTiling::tiles`].
+    pub fn action_tiles<I: TileIndexer + ?Sized>(
+        &self,
+        indexer: &mut I,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        indexer.per_variable_action_tiles(self.num_tilings, floats, num_actions, out)
+    }
 }
 
 #[cfg(test)]
@@ -348,6 +422,42 @@ mod tests {
         }
         assert!(per.tiles(&mut h, &floats, &[2], &mut out[..11]).is_err());
         assert_eq!(per.active_tiles(3), 12);
+    }
+
+    #[test]
+    fn per_variable_action_tiles_are_one_call_per_action() {
+        let per = PerVariableTiling::new(5).unwrap();
+        let floats = [-1.7, 0.25, 3.0, 1e4];
+        let mut fast = [0u32; 60];
+        let mut want = [0u32; 20];
+        for indexer in [HashedTiles::new(18).unwrap(), HashedTiles::new(3).unwrap()] {
+            let mut h = indexer;
+            per.action_tiles(&mut h, &floats, 3, &mut fast).unwrap();
+            // The provided (reference) method through an indexer that does not override it.
+            let mut plain = Plain(h);
+            let mut reference = [0u32; 60];
+            per.action_tiles(&mut plain, &floats, 3, &mut reference)
+                .unwrap();
+            assert_eq!(fast, reference);
+            for a in 0..3 {
+                per.tiles(&mut h, &floats, &[a as i64], &mut want).unwrap();
+                assert_eq!(&fast[20 * a..20 * (a + 1)], &want);
+            }
+            assert!(
+                per.action_tiles(&mut h, &floats, 3, &mut fast[..59])
+                    .is_err()
+            );
+        }
+
+        struct Plain(HashedTiles);
+        impl TileIndexer for Plain {
+            fn table_size(&self) -> usize {
+                self.0.table_size()
+            }
+            fn index(&mut self, coords: &[i64]) -> Result<u32, Error> {
+                self.0.index(coords)
+            }
+        }
     }
 
     #[test]
