@@ -24,6 +24,10 @@ use td_transfer_lab::mountain_car::NoOffsets;
 mod mc3d;
 use mc3d::{Eager, Lazy, Mc3dLoop};
 
+#[path = "../benches/support/keepaway.rs"]
+#[allow(dead_code, unreachable_pub, missing_docs)]
+mod keepaway;
+
 /// [`HashedTiles`] through the trait's provided per-tiling path: the reference
 /// computation (coordinate vector, then hash), as the core did before the fast path.
 struct Reference(HashedTiles);
@@ -231,6 +235,52 @@ fn workloads() -> Vec<Work> {
             Box::new(move || l.step())
         }),
     ));
+    w.extend(keepaway_workloads());
+    w
+}
+
+/// Keepaway: one simulated second of hand-coded 4v3 (simulated seconds per wall second
+/// = 10^9 / the median), and a 6v5 Value-Addition decision from 3v2, naive and cached.
+fn keepaway_workloads() -> Vec<Work> {
+    let mut w: Vec<Work> = vec![(
+        "keepaway/4v3_hand_coded_one_simulated_second",
+        None,
+        setup(|| {
+            let mut sim = keepaway::HandCoded4v3::new();
+            Box::new(move || {
+                black_box(sim.one_second());
+            })
+        }),
+    )];
+    let d: &'static _ = Box::leak(Box::new(keepaway::Decision6v5::new()));
+    for cached in [false, true] {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut out = [0.0; 6];
+        let mut i = 0usize;
+        let naive = "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_naive";
+        w.push((
+            if cached {
+                "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_cached"
+            } else {
+                naive
+            },
+            cached.then_some(naive),
+            setup(move || {
+                let mut t = d.transfer();
+                Box::new(move || {
+                    i += 1;
+                    let s = black_box(&d.positions[i & 1023]);
+                    if cached {
+                        t.offsets(s, &mut rng, &mut out)
+                    } else {
+                        t.offsets_naive(s, &mut rng, &mut out)
+                    }
+                    .unwrap();
+                    black_box(&out);
+                })
+            }),
+        ));
+    }
     w
 }
 

@@ -299,8 +299,8 @@ pub fn get_open_grid(half: Vec2) -> [Vec2; 25] {
 
 /// The GetOpen grid scored once per cycle for every keeper that gets open: which of the
 /// 25 points have a pass lane from the receiving point free of takers (the same for every
-/// keeper), and each player's `1/dist` to each point, from which a keeper's congestion is
-/// summed over the others in the order keepers then takers.
+/// keeper), and each player's `1/dist` to each free point, from which a keeper's
+/// congestion is summed over the others in the order keepers then takers.
 #[derive(Debug, Clone)]
 pub struct OpenField {
     points: [Vec2; 25],
@@ -320,7 +320,7 @@ impl OpenField {
         let mut inverse = [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS];
         let players = view.keepers.iter().chain(view.takers.iter());
         for (row, o) in inverse.iter_mut().zip(players) {
-            for (inv, &point) in row.iter_mut().zip(&points) {
+            for ((inv, &point), _) in row.iter_mut().zip(&points).zip(&free).filter(|p| *p.1) {
                 let d = o.body.pos.dist(point);
                 // A player standing exactly on a point adds nothing, as in the framework.
                 if d > 0.0 {

@@ -1,0 +1,90 @@
+//! The Keepaway workloads shared by `benches/keepaway.rs` and `examples/bench_summary.rs`:
+//! hand-coded 4v3 play one simulated second at a time, and one Value-Addition decision
+//! of a 6v5 keeper from a 3v2 source over all 100 mappings.
+
+use rand_core::SeedableRng;
+use td_transfer::Xoshiro256PlusPlus;
+use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
+use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Step};
+use td_transfer::mapping::InterTaskMapping;
+use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
+use td_transfer_lab::keepaway::{freeze, train};
+
+/// 4v3 on 25 × 25 m with the hand-coded keepers, episodes restarted as they end.
+pub struct HandCoded4v3 {
+    sim: Keepaway,
+    rng: Xoshiro256PlusPlus,
+}
+
+impl HandCoded4v3 {
+    pub fn new() -> Self {
+        let config = KeepawayConfig::new(4, 3).with_policy(KeeperPolicy::HandCoded);
+        let mut sim = Keepaway::new(config).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        sim.reset(&mut rng);
+        Self { sim, rng }
+    }
+
+    /// Ten cycles: one simulated second.
+    pub fn one_second(&mut self) -> u32 {
+        for _ in 0..10 {
+            if let Step::Ended(_) = self.sim.step(&mut self.rng).unwrap() {
+                self.sim.reset(&mut self.rng);
+            }
+        }
+        self.sim.cycle()
+    }
+}
+
+/// A 3v2 source trained for 300 episodes (32 tilings per variable, 2^18 weights) and the
+/// 100 mappings from 6v5, with 1024 target positions (holder first) recorded from
+/// hand-coded 6v5 play.
+pub struct Decision6v5 {
+    pub source: FrozenQ<Vec<f64>>,
+    pub pool: Vec<InterTaskMapping<KeepawayMapping>>,
+    pub positions: Vec<Vec<f64>>,
+}
+
+impl Decision6v5 {
+    pub fn new() -> Self {
+        let (_, agents) = train(KeepawayConfig::new(3, 2), 300, 7).unwrap();
+        let source = freeze(&agents, 3, 2).unwrap().swap_remove(0);
+        let pool: Vec<_> = mapping_pool((6, 5), (3, 2))
+            .unwrap()
+            .iter()
+            .copied()
+            .collect();
+        assert_eq!(pool.len(), 100);
+        let config = KeepawayConfig::new(6, 5).with_policy(KeeperPolicy::HandCoded);
+        let mut sim = Keepaway::new(config).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        sim.reset(&mut rng);
+        let mut positions = Vec::new();
+        while positions.len() < 1024 {
+            if let Step::Ended(_) = sim.step(&mut rng).unwrap() {
+                sim.reset(&mut rng);
+                continue;
+            }
+            let mut p = vec![0.0; 22];
+            sim.positions(0, &mut p).unwrap();
+            positions.push(p);
+        }
+        Self {
+            source,
+            pool,
+            positions,
+        }
+    }
+
+    /// Value-Addition with the mean criterion over the pool.
+    pub fn transfer(
+        &self,
+    ) -> Transfer<&FrozenQ<Vec<f64>>, &[InterTaskMapping<KeepawayMapping>], KeepawayMapping> {
+        Transfer::new(
+            TransferMethod::ValueAddition(Criterion::MeanQ),
+            &self.source,
+            &self.pool[..],
+        )
+        .unwrap()
+    }
+}
