@@ -3,9 +3,12 @@
 //! against a baseline measured in the same run.
 //!
 //! ```text
-//! cargo run --release --example bench_summary            # the table
+//! cargo run --release --example bench_summary            # the table, then the experiment
 //! cargo run --release --example bench_summary -- NAME N  # N calls of one workload only
 //! ```
+//! After the table it times the README's main job, the default Mountain Car experiment
+//! (`mc_transfer`'s 8 trials × 600 target episodes, trials on every core), without its
+//! report.
 //! The second form is for instruction counts (`valgrind --tool=callgrind`), which are
 //! stable on a loaded machine where wall times are not.
 
@@ -17,7 +20,9 @@ use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer_lab::mc_transfer::{Settings, run_trial};
 use td_transfer_lab::mountain_car::NoOffsets;
+use td_transfer_lab::trials::{default_threads, run_parallel};
 
 #[path = "../benches/support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
@@ -352,4 +357,16 @@ fn main() {
         };
         println!("| {name} | {m:.1} | {base_name} | {ratio} |");
     }
+    let settings = Settings::paper(1600, 600);
+    let threads = default_threads();
+    let start = Instant::now();
+    let trials = run_parallel(8, threads, |k| run_trial(&settings, 1, k), |_, _| {});
+    let wall = start.elapsed().as_secs_f64();
+    assert!(
+        trials.iter().all(Result::is_ok),
+        "a Mountain Car trial failed"
+    );
+    println!(
+        "\nexperiment/mc_transfer_default (8 trials x 600 episodes, {threads} threads): {wall:.1} s wall"
+    );
 }
