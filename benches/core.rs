@@ -4,13 +4,14 @@
 //!   five actions (what a learner step computes);
 //! - `tiles/per_variable_1d_32_tilings_19_vars_2^20`: Keepaway's 1-D tilings, 32 per
 //!   variable, over 19 variables (4v3's state);
-//! - `sarsa/mc3d_step_{eager,lazy}_2^{16,20}`: one full MC3D Sarsa(λ) step — environment,
-//!   tiles of all 5 actions, action values, ε-greedy choice, trace and weight update —
-//!   with 14 tilings and λ = 0.95, after a warm-up that fills the trace list;
+//! - `sarsa/mc3d_step_2^{16,20}`: one full MC3D step of the default Sarsa(λ) (lazy traces)
+//!   — environment, tiles of all 5 actions, action values, ε-greedy choice, trace and
+//!   weight update — with 14 tilings and λ = 0.95, after a warm-up that fills the trace
+//!   list; `sarsa/mc3d_step_eager_2^{16,20}`: the same with the eager reference traces;
 //! - `transfer/value_addition_decision_7_mappings_{naive,cached}`: one Value-Addition
 //!   (mean) decision over the paper's pool of 7 MC3D → MC2D mappings with a 14-tiling,
 //!   2^20 source;
-//! - `sarsa/mc3d_step_value_addition_lazy_2^20`: the lazy step with that decision added.
+//! - `sarsa/mc3d_step_value_addition_2^20`: the default step with that decision added.
 //!
 //! Run with `cargo bench --bench core`; `cargo run --release --example bench_summary`
 //! prints the same workloads as one table of medians and ratios.
@@ -28,7 +29,8 @@ use td_transfer_lab::mountain_car::NoOffsets;
 #[path = "support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
 mod mc3d;
-use mc3d::{Eager, Lazy, Mc3dLoop, mc3d_states, source};
+use mc3d::{Mc3dLoop, mc3d_states, source};
+use td_transfer::traces::{Eager, Lazy, Traces};
 
 fn tile_coding(c: &mut Bench) {
     let states: Vec<[f64; 4]> = mc3d_states(4096, 1)
@@ -89,10 +91,10 @@ fn sarsa_step(c: &mut Bench) {
         });
         let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
         eprintln!(
-            "lazy live traces after warm-up: {}",
+            "default (lazy) live traces after warm-up: {}",
             l.agent.traces().live()
         );
-        c.bench_function(&format!("sarsa/mc3d_step_lazy_2^{bits}"), |b| {
+        c.bench_function(&format!("sarsa/mc3d_step_2^{bits}"), |b| {
             b.iter(|| l.step())
         });
     }
@@ -105,7 +107,7 @@ fn sarsa_step(c: &mut Bench) {
     )
     .unwrap();
     let mut l = Mc3dLoop::<Lazy, _>::new(va, 20);
-    c.bench_function("sarsa/mc3d_step_value_addition_lazy_2^20", |b| {
+    c.bench_function("sarsa/mc3d_step_value_addition_2^20", |b| {
         b.iter(|| l.step())
     });
 }

@@ -22,7 +22,8 @@ use td_transfer_lab::mountain_car::NoOffsets;
 #[path = "../benches/support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
 mod mc3d;
-use mc3d::{Eager, Lazy, Mc3dLoop};
+use mc3d::Mc3dLoop;
+use td_transfer::traces::{Eager, Lazy};
 
 /// [`HashedTiles`] through the trait's provided per-tiling path: the reference
 /// computation (coordinate vector, then hash), as the core did before the fast path.
@@ -162,10 +163,10 @@ fn workloads() -> Vec<Work> {
         } else {
             "sarsa/mc3d_step_eager_2^20"
         };
-        let lazy_name: &'static str = if bits == 16 {
-            "sarsa/mc3d_step_lazy_2^16"
+        let default_name: &'static str = if bits == 16 {
+            "sarsa/mc3d_step_2^16"
         } else {
-            "sarsa/mc3d_step_lazy_2^20"
+            "sarsa/mc3d_step_2^20"
         };
         w.push((
             eager_name,
@@ -176,7 +177,7 @@ fn workloads() -> Vec<Work> {
             }),
         ));
         w.push((
-            lazy_name,
+            default_name,
             Some(eager_name),
             setup(move || {
                 let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
@@ -224,8 +225,8 @@ fn workloads() -> Vec<Work> {
         ));
     }
     w.push((
-        "sarsa/mc3d_step_value_addition_lazy_2^20",
-        Some("sarsa/mc3d_step_lazy_2^20"),
+        "sarsa/mc3d_step_value_addition_2^20",
+        Some("sarsa/mc3d_step_2^20"),
         setup(move || {
             let mut l = Mc3dLoop::<Lazy, _>::new(va(), 20);
             Box::new(move || l.step())

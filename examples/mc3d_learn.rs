@@ -100,11 +100,9 @@ fn main() -> ExitCode {
     );
     progress.finish();
     let mut curves = Vec::new();
-    let mut evictions = 0;
     for r in results {
         match r {
             Ok(r) => {
-                evictions += r.evictions;
                 curves.push(r.steps.iter().map(|&s| f64::from(s)).collect::<Vec<_>>());
             }
             Err(e) => {
@@ -145,7 +143,6 @@ fn main() -> ExitCode {
             s.std_error()
         );
     }
-    println!("# trace-list evictions over all runs: {evictions}");
     eprintln!("wall time {:.1} s", started.elapsed().as_secs_f64());
     ExitCode::SUCCESS
 }

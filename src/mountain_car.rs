@@ -8,12 +8,13 @@ use td_transfer::tiles::{HashedTiles, IndexHashTable, JointTiling, PythonModTile
 use td_transfer::transfer::{SourceQ, Transfer};
 use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
-/// Live-trace capacity of the heap agents. With λ = 0.95 and a minimum trace of 0.01 about
-/// 14 · 90 = 1260 traces are live; 2048 leaves room, and [`RunResult::evictions`] reports
-/// whether it ever did not.
+/// Live-trace capacity of the heap agents. With λ = 0.95 and a minimum trace of 0.01 a
+/// trace lives 90 decisions, so at most 14 · 90 = 1260 traces are live, which the lazy
+/// traces require to fit; 2048 leaves room for other settings.
 pub const TRACE_CAP: usize = 2048;
 
-/// A Sarsa(λ) agent whose weights and trace map live on the heap.
+/// A Sarsa(λ) agent (the default, lazy traces) whose weights and trace map live on the
+/// heap.
 pub type HeapSarsa = SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
 
 /// A zero-initialised [`HeapSarsa`] over `table_size` weights.
@@ -109,8 +110,6 @@ impl LearningRun {
 pub struct RunResult {
     /// Steps of every episode, in order (a truncated episode counts `max_steps`).
     pub steps: Vec<u32>,
-    /// Times the trace list was full and evicted its smallest trace.
-    pub evictions: u64,
     /// [`weight_digest`] of the final weights, so two runs can be compared bit for bit.
     pub weight_digest: u64,
 }
@@ -356,7 +355,6 @@ pub fn learn_with<T: Task, O: Offsets + ?Sized>(
     }
     let result = RunResult {
         steps,
-        evictions: agent.traces().evictions(),
         weight_digest: weight_digest(agent.q_function().weights()),
     };
     Ok((agent, result))

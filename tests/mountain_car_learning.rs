@@ -19,10 +19,7 @@ fn curves<T: td_transfer_lab::mountain_car::Task>(
         |_, _| {},
     )
     .into_iter()
-    .map(|r| {
-        assert_eq!(r.evictions, 0, "the trace list overflowed");
-        r.steps.iter().map(|&s| f64::from(s)).collect()
-    })
+    .map(|r| r.steps.iter().map(|&s| f64::from(s)).collect())
     .collect()
 }
 

@@ -1,9 +1,34 @@
-//! The Sarsa(λ) update on small hand-computed cases.
+//! The Sarsa(λ) update on small hand-computed cases, for both trace strategies: every
+//! case runs once with the default lazy traces and once with the eager reference.
 
 use rand_core::SeedableRng;
+use td_transfer::traces::{Eager, Lazy, TraceStrategy, Traces};
 use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
-type Tiny = SarsaLambda<[f64; 8], [u32; 8], 16>;
+type Tiny<S> = SarsaLambda<[f64; 8], [u32; 8], 16, S>;
+
+/// Runs a case for both strategies.
+macro_rules! both {
+    ($($case:ident),* $(,)?) => {$(
+        mod $case {
+            #[test]
+            fn lazy() {
+                super::$case::<td_transfer::traces::Lazy>();
+            }
+            #[test]
+            fn eager() {
+                super::$case::<td_transfer::traces::Eager>();
+            }
+        }
+    )*};
+}
+
+both!(
+    one_step_and_terminal_end_by_hand,
+    smdp_step_discounts_by_gamma_to_the_duration,
+    truncation_bootstraps_and_offsets_enter_the_td_error,
+    bad_input_is_a_typed_error_and_changes_nothing,
+);
 
 /// 2 actions × 2 tiles, α = 0.5 (so α/n = 0.25), λ = 0.5, γ = 0.9, ε = 0.
 fn config() -> SarsaConfig {
@@ -16,17 +41,30 @@ fn config() -> SarsaConfig {
     c
 }
 
-fn agent(weights: [f64; 8]) -> Tiny {
+fn agent<S: TraceStrategy>(weights: [f64; 8]) -> Tiny<S> {
     SarsaLambda::with_weights(config(), weights, [0; 8]).unwrap()
 }
 
-#[test]
-fn one_step_and_terminal_end_by_hand() {
+/// The weights with every update so far; between episodes also the stored ones.
+fn weights<S: TraceStrategy>(a: &Tiny<S>) -> [f64; 8] {
+    let mut w = [0.0; 8];
+    a.current_weights(&mut w).unwrap();
+    if !a.in_episode() {
+        assert_eq!(a.q_function().weights(), &w);
+    }
+    w
+}
+
+fn traces<S: TraceStrategy>(a: &Tiny<S>) -> [f64; 8] {
+    core::array::from_fn(|i| a.traces().get(i as u32))
+}
+
+fn one_step_and_terminal_end_by_hand<S: TraceStrategy>() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
     let mut w = [0.0; 8];
     w[0] = 1.0;
     w[5] = 0.5;
-    let mut a = agent(w);
+    let mut a = agent::<S>(w);
     // s0: action 0 has tiles {0, 1}, action 1 has {2, 3}. Q = [1, 0] -> action 0.
     let s0 = [0, 1, 2, 3];
     assert_eq!(a.start_episode(Observation::new(&s0), &mut rng).unwrap(), 0);
@@ -36,7 +74,7 @@ fn one_step_and_terminal_end_by_hand() {
     // δ = 2 + 0.9·0.5 − 1 = 1.45; each traced weight moves by 0.25·1.45 = 0.3625.
     let s1 = [1, 4, 5, 6];
     assert_eq!(a.step(2.0, 1, Observation::new(&s1), &mut rng).unwrap(), 1);
-    let w = a.q_function().weights();
+    let w = weights(&a);
     assert!((w[0] - 1.3625).abs() < 1e-15);
     assert!((w[1] - 0.3625).abs() < 1e-15);
     // Traces decay by γλ = 0.45; tile 1 is an active tile of the unchosen action 0 at s1
@@ -47,7 +85,7 @@ fn one_step_and_terminal_end_by_hand() {
 
     // Terminal: δ = −1 − Q(s1, 1) = −1 − 0.5 = −1.5, step 0.25·(−1.5) = −0.375.
     a.end_episode(-1.0).unwrap();
-    let w = a.q_function().weights();
+    let w = weights(&a);
     assert!((w[0] - (1.3625 - 0.375 * 0.45)).abs() < 1e-15);
     assert!((w[1] - 0.3625).abs() < 1e-15);
     assert!((w[5] - 0.125).abs() < 1e-15);
@@ -57,27 +95,25 @@ fn one_step_and_terminal_end_by_hand() {
     assert_eq!(a.episodes(), 1);
 }
 
-#[test]
-fn smdp_step_discounts_by_gamma_to_the_duration() {
+fn smdp_step_discounts_by_gamma_to_the_duration<S: TraceStrategy>() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
     let mut w = [0.0; 8];
     w[0] = 1.0;
     w[5] = 0.5;
-    let mut a = agent(w);
+    let mut a = agent::<S>(w);
     a.start_episode(Observation::new(&[0, 1, 2, 3]), &mut rng)
         .unwrap();
     // τ = 3: δ = 2 + 0.9³·0.5 − 1 = 1.3645, and traces decay by 0.9³·0.5 = 0.3645.
     a.step(2.0, 3, Observation::new(&[1, 4, 5, 6]), &mut rng)
         .unwrap();
-    let w = a.q_function().weights();
+    let w = weights(&a);
     assert!((w[0] - (1.0 + 0.25 * 1.3645)).abs() < 1e-14);
     assert!((a.traces().get(0) - 0.3645).abs() < 1e-15);
 }
 
-#[test]
-fn truncation_bootstraps_and_offsets_enter_the_td_error() {
+fn truncation_bootstraps_and_offsets_enter_the_td_error<S: TraceStrategy>() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
-    let mut a = agent([0.0; 8]);
+    let mut a = agent::<S>([0.0; 8]);
     // Offsets make action 1 greedy at s0: Q = [0, 2].
     let off0 = [0.0, 2.0];
     assert_eq!(
@@ -94,7 +130,7 @@ fn truncation_bootstraps_and_offsets_enter_the_td_error() {
         &mut rng,
     )
     .unwrap();
-    let w = a.q_function().weights();
+    let w = weights(&a);
     assert!((w[2] - 0.25 * -0.3).abs() < 1e-15);
     assert!((w[3] - 0.25 * -0.3).abs() < 1e-15);
     // Offsets never learn and the other weights are untouched.
@@ -103,10 +139,9 @@ fn truncation_bootstraps_and_offsets_enter_the_td_error() {
     assert_eq!(a.epsilon(), 0.0);
 }
 
-#[test]
-fn bad_input_is_a_typed_error_and_changes_nothing() {
+fn bad_input_is_a_typed_error_and_changes_nothing<S: TraceStrategy>() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
-    let mut a = agent([0.0; 8]);
+    let mut a = agent::<S>([0.0; 8]);
     let ok = [0, 1, 2, 3];
     assert!(matches!(
         a.step(0.0, 1, Observation::new(&ok), &mut rng),
@@ -128,7 +163,7 @@ fn bad_input_is_a_typed_error_and_changes_nothing() {
         Err(Error::NonFinite { .. })
     ));
     a.start_episode(Observation::new(&ok), &mut rng).unwrap();
-    let before: Vec<(u32, f64)> = a.traces().iter().collect();
+    let before = traces(&a);
     assert!(matches!(
         a.step(f64::NAN, 1, Observation::new(&ok), &mut rng),
         Err(Error::NonFinite { .. })
@@ -137,20 +172,41 @@ fn bad_input_is_a_typed_error_and_changes_nothing() {
         a.step(0.0, 0, Observation::new(&ok), &mut rng),
         Err(Error::InvalidParameter { .. })
     ));
-    assert_eq!(a.traces().iter().collect::<Vec<_>>(), before);
-    assert_eq!(a.q_function().weights(), &[0.0; 8]);
+    assert_eq!(traces(&a), before);
+    assert_eq!(weights(&a), [0.0; 8]);
     assert!(a.in_episode());
-    assert!(
-        SarsaLambda::<[f64; 8], [u32; 8], 16>::with_weights(config(), [f64::INFINITY; 8], [0; 8])
-            .is_err()
-    );
+    assert!(Tiny::<S>::with_weights(config(), [f64::INFINITY; 8], [0; 8]).is_err());
     let mut bad = config();
     bad.lambda = 1.5;
     assert_eq!(
-        SarsaLambda::<[f64; 8], [u32; 8], 16>::new(bad, [0.0; 8], [0; 8]).unwrap_err(),
+        Tiny::<S>::new(bad, [0.0; 8], [0; 8]).unwrap_err(),
         Error::InvalidParameter {
             name: "lambda",
             expected: "0 <= lambda <= 1"
         }
     );
+}
+
+/// The lazy traces refuse what they could not compute exactly; the eager ones accept it.
+#[test]
+fn lazy_traces_refuse_settings_they_cannot_run_exactly() {
+    let mut endless = config();
+    (endless.lambda, endless.gamma) = (1.0, 1.0);
+    let mut long = config();
+    (long.lambda, long.gamma) = (0.95, 1.0);
+    // γλ = 1: a trace never decays below the minimum.
+    assert_eq!(
+        Tiny::<Lazy>::new(endless, [0.0; 8], [0; 8]).unwrap_err(),
+        Error::InvalidParameter {
+            name: "trace lifetime",
+            expected: "at most MAX_TRACE_LIFETIME updates for lazy traces (lambda · gamma < 1)"
+        }
+    );
+    // 2 tiles · 90 decisions do not fit 16 entries.
+    assert!(matches!(
+        Tiny::<Lazy>::new(long, [0.0; 8], [0; 8]),
+        Err(Error::InvalidParameter { name: "CAP", .. })
+    ));
+    assert!(Tiny::<Eager>::new(endless, [0.0; 8], [0; 8]).is_ok());
+    assert!(Tiny::<Eager>::new(long, [0.0; 8], [0; 8]).is_ok());
 }

@@ -1,91 +1,24 @@
 //! The MC3D learning loop shared by `benches/core.rs` and `examples/bench_summary.rs`:
 //! environment, the tiles of all 5 actions, optional transfer offsets, and one learner
-//! step, with either the eager or the lazy Sarsa(λ).
+//! step, with the default (lazy) or the eager reference Sarsa(λ).
 
 use rand_core::SeedableRng;
 use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::uniform_f64;
 use td_transfer::snapshot::QMeta;
 use td_transfer::tiles::{HashedTiles, JointTiling};
+use td_transfer::traces::TraceStrategy;
 use td_transfer::transfer::FrozenQ;
-use td_transfer::{
-    Error, LazySarsaLambda, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus,
-};
+use td_transfer::{Observation, SarsaLambda, Xoshiro256PlusPlus};
 use td_transfer_lab::mountain_car::{LearningRun, Offsets, TRACE_CAP};
 
-/// The eager reference learner.
-pub type Eager = SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
-/// The lazy learner.
-pub type Lazy = LazySarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
-
-/// The calls a learning loop makes.
-pub trait Agent {
-    fn make(config: SarsaConfig, size: usize) -> Self;
-    fn start(&mut self, o: Observation<'_>, rng: &mut Xoshiro256PlusPlus) -> Result<usize, Error>;
-    fn step(
-        &mut self,
-        r: f64,
-        o: Observation<'_>,
-        rng: &mut Xoshiro256PlusPlus,
-    ) -> Result<usize, Error>;
-    fn end(&mut self, r: f64) -> Result<(), Error>;
-    fn truncate(
-        &mut self,
-        r: f64,
-        o: Observation<'_>,
-        rng: &mut Xoshiro256PlusPlus,
-    ) -> Result<(), Error>;
-    fn live(&self) -> usize;
-}
-
-macro_rules! agent {
-    ($t:ty, $new:path) => {
-        impl Agent for $t {
-            fn make(config: SarsaConfig, size: usize) -> Self {
-                $new(config, vec![0.0; size], vec![0; size]).unwrap()
-            }
-            fn start(
-                &mut self,
-                o: Observation<'_>,
-                rng: &mut Xoshiro256PlusPlus,
-            ) -> Result<usize, Error> {
-                self.start_episode(o, rng)
-            }
-            fn step(
-                &mut self,
-                r: f64,
-                o: Observation<'_>,
-                rng: &mut Xoshiro256PlusPlus,
-            ) -> Result<usize, Error> {
-                <$t>::step(self, r, 1, o, rng)
-            }
-            fn end(&mut self, r: f64) -> Result<(), Error> {
-                self.end_episode(r)
-            }
-            fn truncate(
-                &mut self,
-                r: f64,
-                o: Observation<'_>,
-                rng: &mut Xoshiro256PlusPlus,
-            ) -> Result<(), Error> {
-                self.truncate_episode(r, 1, o, rng)
-            }
-            fn live(&self) -> usize {
-                self.traces().live()
-            }
-        }
-    };
-}
-agent!(Eager, SarsaLambda::new);
-agent!(Lazy, LazySarsaLambda::new);
-
-/// One MC3D learner in the middle of a run.
-pub struct Mc3dLoop<A, O> {
+/// One MC3D learner with trace strategy `S` in the middle of a run.
+pub struct Mc3dLoop<S: TraceStrategy, O> {
     offsets: O,
     offset: [f64; 5],
     has_offset: bool,
     env: MountainCar3D,
-    pub agent: A,
+    pub agent: SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP, S>,
     tiling: JointTiling,
     indexer: HashedTiles,
     rng: Xoshiro256PlusPlus,
@@ -93,7 +26,7 @@ pub struct Mc3dLoop<A, O> {
     action: usize,
 }
 
-impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
+impl<S: TraceStrategy, O: Offsets> Mc3dLoop<S, O> {
     /// The paper's MC3D settings over `2^bits` weights, warmed up by 20 500 steps so that
     /// the trace list is in its steady state.
     pub fn new(offsets: O, bits: u32) -> Self {
@@ -103,7 +36,8 @@ impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
             offset: [0.0; 5],
             has_offset: false,
             env: MountainCar3D::new(settings.max_steps).unwrap(),
-            agent: A::make(settings.config, 1 << bits),
+            agent: SarsaLambda::new(settings.config, vec![0.0; 1 << bits], vec![0; 1 << bits])
+                .unwrap(),
             tiling: JointTiling::new(14).unwrap(),
             indexer: HashedTiles::new(bits).unwrap(),
             rng: Xoshiro256PlusPlus::seed_from_u64(5),
@@ -135,14 +69,14 @@ impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
             features: &self.features,
             q_offset: self.has_offset.then_some(&self.offset[..]),
         };
-        self.action = self.agent.start(o, &mut self.rng).unwrap();
+        self.action = self.agent.start_episode(o, &mut self.rng).unwrap();
     }
 
     /// One environment step and one learner step.
     pub fn step(&mut self) {
         let t = self.env.step(self.action).unwrap();
         if t.terminated {
-            self.agent.end(t.reward).unwrap();
+            self.agent.end_episode(t.reward).unwrap();
             return self.start();
         }
         self.observe(t.observation);
@@ -151,10 +85,12 @@ impl<A: Agent, O: Offsets> Mc3dLoop<A, O> {
             q_offset: self.has_offset.then_some(&self.offset[..]),
         };
         if t.truncated {
-            self.agent.truncate(t.reward, o, &mut self.rng).unwrap();
+            self.agent
+                .truncate_episode(t.reward, 1, o, &mut self.rng)
+                .unwrap();
             return self.start();
         }
-        self.action = self.agent.step(t.reward, o, &mut self.rng).unwrap();
+        self.action = self.agent.step(t.reward, 1, o, &mut self.rng).unwrap();
     }
 }
 

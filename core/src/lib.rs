@@ -9,10 +9,9 @@
 //! |---|---|
 //! | [`tiles`] | tiles3-compatible tile coding, the fixed tile hash, tiles3's IHT, collision tables |
 //! | [`qfunction`] | linear action values over tiles |
-//! | [`traces`] | sparse replacing eligibility traces |
-//! | [`lazy_traces`] | the same traces with lazily applied updates, and the O(active tiles) Sarsa(λ) |
+//! | [`traces`] | replacing eligibility traces, updated lazily (the default) or eagerly (the reference) |
 //! | [`policy`] | ε-greedy selection with random tie-breaking |
-//! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs |
+//! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs over either kind of traces |
 //! | [`mountain_car`] | Mountain Car 2D and 3D |
 //! | [`keepaway`] | Keepaway soccer: server physics, referee, skills, SMDP driver, mappings |
 //! | [`snapshot`] | frozen Q-functions as versioned bytes |
@@ -30,7 +29,6 @@
 
 pub mod error;
 pub mod keepaway;
-pub mod lazy_traces;
 pub mod mapping;
 pub mod mountain_car;
 pub mod policy;
@@ -43,6 +41,5 @@ pub mod traces;
 pub mod transfer;
 
 pub use error::Error;
-pub use lazy_traces::LazySarsaLambda;
 pub use rng::Xoshiro256PlusPlus;
 pub use sarsa::{Observation, SarsaConfig, SarsaLambda};

@@ -1,4 +1,5 @@
-//! Linear Sarsa(λ) with replacing traces, for MDPs and SMDPs.
+//! Linear Sarsa(λ) with replacing traces, for MDPs and SMDPs, with the trace update done
+//! lazily (the default) or eagerly (the reference).
 //!
 //! # References
 //! - R. S. Sutton and A. G. Barto, *Reinforcement Learning: An Introduction*, 1998,
@@ -12,7 +13,9 @@
 use crate::error::{Error, check_finite, check_len};
 use crate::policy::epsilon_greedy;
 use crate::qfunction::LinearQ;
-use crate::traces::ReplacingTraces;
+use crate::traces::sealed::Update;
+use crate::traces::{Lazy, TraceStrategy};
+use core::fmt;
 use rand_core::Rng;
 
 /// The most actions an agent may have (Keepaway 6v5 has 6).
@@ -153,29 +156,68 @@ enum Phase {
 /// bootstraps from the next state. Every call validates its inputs before it changes
 /// anything, so an error leaves the agent as it was.
 ///
+/// # Trace strategy
+/// `S` chooses how step 2 is carried out ([`crate::traces`]): [`Lazy`], the default, adds
+/// the update to a traced weight only when the weight is read or its trace ends, at
+/// O(active tiles + trace lifetime) per step; [`Eager`], the reference, updates every
+/// traced weight at every step, at O(live traces). The two take the same actions and
+/// learn the same values up to floating-point rounding. The lazy agent refuses settings
+/// for which it could not be exact (see [`Lazy`]); mid-episode its stored weights
+/// ([`SarsaLambda::q_function`]) lack the pending updates, which
+/// [`SarsaLambda::current_weights`] includes.
+///
 /// # Storage
 /// `W` holds the weights and `P` the trace position map, one `f64` and one `u32` per
-/// weight (see [`LinearQ`] and [`ReplacingTraces`]); `CAP` bounds the live traces.
-#[derive(Debug)]
-pub struct SarsaLambda<W, P, const CAP: usize> {
+/// weight (see [`LinearQ`]); `CAP` bounds the live traces ([`ReplacingTraces`],
+/// [`LazyTraces`]).
+///
+/// [`ReplacingTraces`]: crate::traces::ReplacingTraces
+/// [`LazyTraces`]: crate::traces::LazyTraces
+/// [`Eager`]: crate::traces::Eager
+pub struct SarsaLambda<W, P, const CAP: usize, S = Lazy>
+where
+    P: AsRef<[u32]> + AsMut<[u32]>,
+    S: TraceStrategy,
+{
     config: SarsaConfig,
     q: LinearQ<W>,
-    traces: ReplacingTraces<P, CAP>,
+    traces: S::Traces<P, CAP>,
     epsilon: f64,
     phase: Phase,
     episodes: u64,
 }
 
-impl<W, P, const CAP: usize> SarsaLambda<W, P, CAP>
+impl<W, P, const CAP: usize, S> fmt::Debug for SarsaLambda<W, P, CAP, S>
+where
+    W: fmt::Debug,
+    P: AsRef<[u32]> + AsMut<[u32]>,
+    S: TraceStrategy,
+{
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("SarsaLambda")
+            .field("config", &self.config)
+            .field("q", &self.q)
+            .field("traces", &self.traces)
+            .field("epsilon", &self.epsilon)
+            .field("phase", &self.phase)
+            .field("episodes", &self.episodes)
+            .finish()
+    }
+}
+
+impl<W, P, const CAP: usize, S> SarsaLambda<W, P, CAP, S>
 where
     W: AsRef<[f64]> + AsMut<[f64]>,
     P: AsRef<[u32]> + AsMut<[u32]>,
+    S: TraceStrategy,
 {
     /// A new agent with all-zero weights.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] for a config out of range or an empty table,
-    /// [`Error::LengthMismatch`] if `positions` and `weights` differ in length.
+    /// [`Error::InvalidParameter`] for a config out of range or an empty table, and for
+    /// [`Lazy`] a `CAP` below `tiles_per_action · L` or a lifetime `L` of more than
+    /// [`MAX_TRACE_LIFETIME`](crate::traces::MAX_TRACE_LIFETIME) updates (γλ = 1 or nearly); [`Error::LengthMismatch`] if
+    /// `positions` and `weights` differ in length.
     pub fn new(config: SarsaConfig, weights: W, positions: P) -> Result<Self, Error> {
         Self::build(config, LinearQ::zeroed(weights)?, positions)
     }
@@ -196,9 +238,9 @@ where
             positions.as_ref().len(),
         )?;
         Ok(Self {
+            traces: S::traces(&config, positions)?,
             config,
             q,
-            traces: ReplacingTraces::new(config.min_trace, positions)?,
             epsilon: config.epsilon,
             phase: Phase::Idle,
             episodes: 0,
@@ -223,8 +265,9 @@ where
         let mut q = [0.0; MAX_ACTIONS];
         let q = self.combined_values(obs, &mut q)?;
         let action = epsilon_greedy(q, self.epsilon, rng);
-        self.traces.clear_all();
-        self.commit(obs, action, q[action]);
+        let q_action = q[action];
+        self.traces.clear_all(self.q.weights_mut());
+        self.commit(obs, action, q_action);
         Ok(action)
     }
 
@@ -249,7 +292,7 @@ where
         self.learn(delta, discount * self.config.lambda);
         let start = action * self.config.tiles_per_action;
         let tiles = &obs.features[start..start + self.config.tiles_per_action];
-        let q_now = self.q.value_of_checked(tiles) + obs.q_offset.map_or(0.0, |o| o[action]);
+        let q_now = self.value_of(tiles) + obs.q_offset.map_or(0.0, |o| o[action]);
         self.commit(obs, action, q_now);
         Ok(action)
     }
@@ -286,14 +329,16 @@ where
         Ok(())
     }
 
-    /// Abandons the running episode without learning from it (ε is not decayed). Does
-    /// nothing outside an episode.
+    /// Abandons the running episode without learning from its last decision (ε is not
+    /// decayed; the updates of the earlier decisions stay). Does nothing outside an
+    /// episode.
     pub fn abort_episode(&mut self) {
-        self.traces.clear_all();
+        self.traces.clear_all(self.q.weights_mut());
         self.phase = Phase::Idle;
     }
 
-    /// Writes the combined values `Q(s, a) + offset_a` of every action into `out`.
+    /// Writes the combined values `Q(s, a) + offset_a` of every action into `out`
+    /// (always current, pending updates included).
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] if `features` is not `num_actions · tiles_per_action`
@@ -304,6 +349,20 @@ where
         let mut q = [0.0; MAX_ACTIONS];
         let q = self.combined_values(obs, &mut q)?;
         out.copy_from_slice(q);
+        Ok(())
+    }
+
+    /// Copies the weights with every update made so far into `out`: the stored weights
+    /// plus, for [`Lazy`] in an episode, the pending updates of the live traces.
+    /// O(weights + live traces).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless `out` has one entry per weight.
+    pub fn current_weights(&self, out: &mut [f64]) -> Result<(), Error> {
+        let weights = self.q.weights();
+        check_len("weight output", weights.len(), out.len())?;
+        out.copy_from_slice(weights);
+        self.traces.add_pending(out);
         Ok(())
     }
 
@@ -327,13 +386,15 @@ where
         self.phase != Phase::Idle
     }
 
-    /// The learned action-value function.
+    /// The action-value function with the weights as stored: every update is included
+    /// between episodes and always for [`crate::traces::Eager`]; in an episode of a [`Lazy`] agent the
+    /// live traces' pending updates are not (see [`SarsaLambda::current_weights`]).
     pub fn q_function(&self) -> &LinearQ<W> {
         &self.q
     }
 
-    /// The eligibility traces.
-    pub fn traces(&self) -> &ReplacingTraces<P, CAP> {
+    /// The eligibility traces (read them through [`crate::traces::Traces`]).
+    pub fn traces(&self) -> &S::Traces<P, CAP> {
         &self.traces
     }
 
@@ -348,6 +409,7 @@ where
     ) -> Result<(usize, f64, f64), Error> {
         let q_prev = self.running_q()?;
         let discount = self.discount(reward, duration)?;
+        self.traces.check_decay(discount * self.config.lambda)?;
         let mut q = [0.0; MAX_ACTIONS];
         let q = self.combined_values(obs, &mut q)?;
         let action = epsilon_greedy(q, self.epsilon, rng);
@@ -375,6 +437,13 @@ where
         }
     }
 
+    /// The current value of `tiles` (indices already checked).
+    #[inline]
+    fn value_of(&self, tiles: &[u32]) -> f64 {
+        let w = self.q.weights();
+        tiles.iter().map(|&t| self.traces.read(w, t)).sum()
+    }
+
     /// Validates `obs` and returns the combined values of every action, all finite.
     fn combined_values<'q>(
         &self,
@@ -390,7 +459,7 @@ where
         }
         let q = &mut out[..actions];
         for (a, (v, tiles)) in q.iter_mut().zip(obs.features.chunks_exact(n)).enumerate() {
-            *v = self.q.value_of_checked(tiles) + obs.q_offset.map_or(0.0, |o| o[a]);
+            *v = self.value_of(tiles) + obs.q_offset.map_or(0.0, |o| o[a]);
         }
         check_finite("action values", q)?;
         Ok(q)
@@ -404,7 +473,7 @@ where
 
     fn finish(&mut self, delta: f64) {
         self.learn(delta, 0.0);
-        self.traces.clear_all();
+        self.traces.clear_all(self.q.weights_mut());
         self.phase = Phase::Idle;
         self.epsilon *= self.config.epsilon_decay;
         self.episodes += 1;
@@ -414,15 +483,16 @@ where
     /// and sets its own to 1.
     fn commit(&mut self, obs: Observation<'_>, action: usize, q: f64) {
         let n = self.config.tiles_per_action;
+        let weights = self.q.weights_mut();
         for (b, tiles) in obs.features.chunks_exact(n).enumerate() {
             if b != action {
                 for &t in tiles {
-                    self.traces.clear(t);
+                    self.traces.clear(weights, t);
                 }
             }
         }
         for &t in &obs.features[action * n..(action + 1) * n] {
-            self.traces.set(t, 1.0);
+            self.traces.set(weights, t);
         }
         self.phase = Phase::Acting { action, q };
     }

@@ -8,11 +8,14 @@ use crate::io;
 use crate::status::{Fail, tdt_status};
 use core::ffi::c_char;
 use rand_core::SeedableRng;
+use std::borrow::Cow;
 use tdt_core::snapshot::{self, MAX_INPUTS, QMeta, TileLayout};
+use tdt_core::traces::Traces;
 use tdt_core::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
-/// Live-trace capacity of an agent (that of the Rust experiments, so that a C run and a
-/// Rust run evict the same traces).
+/// Live-trace capacity of an agent (that of the Rust experiments). An agent's lazy traces
+/// never evict: `tiles_per_action` times the trace lifetime (the decisions until
+/// `(λγ)^k < min_trace`: 90 for the paper's Mountain Car settings, 1 for λ = 0) must fit.
 pub const TDT_TRACE_CAPACITY: usize = 2048;
 
 /// The most actions an agent may have.
@@ -55,6 +58,7 @@ pub struct tdt_sarsa_config {
     pub seed: u64,
 }
 
+/// The core's default learner: lazy traces.
 type Learner = SarsaLambda<Vec<f64>, Vec<u32>, TDT_TRACE_CAPACITY>;
 
 /// A Sarsa(λ) agent: its weights, traces and random number generator. Create with
@@ -167,8 +171,20 @@ impl tdt_agent {
 
     fn encode(&self, meta: &QMeta) -> Result<Vec<u8>, Fail> {
         let mut bytes = try_vec("snapshot", 0u8, snapshot::encoded_len(meta))?;
-        snapshot::encode(meta, self.learner.q_function().weights(), &mut bytes)?;
+        snapshot::encode(meta, &self.current_weights()?, &mut bytes)?;
         Ok(bytes)
+    }
+
+    /// The weights with every update so far: the stored ones between episodes, and in an
+    /// episode a copy with the pending updates of the lazy traces applied.
+    fn current_weights(&self) -> Result<Cow<'_, [f64]>, Fail> {
+        let stored = self.learner.q_function().weights();
+        if !self.learner.in_episode() {
+            return Ok(Cow::Borrowed(stored));
+        }
+        let mut weights = try_vec("weights", 0.0, stored.len())?;
+        self.learner.current_weights(&mut weights)?;
+        Ok(Cow::Owned(weights))
     }
 
     /// Replaces the weights with those of the snapshot `bytes`, or changes nothing.
@@ -251,9 +267,14 @@ pub unsafe extern "C" fn tdt_sarsa_config_init(
 
 /// Creates an agent with all-zero weights and stores it in `*out_agent`.
 ///
+/// The agent updates its weights lazily (the core's default learner): a step costs
+/// O(active tiles + trace lifetime) and gives the eager reference's values up to rounding.
+///
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (a field out of its
-/// range, named in the last error), `TDT_STATUS_OUT_OF_MEMORY`. On error `*out_agent` is
-/// not written.
+/// range, named in the last error; also settings whose traces do not fit: a trace
+/// lifetime above 512 decisions, as for λγ = 1, or `tiles_per_action` times the lifetime
+/// above `TDT_TRACE_CAPACITY`), `TDT_STATUS_OUT_OF_MEMORY`. On error `*out_agent` is not
+/// written.
 ///
 /// # Safety
 /// `config` must be NULL or valid for one read; `out_agent` NULL or valid for one write.
@@ -492,7 +513,8 @@ pub unsafe extern "C" fn tdt_agent_episodes(agent: *const tdt_agent, out: *mut u
     unsafe { getter(agent, out, |a| a.learner.episodes()) }
 }
 
-/// Stores the number of times the trace list was full and evicted a trace in `*out`.
+/// Stores the number of times the trace list was full and evicted a trace in `*out`:
+/// always 0, since `tdt_agent_new` refuses settings whose traces could not fit.
 ///
 /// # Safety
 /// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
@@ -515,7 +537,8 @@ pub unsafe extern "C" fn tdt_agent_num_weights(
     unsafe { getter(agent, out, |a| a.learner.q_function().weights().len()) }
 }
 
-/// Copies the weights into `out` (`out_len` must be the number of weights).
+/// Copies the weights, with every update so far (mid-episode too), into `out` (`out_len`
+/// must be the number of weights).
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`.
 ///
@@ -532,16 +555,7 @@ pub unsafe extern "C" fn tdt_agent_weights(
         let agent = unsafe { handle("agent", agent) }?;
         // Safety: the caller promises a valid array.
         let out = unsafe { output("out", out, out_len) }?;
-        let w = agent.learner.q_function().weights();
-        if w.len() != out.len() {
-            return Err(tdt_core::Error::LengthMismatch {
-                what: "weight output",
-                expected: w.len(),
-                actual: out.len(),
-            }
-            .into());
-        }
-        out.copy_from_slice(w);
+        agent.learner.current_weights(out)?;
         Ok(())
     })
 }
@@ -619,7 +633,7 @@ pub unsafe extern "C" fn tdt_agent_save(
                 ),
             ));
         }
-        let written = snapshot::encode(&meta, agent.learner.q_function().weights(), buf)?;
+        let written = snapshot::encode(&meta, &agent.current_weights()?, buf)?;
         // Safety: checked by `Out::new`; valid by the caller's promise.
         unsafe { out.set(written) };
         Ok(())

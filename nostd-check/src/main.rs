@@ -18,7 +18,8 @@ fn panic(_: &PanicInfo) -> ! {
 pub extern "C" fn td_transfer_nostd_entry() -> u32 {
     let mut config = SarsaConfig::new(MountainCar3D::ACTIONS, 4);
     config.alpha = 0.2;
-    let mut agent: SarsaLambda<[f64; 1024], [u32; 1024], 64> =
+    // The default (lazy) traces need 4 tiles · 90 decisions of capacity.
+    let mut agent: SarsaLambda<[f64; 1024], [u32; 1024], 360> =
         match SarsaLambda::new(config, [0.0; 1024], [0; 1024]) {
             Ok(a) => a,
             Err(_) => return 0,

@@ -25,14 +25,15 @@ use td_transfer::tiles::{HashedTiles, JointTiling, TileIndexer};
 use td_transfer::transfer::{FrozenQ, SourceQ, Transfer, TransferMethod};
 use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
-/// Live-trace capacity, the same as the std side's `TRACE_CAP` (so that evictions, if any,
-/// happen at the same moments).
+/// Live-trace capacity, the same as the std side's `TRACE_CAP` (a lazy agent needs
+/// `tiles_per_action · trace lifetime` entries: 14 · 90 with the paper's settings).
 pub const TRACE_CAP: usize = 2048;
 
 /// Number of mappings in [`mapping_pool`].
 pub const POOL_SIZE: usize = 7;
 
-/// A Sarsa(λ) agent with heap-backed weights and trace positions.
+/// A Sarsa(λ) agent (the default, lazy traces) with heap-backed weights and trace
+/// positions.
 pub type HeapSarsa = SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP>;
 
 /// The pool type of the MC3D → MC2D transfer.
@@ -373,11 +374,6 @@ impl<T: Task> Runner<T> {
     pub fn agent(&self) -> &HeapSarsa {
         &self.agent
     }
-
-    /// Traces evicted because the trace list was full (0 with the paper's settings).
-    pub fn evictions(&self) -> u64 {
-        self.agent.traces().evictions()
-    }
 }
 
 /// The snapshot description of a source trained with `settings` on MC2D.
@@ -395,12 +391,14 @@ pub fn mc2d_meta(settings: &Settings) -> QMeta {
     }
 }
 
-/// Freezes an MC2D learner's weights as a transfer source.
+/// Freezes an MC2D learner's weights, with every update so far (mid-episode too), as a
+/// transfer source.
 ///
 /// # Errors
 /// The errors of [`FrozenQ::new`] (none for settings the runner accepted).
 pub fn freeze(runner: &Runner<MountainCar2D>, settings: &Settings) -> Result<SharedSource, Error> {
-    let weights = runner.agent.q_function().weights().to_vec();
+    let mut weights = vec![0.0; runner.agent.q_function().weights().len()];
+    runner.agent.current_weights(&mut weights)?;
     Ok(SharedSource(Rc::new(FrozenQ::new(
         mc2d_meta(settings),
         weights,
