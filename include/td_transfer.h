@@ -31,8 +31,9 @@
 #define TDT_VERSION_PATCH 0
 
 /**
- * Live-trace capacity of an agent (that of the Rust experiments, so that a C run and a
- * Rust run evict the same traces).
+ * Live-trace capacity of an agent (that of the Rust experiments). An agent's lazy traces
+ * never evict: `tiles_per_action` times the trace lifetime (the decisions until
+ * `(λγ)^k < min_trace`: 90 for the paper's Mountain Car settings, 1 for λ = 0) must fit.
  */
 #define TDT_TRACE_CAPACITY 2048
 
@@ -491,9 +492,14 @@ enum tdt_status tdt_sarsa_config_init(uint32_t num_actions,
 /**
  * Creates an agent with all-zero weights and stores it in `*out_agent`.
  *
+ * The agent updates its weights lazily (the core's default learner): a step costs
+ * O(active tiles + trace lifetime) and gives the eager reference's values up to rounding.
+ *
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (a field out of its
- * range, named in the last error), `TDT_STATUS_OUT_OF_MEMORY`. On error `*out_agent` is
- * not written.
+ * range, named in the last error; also settings whose traces do not fit: a trace
+ * lifetime above 512 decisions, as for λγ = 1, or `tiles_per_action` times the lifetime
+ * above `TDT_TRACE_CAPACITY`), `TDT_STATUS_OUT_OF_MEMORY`. On error `*out_agent` is not
+ * written.
  *
  * # Safety
  * `config` must be NULL or valid for one read; `out_agent` NULL or valid for one write.
@@ -627,7 +633,8 @@ enum tdt_status tdt_agent_epsilon(const struct tdt_agent *agent, double *out);
 enum tdt_status tdt_agent_episodes(const struct tdt_agent *agent, uint64_t *out);
 
 /**
- * Stores the number of times the trace list was full and evicted a trace in `*out`.
+ * Stores the number of times the trace list was full and evicted a trace in `*out`:
+ * always 0, since `tdt_agent_new` refuses settings whose traces could not fit.
  *
  * # Safety
  * `agent` must be NULL or a live handle; `out` NULL or valid for one write.
@@ -643,7 +650,8 @@ enum tdt_status tdt_agent_evictions(const struct tdt_agent *agent, uint64_t *out
 enum tdt_status tdt_agent_num_weights(const struct tdt_agent *agent, size_t *out);
 
 /**
- * Copies the weights into `out` (`out_len` must be the number of weights).
+ * Copies the weights, with every update so far (mid-episode too), into `out` (`out_len`
+ * must be the number of weights).
  *
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`.
  *
