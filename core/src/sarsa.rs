@@ -160,8 +160,9 @@ enum Phase {
 /// `S` chooses how step 2 is carried out ([`crate::traces`]): [`Lazy`], the default, adds
 /// the update to a traced weight only when the weight is read or its trace ends, at
 /// O(active tiles + trace lifetime) per step; [`Eager`], the reference, updates every
-/// traced weight at every step, at O(live traces). The two take the same actions and
-/// learn the same values up to floating-point rounding. The lazy agent refuses settings
+/// traced weight at every step, at O(live traces). The two keep the same traces bit for
+/// bit and learn the same values up to floating-point rounding, so they take the same
+/// actions until a rounding difference flips a near-tie. The lazy agent refuses settings
 /// for which it could not be exact (see [`Lazy`]); mid-episode its stored weights
 /// ([`SarsaLambda::q_function`]) lack the pending updates, which
 /// [`SarsaLambda::current_weights`] includes.
