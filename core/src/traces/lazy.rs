@@ -88,7 +88,8 @@ pub struct LazyTraces<P, const CAP: usize> {
     lifetime: usize,
     /// The slot of the current step: traces set now go there.
     cursor: usize,
-    /// `trace[k]`: the trace of every weight set at the step of slot `k`; 0 once expired.
+    /// `trace[k]`: the trace of every weight set at the step of slot `k` (below
+    /// `min_trace` once expired).
     trace: [f64; MAX_TRACE_LIFETIME],
     /// `sums[k]`: their pending update `T_s`.
     sums: [f64; MAX_TRACE_LIFETIME],
@@ -232,11 +233,11 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
 
     fn update_then_decay(&mut self, weights: &mut [f64], step: f64, decay: f64) {
         let l = self.lifetime;
-        let min = self.min_trace;
+        // Expired slots are updated too: it keeps the loop branch-free, and nothing reads
+        // them before `set` restarts them.
         for (t, e) in self.sums[..l].iter_mut().zip(&mut self.trace[..l]) {
             *t += step * *e;
-            let decayed = *e * decay;
-            *e = if decayed < min { 0.0 } else { decayed };
+            *e *= decay;
         }
         // The slot of the step `L` updates ago: expired by the decay just applied.
         self.cursor = if self.cursor + 1 == l {
@@ -244,7 +245,7 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
         } else {
             self.cursor + 1
         };
-        while self.len > 0 && self.trace[self.ring[self.head].step as usize] == 0.0 {
+        while self.len > 0 && self.trace[self.ring[self.head].step as usize] < self.min_trace {
             self.pop(weights);
         }
     }
@@ -269,8 +270,9 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
         if slot >= CAP {
             slot -= CAP;
         }
-        // This step's slot starts afresh (its previous step expired at the last update);
-        // setting it again within the step changes nothing, as no update came between.
+        // This step's slot starts afresh (its previous step expired at the last update, at
+        // the latest); setting it again within the step changes nothing, as no update came
+        // between.
         self.trace[self.cursor] = 1.0;
         self.sums[self.cursor] = 0.0;
         self.ring[slot] = Entry {
