@@ -112,10 +112,7 @@ fn setup() -> impl Strategy<Value = Setup> {
 fn op() -> impl Strategy<Value = Op> {
     (
         proptest::collection::vec(any::<u32>(), MAX_ACTIONS * MAX_TILES),
-        proptest::option::weighted(
-            0.3,
-            proptest::collection::vec(-10.0f64..10.0, MAX_ACTIONS),
-        ),
+        proptest::option::weighted(0.3, proptest::collection::vec(-10.0f64..10.0, MAX_ACTIONS)),
         prop_oneof![4 => Just(-1.0), 1 => -10.0f64..10.0],
         1u32..=4,
         prop_oneof![40 => Just(End::Step), 1 => Just(End::Terminal), 1 => Just(End::Truncated)],

@@ -174,7 +174,12 @@ fn finite() -> impl Strategy<Value = f64> {
 }
 
 fn non_finite() -> impl Strategy<Value = f64> {
-    prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(-f64::NAN)]
+    prop_oneof![
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(-f64::NAN)
+    ]
 }
 
 /// What a tile coder must return for `floats` and `n` tilings: `Ok` when every scaled
@@ -182,7 +187,9 @@ fn non_finite() -> impl Strategy<Value = f64> {
 fn expected(floats: &[f64], n: u32) -> Result<(), Error> {
     for &x in floats {
         if !x.is_finite() {
-            return Err(Error::NonFinite { what: "tile-coding input" });
+            return Err(Error::NonFinite {
+                what: "tile-coding input",
+            });
         }
         if (x * f64::from(n)).abs() >= QUANT_LIMIT {
             return Err(Error::CoordinateOutOfRange);
@@ -203,16 +210,26 @@ fn check(
     match (got, want) {
         (Ok(()), Ok(())) => {
             for &i in out {
-                prop_assert!((i as usize) < size, "{what}: index {i} of a table of {size}");
+                prop_assert!(
+                    (i as usize) < size,
+                    "{what}: index {i} of a table of {size}"
+                );
             }
             Ok(())
         }
         (Err(e), Err(w)) => {
             // The error's kind; NonFinite's `what` text is the tile coder's own.
-            prop_assert_eq!(core::mem::discriminant(&e), core::mem::discriminant(&w), "{}", what);
+            prop_assert_eq!(
+                core::mem::discriminant(&e),
+                core::mem::discriminant(&w),
+                "{}",
+                what
+            );
             Ok(())
         }
-        (got, want) => Err(TestCaseError::fail(format!("{what}: {got:?}, expected {want:?}"))),
+        (got, want) => Err(TestCaseError::fail(format!(
+            "{what}: {got:?}, expected {want:?}"
+        ))),
     }
 }
 
@@ -228,7 +245,13 @@ fn every_tiler(floats: &[f64], n: u32, bits: u32, action: i64) -> Result<(), Tes
 
     let mut hashed = HashedTiles::new(bits).unwrap();
     let size = hashed.table_size();
-    check("hashed joint", joint.tiles(&mut hashed, floats, &ints, &mut out), want, &out, size)?;
+    check(
+        "hashed joint",
+        joint.tiles(&mut hashed, floats, &ints, &mut out),
+        want,
+        &out,
+        size,
+    )?;
     let mut all = vec![u32::MAX; 3 * nu];
     check(
         "hashed joint, 3 actions",
@@ -261,7 +284,13 @@ fn every_tiler(floats: &[f64], n: u32, bits: u32, action: i64) -> Result<(), Tes
     let max_len = (2 + floats.len()).max(4);
     let (k, s) = IndexHashTable::<Vec<i64>, Vec<u32>>::storage_lengths(capacity, max_len);
     let mut iht = IndexHashTable::new(capacity, max_len, vec![0; k], vec![0; s]).unwrap();
-    check("IHT joint", joint.tiles(&mut iht, floats, &ints, &mut out), want, &out, capacity as usize)?;
+    check(
+        "IHT joint",
+        joint.tiles(&mut iht, floats, &ints, &mut out),
+        want,
+        &out,
+        capacity as usize,
+    )?;
     check(
         "IHT per-variable",
         per.tiles(&mut iht, floats, &ints, &mut per_out),
@@ -271,8 +300,8 @@ fn every_tiler(floats: &[f64], n: u32, bits: u32, action: i64) -> Result<(), Tes
     )?;
 
     let cbits = 1 + bits % 12;
-    let mut count = CollisionTable::new(cbits, CollisionPolicy::CountOnly, vec![0u64; 1 << cbits])
-        .unwrap();
+    let mut count =
+        CollisionTable::new(cbits, CollisionPolicy::CountOnly, vec![0u64; 1 << cbits]).unwrap();
     check(
         "count-only table",
         joint.tiles(&mut count, floats, &ints, &mut out),
@@ -280,8 +309,8 @@ fn every_tiler(floats: &[f64], n: u32, bits: u32, action: i64) -> Result<(), Tes
         &out,
         1 << cbits,
     )?;
-    let mut safe = CollisionTable::new(cbits, CollisionPolicy::Resolve, vec![0u64; 1 << cbits])
-        .unwrap();
+    let mut safe =
+        CollisionTable::new(cbits, CollisionPolicy::Resolve, vec![0u64; 1 << cbits]).unwrap();
     let got = per.tiles(&mut safe, floats, &ints, &mut per_out);
     // A resolving table may fill up: TableFull is its documented error.
     if got != Err(Error::TableFull) {

@@ -37,9 +37,7 @@ struct Table {
 
 impl Table {
     fn state_index(&self, state: &[f64]) -> usize {
-        state
-            .iter()
-            .fold(0, |acc, &x| acc * LEVELS + x as usize)
+        state.iter().fold(0, |acc, &x| acc * LEVELS + x as usize)
     }
 }
 
@@ -74,46 +72,54 @@ struct Case {
 }
 
 fn case() -> impl Strategy<Value = Case> {
-    (1usize..=3, 1usize..=5, 1usize..=4, 1usize..=5, 1usize..=12, any::<bool>()).prop_flat_map(
-        |(inputs, source_actions, target_len, target_actions, pool_len, integer)| {
-            let cells = LEVELS.pow(inputs as u32) * source_actions;
-            // Small integers make exact ties common; reals exercise the arithmetic.
-            let value = if integer {
-                (-3i32..=0).prop_map(f64::from).boxed()
-            } else {
-                (-100.0f64..100.0).boxed()
-            };
-            let mapping = (
-                proptest::collection::vec(0..target_len, inputs),
-                proptest::collection::vec(
-                    proptest::option::weighted(0.8, 0..source_actions),
-                    target_actions,
-                ),
-            )
-                .prop_map(|(from, to)| Mapping { from, to });
-            (
-                proptest::collection::vec(value, cells),
-                proptest::collection::vec(mapping, pool_len),
-                proptest::collection::vec(
-                    proptest::collection::vec((0..LEVELS).prop_map(|v| v as f64), target_len),
-                    1..20,
-                ),
-                any::<u64>(),
-            )
-                .prop_map(move |(values, pool, states, seed)| Case {
-                    target_len,
-                    target_actions,
-                    table: Table {
-                        inputs,
-                        actions: source_actions,
-                        values,
-                    },
-                    pool,
-                    states,
-                    seed,
-                })
-        },
+    (
+        1usize..=3,
+        1usize..=5,
+        1usize..=4,
+        1usize..=5,
+        1usize..=12,
+        any::<bool>(),
     )
+        .prop_flat_map(
+            |(inputs, source_actions, target_len, target_actions, pool_len, integer)| {
+                let cells = LEVELS.pow(inputs as u32) * source_actions;
+                // Small integers make exact ties common; reals exercise the arithmetic.
+                let value = if integer {
+                    (-3i32..=0).prop_map(f64::from).boxed()
+                } else {
+                    (-100.0f64..100.0).boxed()
+                };
+                let mapping = (
+                    proptest::collection::vec(0..target_len, inputs),
+                    proptest::collection::vec(
+                        proptest::option::weighted(0.8, 0..source_actions),
+                        target_actions,
+                    ),
+                )
+                    .prop_map(|(from, to)| Mapping { from, to });
+                (
+                    proptest::collection::vec(value, cells),
+                    proptest::collection::vec(mapping, pool_len),
+                    proptest::collection::vec(
+                        proptest::collection::vec((0..LEVELS).prop_map(|v| v as f64), target_len),
+                        1..20,
+                    ),
+                    any::<u64>(),
+                )
+                    .prop_map(move |(values, pool, states, seed)| Case {
+                        target_len,
+                        target_actions,
+                        table: Table {
+                            inputs,
+                            actions: source_actions,
+                            values,
+                        },
+                        pool,
+                        states,
+                        seed,
+                    })
+            },
+        )
 }
 
 fn build_pool(c: &Case) -> Vec<InterTaskMapping<IndexStateMapping>> {
@@ -179,8 +185,20 @@ fn check_all<Q: SourceQ + Copy>(c: &Case, source: Q) -> Result<(), TestCaseError
             let (want_i, want) = reference(&source, &c.pool, criterion, s);
             counts[want_i] += 1;
             let got_i = t.offsets(s, &mut rng, &mut out).unwrap();
-            prop_assert_eq!(got_i, Some(want_i), "{:?} mapping, state {:?}", criterion, s);
-            prop_assert_eq!(bits(&out), bits(&want), "{:?} offsets, state {:?}", criterion, s);
+            prop_assert_eq!(
+                got_i,
+                Some(want_i),
+                "{:?} mapping, state {:?}",
+                criterion,
+                s
+            );
+            prop_assert_eq!(
+                bits(&out),
+                bits(&want),
+                "{:?} offsets, state {:?}",
+                criterion,
+                s
+            );
             out.fill(f64::NAN);
             let naive_i = t.offsets_naive(s, &mut rng, &mut out).unwrap();
             prop_assert_eq!(naive_i, Some(want_i));
@@ -192,8 +210,12 @@ fn check_all<Q: SourceQ + Copy>(c: &Case, source: Q) -> Result<(), TestCaseError
         }
     }
     for reuse in [0, c.pool.len() - 1] {
-        let mut t = Transfer::new(TransferMethod::QValueReuse { mapping: reuse }, source, build_pool(c))
-            .unwrap();
+        let mut t = Transfer::new(
+            TransferMethod::QValueReuse { mapping: reuse },
+            source,
+            build_pool(c),
+        )
+        .unwrap();
         for s in &c.states {
             let want = offsets_of(&c.pool[reuse], &mapped_values(&source, &c.pool[reuse], s));
             prop_assert_eq!(t.offsets(s, &mut rng, &mut out).unwrap(), Some(reuse));
