@@ -31,6 +31,9 @@ use td_transfer::keepaway::{
 
 const SLACK: f64 = 1.0 + 1e-12;
 
+/// `(x, y, vx, vy, body direction)` of one object of a start layout (see [`Case::layout`]).
+type LayoutEntry = (f64, f64, f64, f64, f64);
+
 #[derive(Debug, Clone)]
 struct Case {
     keepers: usize,
@@ -44,7 +47,7 @@ struct Case {
     /// A start layout for the first episode instead of the framework's: unit-square
     /// coordinates scaled to the region (up to 2 m outside), velocities as fractions of
     /// the limits, any body direction.
-    layout: Option<Vec<(f64, f64, f64, f64, f64)>>,
+    layout: Option<Vec<LayoutEntry>>,
 }
 
 fn case() -> impl Strategy<Value = Case> {
@@ -89,7 +92,7 @@ fn case() -> impl Strategy<Value = Case> {
 
 /// A body from unit-square coordinates and velocity fractions (within `|vel| / decay ≤
 /// speed_max · (1 + rand)`, so the limits hold from the start).
-fn body(c: &Case, (x, y, vx, vy, _): (f64, f64, f64, f64, f64), vmax: f64) -> Body {
+fn body(c: &Case, (x, y, vx, vy, _): LayoutEntry, vmax: f64) -> Body {
     let v = Vec2::new(vx, vy) * (vmax / 2f64.sqrt());
     Body {
         pos: Vec2::new(x * (c.length + 4.0) / 1.2, y * (c.width + 4.0) / 1.2),
