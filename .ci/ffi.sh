@@ -4,10 +4,11 @@
 # 1. cbindgen 0.29.4 (installed if missing) regenerates the header; any difference from
 #    the committed include/td_transfer.h fails.
 # 2. The ffi crate is built in release (libtd_transfer.a and libtd_transfer.so).
-# 3. The C and C++ hosts are compiled with -Wall -Wextra -Wpedantic -Werror and run:
-#    statically linked, dynamically linked, under AddressSanitizer + UBSan (leak
-#    detection on), and under valgrind (any error or leak fails).
+# 3. The C and C++ hosts are compiled with -Wall -Wextra -Wpedantic -Werror and run,
+#    statically and dynamically linked.
 # 4. ffi/install.sh installs into a temporary prefix and a host is built with pkg-config.
+# 5. .ci/sanitizers.sh: the hosts under AddressSanitizer + UBSan (leak detection on) and
+#    under valgrind, and the ffi crate's tests under valgrind and AddressSanitizer.
 #
 # Environment: FFI_EPISODES="SOURCE TARGET" (default "50 30") sets the Mountain Car runs,
 # FFI_KEEPAWAY_EPISODES="SOURCE TARGET" (default "600 300") the keepaway 3v2 -> 4v3 run.
@@ -58,12 +59,6 @@ for kind in static dynamic; do
   cc_cpp -O2 -g examples/cpp/mc_demo.cpp -o "$bin/mc_demo-$kind" "${link[@]}"
   cc_cpp -O2 -g examples/cpp/keepaway_smdp.cpp -o "$bin/keepaway_smdp-$kind" "${link[@]}"
 done
-san=(-O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-cc_c "${san[@]}" examples/c/mc_transfer.c -o "$bin/mc_transfer-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
-cc_c "${san[@]}" examples/c/golden_tiles.c -o "$bin/golden_tiles-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
-cc_cpp "${san[@]}" examples/cpp/mc_demo.cpp -o "$bin/mc_demo-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
-cc_cpp "${san[@]}" examples/cpp/keepaway_smdp.cpp -o "$bin/keepaway_smdp-asan" "$lib/libtd_transfer.a" "${sys_libs[@]}"
-
 # Runs the four hosts with the prefix command "$@" and binary suffix $suffix.
 run_hosts() {
   local suffix=$1
@@ -80,26 +75,6 @@ run_hosts static
 step "run the hosts (dynamic)"
 LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" run_hosts dynamic
 
-step "run the hosts under AddressSanitizer + UBSan (leak detection on)"
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1 \
-  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 run_hosts asan
-
-step "run the hosts under valgrind"
-if ! command -v valgrind >/dev/null && command -v apt-get >/dev/null; then
-  if [ "$(id -u)" = 0 ]; then
-    { apt-get update -qq && apt-get install -y -qq valgrind; } || true
-  elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then
-    { sudo -n apt-get update -qq && sudo -n apt-get install -y -qq valgrind; } || true
-  fi
-fi
-if command -v valgrind >/dev/null; then
-  vg=(valgrind -q --error-exitcode=1 --leak-check=full --show-leak-kinds=all --errors-for-leak-kinds=all)
-  run_hosts static "${vg[@]}"
-  LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" "${vg[@]}" "$bin/mc_demo-dynamic" "${episodes[@]}" 2
-else
-  skip "valgrind is not installed and apt-get could not install it"
-fi
-
 step "install with ffi/install.sh and build with pkg-config"
 prefix=$work/prefix
 bash ffi/install.sh "$prefix"
@@ -113,6 +88,9 @@ LD_LIBRARY_PATH="$(pkg-config --variable=libdir td_transfer)" "$bin/golden_tiles
 cc_cpp examples/cpp/mc_demo.cpp -o "$bin/mc_demo-pc-static" $(pkg-config --cflags td_transfer) \
   "$(pkg-config --variable=libdir td_transfer)/libtd_transfer.a" $(pkg-config --libs-only-l --static td_transfer | sed 's/-ltd_transfer//')
 "$bin/mc_demo-pc-static" 5 2 3 >/dev/null
+
+step "sanitizers and valgrind (.ci/sanitizers.sh)"
+bash .ci/sanitizers.sh
 
 if [ ${#skipped[@]} -gt 0 ]; then
   printf '\nffi.sh passed, but SKIPPED:\n'

@@ -161,11 +161,15 @@ fn mc3d_1e8_steps() {
             let w = agent.q_function().weights();
             assert!(w.iter().all(|x| x.is_finite()), "a weight is not finite");
             max_w = w.iter().fold(max_w, |m, x| m.max(x.abs()));
+            let (lo, hi) = w
+                .iter()
+                .fold((0.0f64, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+            let large = w.iter().filter(|x| x.abs() > 100.0).count();
             let rss = watch.sample(steps >= warm_up);
             eprintln!(
                 "{steps} steps, {episodes} episodes ({goals} reached the goal), {:.1} s, \
-                 max |w| {max_w:.3}, max live traces {max_live} (bound {trace_bound}), \
-                 RSS {} KiB",
+                 max |w| {max_w:.3} (now: min {lo:.3}, max {hi:.3}, {large} above 100 in \
+                 magnitude), max live traces {max_live} (bound {trace_bound}), RSS {} KiB",
                 clock.elapsed().as_secs_f64(),
                 rss / 1024
             );
