@@ -10,7 +10,7 @@
 # the tests whose native run is long are skipped by name (MIRI_SKIP below, each pattern a
 # substring as for `cargo test -- --skip`); everything else runs, on 2 cores within
 # about 10 minutes. The ffi tests write and read snapshot files and the header, so
-# isolation is off for them (-Zmiri-disable-isolation).
+# isolation is off (-Zmiri-disable-isolation).
 #
 # Environment: MIRI_FULL=1 runs every test (hours).
 set -euo pipefail
@@ -32,49 +32,44 @@ if ! cargo +nightly miri --version; then
 fi
 cargo +nightly miri setup
 
-# Tests skipped under Miri, with their native cost: loops over 10^4..10^6 cases, whole
-# learning or simulation runs, and statistical tests over thousands of draws. Their logic
-# is exercised at small sizes by the tests that do run (the same functions with the same
-# unsafe-free code paths), and natively by `cargo test`.
-core_skip=(
-  # tiles/fast.rs: 3·10^5 divisions, 65 535 ceilings, ~10^6 floor steps, 3000 tilings
+# Tests skipped under Miri, with their cost: loops over 10^4..10^6 cases (native
+# milliseconds, Miri minutes), and whole learning runs through the C functions. Their code
+# paths are exercised at small sizes by the tests that do run, and every one of them runs
+# natively in `cargo test`. Measured under Miri (virtual clock, 2 busy cores): the core's
+# remaining tests take about 1 minute of interpretation in all.
+skip=(
+  # core, tiles/coords.rs and tiles/fast.rs: 10^5..10^6 quantisations, divisions, floor
+  # steps and ceilings, 3000 random tilings
+  quantize_is_libm_floor
   float_estimate_gives_the_euclidean_quotient
   float_ceiling_is_exact
   multiply_shift_is_floor_division_within_the_bound
   floor_step_is_floor_division
   fast_path_gives_the_reference_indices
-  # snapshot.rs: every flipped bit of a snapshot, 10^4 random byte strings
+  # core, snapshot.rs: 32 round trips of 2 KiB tables, every flipped bit of a snapshot,
+  # random byte strings (35, 22 and 19 s of Miri's clock, two thirds of the core's total)
+  round_trip_of_every_input_count_and_a_larger_table
   every_flipped_bit_is_detected
   arbitrary_bytes_never_panic
-  # rng.rs, policy.rs: statistical tests over 10^5 draws
-  uniform_below_stays_in_range_and_hits_every_value
-  uniform_f64_is_in_unit_interval
+  # core, policy.rs: 10^4 tie-breaking draws
   greedy_breaks_ties_uniformly
-  full_exploration_is_uniform
-  # keepaway: interception scans and pass tables over many layouts
-  intercept_counts_turns_and_dashes
-  pass_speeds_match_the_framework
-)
-ffi_skip=(
-  # whole learning runs through the C functions, compared with the Rust runs
+  # ffi: whole learning runs through the C functions, compared with the Rust runs
   keepaway_3v2_then_value_addition_on_4v3_through_c_is_the_core_run_bit_for_bit
   mc2d_through_c_is_the_rust_run_bit_for_bit
   value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit
 )
+args=()
+if [ "${MIRI_FULL:-0}" != 1 ]; then
+  for p in "${skip[@]}"; do args+=(--skip "$p"); done
+fi
 
-skip_args() {
-  [ "${MIRI_FULL:-0}" = 1 ] && return 0
-  local p
-  for p in "$@"; do printf -- '--skip\n%s\n' "$p"; done
-}
-
-step "Miri: the core crate's tests (td-transfer)"
-mapfile -t args < <(skip_args "${core_skip[@]}")
-time cargo +nightly miri test -p td-transfer -- "${args[@]}"
-
-step "Miri: the ffi crate's tests (td-transfer-ffi)"
-mapfile -t args < <(skip_args "${ffi_skip[@]}")
+# One invocation for both crates, so that libm's `force-soft-floats` feature (selected
+# through the core, the only crate that depends on libm directly) reaches the ffi crate's
+# build too: Miri cannot run libm's x86 `sqrtsd` inline assembly. The soft sqrt is
+# correctly rounded like the instruction, so the results are the same.
+step "Miri: the core crate's tests (td-transfer) and the ffi crate's tests (td-transfer-ffi)"
 time MIRIFLAGS="${MIRIFLAGS:-} -Zmiri-disable-isolation" \
-  cargo +nightly miri test -p td-transfer-ffi -- "${args[@]}"
+  cargo +nightly miri test -p td-transfer -p td-transfer-ffi --features libm/force-soft-floats \
+  -- "${args[@]}"
 
 printf '\nmiri.sh passed.\n'

@@ -342,11 +342,17 @@ fn wrong_lengths_nan_and_unknown_actions_are_typed_and_change_nothing() {
             tdt_mountain_car_step(env, u32::MAX, state.as_mut_ptr(), 2, &mut t),
             tdt_status::UnknownAction
         );
+        // A wrong length with a buffer that really has it: passing `state` (2 values)
+        // with length 4 would break the documented contract (`out_state` valid for
+        // `state_len` writes), and Miri reports the slice formed from it as undefined
+        // behaviour.
+        let mut long = [7.0; 4];
         assert_eq!(
-            tdt_mountain_car_step(env, 1, state.as_mut_ptr(), 4, &mut t),
+            tdt_mountain_car_step(env, 1, long.as_mut_ptr(), 4, &mut t),
             tdt_status::LengthMismatch
         );
-        assert_eq!((state, t.reward), ([7.0; 2], 3.0), "outputs untouched");
+        assert_eq!((long, t.reward), ([7.0; 4], 3.0), "outputs untouched");
+        assert_eq!(state, [7.0; 2]);
         let nan = [f64::NAN, 0.0];
         assert_eq!(
             tdt_mountain_car_reset_to(env, nan.as_ptr(), 2),

@@ -133,12 +133,15 @@ fn bad_simulator_input_returns_statuses_and_writes_nothing() {
             tdt_status::NullPointer
         );
         assert_eq!(st, [9.0; 13]);
-        let mut pos = [9.0; 10];
+        // A buffer that really has the wrong length (11 for 10 positions): a 10-value
+        // buffer passed as 11 breaks the documented contract, and Miri reports the slice
+        // formed from it as undefined behaviour.
+        let mut pos = [9.0; 11];
         assert_eq!(
             tdt_keepaway_positions(s, keeper, pos.as_mut_ptr(), 11),
             tdt_status::LengthMismatch
         );
-        assert_eq!(pos, [9.0; 10]);
+        assert_eq!(pos, [9.0; 11]);
         let mut frame = [9.0; 19];
         assert_eq!(
             tdt_keepaway_frame(s, frame.as_mut_ptr(), 18),
@@ -336,10 +339,14 @@ fn bad_transfer_input_returns_statuses_and_writes_nothing() {
             tdt_keepaway_transfer_offsets(tr, pos.as_ptr(), 14, off.as_mut_ptr(), 3, &mut chosen),
             tdt_status::LengthMismatch
         );
+        // An output that really holds 99 values: `off` (4 values) passed as 99 would break
+        // the documented contract, which Miri reports as undefined behaviour.
+        let mut long = [5.0; 99];
         assert_eq!(
-            tdt_keepaway_transfer_offsets(tr, pos.as_ptr(), 14, off.as_mut_ptr(), 99, &mut chosen),
+            tdt_keepaway_transfer_offsets(tr, pos.as_ptr(), 14, long.as_mut_ptr(), 99, &mut chosen),
             tdt_status::LengthMismatch
         );
+        assert_eq!(long, [5.0; 99]);
         pos[5] = f64::NAN;
         assert_eq!(
             tdt_keepaway_transfer_offsets(tr, pos.as_ptr(), 14, off.as_mut_ptr(), 4, &mut chosen),
