@@ -28,10 +28,10 @@ use std::time::Instant;
 use td_transfer::keepaway::learn::{KeepawayTiles, run_episode};
 use td_transfer::keepaway::physics::server::{BALL_SPEED_MAX, PLAYER_SPEED_MAX};
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy};
-use td_transfer::lazy_traces::trace_lifetime;
 use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::tiles::{HashedTiles, JointTiling};
-use td_transfer::{LazySarsaLambda, Observation, Xoshiro256PlusPlus};
+use td_transfer::traces::{Traces, trace_lifetime};
+use td_transfer::{Observation, SarsaLambda, Xoshiro256PlusPlus};
 use td_transfer_lab::keepaway::{TABLE_BITS, fixed_policy_episode, keeper_agents};
 use td_transfer_lab::mountain_car::LearningRun;
 
@@ -103,8 +103,8 @@ fn mc3d_1e8_steps() {
     let lifetime = trace_lifetime(config.gamma * config.lambda, config.min_trace).unwrap();
     let trace_bound = lifetime * n;
     let size = 1usize << 20;
-    let mut agent: LazySarsaLambda<Vec<f64>, Vec<u32>, CAP> =
-        LazySarsaLambda::new(config, vec![0.0; size], vec![0; size]).unwrap();
+    let mut agent: SarsaLambda<Vec<f64>, Vec<u32>, CAP> =
+        SarsaLambda::new(config, vec![0.0; size], vec![0; size]).unwrap();
     let tiling = JointTiling::new(14).unwrap();
     let mut hashed = HashedTiles::new(20).unwrap();
     let mut env = MountainCar3D::new(settings.max_steps).unwrap();
@@ -155,7 +155,7 @@ fn mc3d_1e8_steps() {
         }
         episodes += 1;
         assert!(agent.traces().live() <= trace_bound);
-        assert_eq!(agent.evictions(), 0);
+        assert_eq!(agent.traces().evictions(), 0);
         if steps >= next_check || steps >= total {
             // Between episodes the lazy learner's weights hold every update.
             let w = agent.q_function().weights();

@@ -1,10 +1,7 @@
-//! Property test: the lazy Sarsa(λ) ([`LazySarsaLambda`]) and the eager one
-//! ([`SarsaLambda`]) agree on random sequences of (features, offsets, reward, duration,
-//! episode end) within a rounding bound that is carried along the sequence.
-//!
-//! Kept in its own file, written against the API of today (`SarsaLambda` eager,
-//! `LazySarsaLambda` lazy), so that the names can be adapted when lazy becomes the
-//! default.
+//! Property test: the default (lazy) Sarsa(λ) and the eager reference
+//! (`SarsaLambda<_, _, _, traces::Eager>`) agree on random sequences of (features,
+//! offsets, reward, duration, episode end) within a rounding bound that is carried along
+//! the sequence.
 //!
 //! # The bound
 //! ε = 1 makes both learners draw the same action from the same random stream, so they
@@ -43,8 +40,8 @@
 
 use proptest::prelude::*;
 use rand_core::SeedableRng;
-use td_transfer::lazy_traces::trace_lifetime;
-use td_transfer::{LazySarsaLambda, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+use td_transfer::traces::{self, Traces, trace_lifetime};
+use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
 const CAP: usize = 1024;
 const MAX_ACTIONS: usize = 5;
@@ -126,8 +123,8 @@ fn op() -> impl Strategy<Value = Op> {
         })
 }
 
-type Eager = SarsaLambda<Vec<f64>, Vec<u32>, CAP>;
-type Lazy = LazySarsaLambda<Vec<f64>, Vec<u32>, CAP>;
+type Eager = SarsaLambda<Vec<f64>, Vec<u32>, CAP, traces::Eager>;
+type Lazy = SarsaLambda<Vec<f64>, Vec<u32>, CAP>;
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
@@ -147,7 +144,7 @@ proptest! {
         config.epsilon = 1.0;
         config.epsilon_decay = 1.0;
         let mut eager: Eager = SarsaLambda::new(config, vec![0.0; size], vec![0; size]).unwrap();
-        let mut lazy: Lazy = LazySarsaLambda::new(config, vec![0.0; size], vec![0; size]).unwrap();
+        let mut lazy: Lazy = SarsaLambda::new(config, vec![0.0; size], vec![0; size]).unwrap();
         let l = trace_lifetime(s.gamma * s.lambda, s.min_trace).unwrap() as f64;
         let (mut rng_e, mut rng_l) = (
             Xoshiro256PlusPlus::seed_from_u64(s.seed),
