@@ -66,10 +66,17 @@ const TEMP_ATTEMPTS: u32 = 16;
 /// Replaces the file at `path` with `bytes` atomically: the bytes go to a new temporary
 /// file `.{file_name}.tmp-{pid}-{counter}` in the same directory, which is flushed to
 /// disk (`fsync`) and then renamed over `path`. Other processes see the old contents or
-/// the new ones, never a mixture, and a crash leaves at worst a stray temporary file.
+/// the new ones, never a mixture, and a crash leaves `path` as it was.
 ///
 /// On Unix the directory is synced after the rename as well, so the new name itself
 /// survives a crash.
+///
+/// # Leftovers
+/// A process that dies mid-save (killed, out of power) leaves its temporary file behind:
+/// `.{file_name}.tmp-{pid}-{counter}`, a prefix of the new bytes. It is never mistaken for
+/// the snapshot, and the next successful save of the same `path` removes every such file
+/// whose process `pid` no longer runs (on Linux, where `/proc` tells; elsewhere they stay
+/// until removed by hand). Temporary files of live writers are left alone.
 ///
 /// # Errors
 /// The [`io::Error`] of whichever step failed; [`io::ErrorKind::InvalidInput`] if `path`
@@ -77,6 +84,48 @@ const TEMP_ATTEMPTS: u32 = 16;
 /// removed and `path` is unchanged; if syncing the directory fails, `path` already holds
 /// the new bytes.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic_with_fault(path, bytes, None)
+}
+
+/// A failure injected into [`write_atomic_with_fault`], for tests of what a failed or
+/// interrupted save leaves behind. Not part of the stable API.
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SaveFault {
+    /// The write fails (as on a full disk) once `after` bytes are in the temporary file.
+    WriteError {
+        /// Bytes written before the failure.
+        after: usize,
+    },
+    /// Syncing the complete temporary file fails.
+    SyncError,
+    /// The rename fails after the temporary file was written and synced.
+    RenameError,
+    /// The process dies (`std::process::abort`) once `after` bytes are in the temporary
+    /// file and flushed to it: no clean-up code runs, as after `kill -9`.
+    Crash {
+        /// Bytes written before the crash.
+        after: usize,
+    },
+    /// The process dies just before the rename, the temporary file complete and synced.
+    CrashBeforeRename,
+}
+
+fn injected(what: &str) -> io::Error {
+    io::Error::other(format!("injected failure: {what}"))
+}
+
+/// [`write_atomic`] with an optional injected failure (see [`SaveFault`]); `None` is
+/// exactly [`write_atomic`]. Not part of the stable API.
+///
+/// # Errors
+/// Those of [`write_atomic`], and the injected one.
+#[doc(hidden)]
+pub fn write_atomic_with_fault(
+    path: &Path,
+    bytes: &[u8],
+    fault: Option<SaveFault>,
+) -> io::Result<()> {
     let file_name = path.file_name().ok_or_else(|| {
         io::Error::new(
             io::ErrorKind::InvalidInput,
@@ -88,24 +137,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         _ => Path::new("."),
     };
     let (tmp_path, file) = create_temp(dir, file_name)?;
-    let written = write_and_sync(file, bytes).and_then(|()| fs::rename(&tmp_path, path));
+    let written = write_and_sync(file, bytes, fault).and_then(|()| {
+        match fault {
+            Some(SaveFault::RenameError) => return Err(injected("rename")),
+            Some(SaveFault::CrashBeforeRename) => std::process::abort(),
+            _ => {}
+        }
+        fs::rename(&tmp_path, path)
+    });
     if let Err(e) = written {
         // The original error matters more than a failed clean-up.
         let _ = fs::remove_file(&tmp_path);
         return Err(e);
     }
+    remove_stale_temps(dir, file_name);
     sync_dir(dir)
 }
 
 /// Creates a fresh temporary file next to the target, never reusing an existing one.
+/// `create_new` (`O_EXCL`) also refuses a symbolic link planted under the chosen name.
 fn create_temp(dir: &Path, file_name: &std::ffi::OsStr) -> io::Result<(PathBuf, File)> {
     let pid = std::process::id();
     let mut last_err = None;
     for _ in 0..TEMP_ATTEMPTS {
         let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-        let mut name = OsString::from(".");
-        name.push(file_name);
-        name.push(format!(".tmp-{pid}-{n}"));
+        let mut name = temp_prefix(file_name);
+        name.push(format!("{pid}-{n}"));
         let tmp_path = dir.join(name);
         match OpenOptions::new()
             .write(true)
@@ -120,9 +177,70 @@ fn create_temp(dir: &Path, file_name: &std::ffi::OsStr) -> io::Result<(PathBuf, 
     Err(last_err.unwrap_or_else(|| io::Error::from(io::ErrorKind::AlreadyExists)))
 }
 
-fn write_and_sync(mut file: File, bytes: &[u8]) -> io::Result<()> {
+/// `.{file_name}.tmp-`: what every temporary file of `file_name` starts with.
+fn temp_prefix(file_name: &std::ffi::OsStr) -> OsString {
+    let mut name = OsString::from(".");
+    name.push(file_name);
+    name.push(".tmp-");
+    name
+}
+
+fn write_and_sync(mut file: File, bytes: &[u8], fault: Option<SaveFault>) -> io::Result<()> {
+    match fault {
+        Some(SaveFault::WriteError { after }) => {
+            file.write_all(&bytes[..after.min(bytes.len())])?;
+            return Err(injected("write"));
+        }
+        Some(SaveFault::Crash { after }) => {
+            file.write_all(&bytes[..after.min(bytes.len())])?;
+            file.sync_all()?;
+            std::process::abort();
+        }
+        _ => {}
+    }
     file.write_all(bytes)?;
+    if fault == Some(SaveFault::SyncError) {
+        return Err(injected("sync"));
+    }
     file.sync_all()
+}
+
+/// Removes the temporary files of `file_name` in `dir` left by processes that died
+/// mid-save. Best effort: errors are ignored, and nothing is removed where process
+/// liveness cannot be told.
+fn remove_stale_temps(dir: &Path, file_name: &std::ffi::OsStr) {
+    let Some(prefix) = temp_prefix(file_name).into_string().ok() else {
+        return;
+    };
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    let me = std::process::id();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let Some((pid, counter)) = rest.split_once('-') else {
+            continue;
+        };
+        let (Ok(pid), true) = (
+            pid.parse::<u32>(),
+            !counter.is_empty() && counter.bytes().all(|b| b.is_ascii_digit()),
+        ) else {
+            continue;
+        };
+        if pid != me && process_is_gone(pid) {
+            let _ = fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// Whether process `pid` is known not to run: only answered where `/proc` lists
+/// processes (Linux); elsewhere `false`, so nothing is removed.
+fn process_is_gone(pid: u32) -> bool {
+    let proc_root = Path::new("/proc");
+    proc_root.join("self").exists() && !proc_root.join(pid.to_string()).exists()
 }
 
 #[cfg(unix)]

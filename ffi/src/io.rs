@@ -1,7 +1,7 @@
 //! Files: whole-file reads and atomic writes.
 
 use crate::status::{Fail, tdt_status};
-use std::fs::{self, File};
+use std::fs::{self, File, OpenOptions};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -20,7 +20,12 @@ pub(crate) fn read(path: &Path) -> Result<Vec<u8>, Fail> {
 
 /// Writes `bytes` to `path` atomically: into a temporary file in the same directory,
 /// flushed to disk, then renamed over `path`, so a reader sees the old file or the whole
-/// new one, never a part. The temporary file is removed on failure.
+/// new one, never a part. The temporary file is removed on failure; a process that dies
+/// mid-save leaves it behind (`.{name}.tmp-{pid}-{n}`), never a truncated `path`.
+///
+/// The same mechanism as the lab's `snapshot_file::write_atomic`. The temporary file is
+/// created with `create_new` (`O_CREAT | O_EXCL`), so a file or a symbolic link that
+/// already has its name is never opened or followed.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path
@@ -39,7 +44,11 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
     let result = (|| {
-        let mut file = File::create(&tmp).map_err(|e| io_fail("create", &tmp, &e))?;
+        let mut file = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| io_fail("create", &tmp, &e))?;
         file.write_all(bytes)
             .and_then(|()| file.sync_all())
             .map_err(|e| io_fail("write", &tmp, &e))?;

@@ -6,8 +6,13 @@ use super::{MAX_KEEPERS, MAX_TAKERS};
 use crate::error::{Error, check_finite, check_len};
 
 /// Number of state variables for `k` keepers and `t` takers: `4k + 2t − 3`.
+///
+/// Meaningful for the counts [`check_counts`] accepts; for others the arithmetic
+/// saturates (0 for no players) instead of overflowing.
 pub const fn state_len(k: usize, t: usize) -> usize {
-    4 * k + 2 * t - 3
+    k.saturating_mul(4)
+        .saturating_add(t.saturating_mul(2))
+        .saturating_sub(3)
 }
 
 /// The most state variables (6v5: 31).
@@ -16,8 +21,9 @@ pub const MAX_STATE: usize = state_len(MAX_KEEPERS, MAX_TAKERS);
 /// Whether state variable `i` of a `k`-keeper, `t`-taker task is an angle (degrees);
 /// every other variable is a distance (m).
 pub fn is_angle(k: usize, t: usize, i: usize) -> bool {
-    let first_angle = state_len(k, t) - (k - 1);
-    i >= first_angle && i < state_len(k, t)
+    let n = state_len(k, t);
+    let first_angle = n.saturating_sub(k.saturating_sub(1));
+    i >= first_angle && i < n
 }
 
 /// The angle at `at` between the rays to `a` and to `b`, degrees in [0, 180]; 0 when a

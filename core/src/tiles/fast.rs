@@ -186,8 +186,9 @@ fn for_each_prefix(
     finish: impl FnMut(usize, u64),
 ) {
     // The multiply-shift division of `for_each_prefix_fixed` is exact for 2D·n² ≤ 2^32.
+    // `n < 2^16` first, so that the product cannot overflow for any `num_tilings`.
     let n = u64::from(num_tilings);
-    let small = |dims: u64| 2 * dims * n * n <= 1 << 32;
+    let small = |dims: u64| n < 1 << 16 && 2 * dims * n * n <= 1 << 32;
     match d {
         1 if small(1) => for_each_prefix_fixed::<1>(num_tilings, q, seed, finish),
         2 if small(2) => for_each_prefix_fixed::<2>(num_tilings, q, seed, finish),
@@ -240,9 +241,17 @@ pub(crate) fn joint_action_tiles(
     out: &mut [u32],
 ) -> Result<(), Error> {
     let n = num_tilings as usize;
-    check_len("feature output", num_actions * n, out.len())?;
+    let Some(total) = num_actions.checked_mul(n) else {
+        return Err(super::too_many_features());
+    };
+    check_len("feature output", total, out.len())?;
     let mut q = [0i64; MAX_COORDINATES];
     let len = prepare(num_tilings, floats, 1, &mut q)?;
+    if num_actions == 0 {
+        // Nothing to write: without this, a huge `num_tilings` with an empty output would
+        // still loop over every tiling.
+        return Ok(());
+    }
     let seed = HASH_SEED ^ len as u64;
     let shift = 64 - bits;
     for_each_prefix(num_tilings, &q, floats.len(), seed, |t, p| {

@@ -68,8 +68,9 @@ pub trait TileIndexer {
     /// `out[a · num_tilings .. (a + 1) · num_tilings]`.
     ///
     /// # Errors
-    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`, and the
-    /// errors of [`TileIndexer::joint_tiles`].
+    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`,
+    /// [`Error::InvalidParameter`] if that product overflows a `usize`, and the errors of
+    /// [`TileIndexer::joint_tiles`].
     fn joint_action_tiles(
         &mut self,
         num_tilings: u32,
@@ -78,7 +79,10 @@ pub trait TileIndexer {
         out: &mut [u32],
     ) -> Result<(), Error> {
         let n = num_tilings as usize;
-        crate::error::check_len("feature output", num_actions * n, out.len())?;
+        let Some(total) = num_actions.checked_mul(n) else {
+            return Err(too_many_features());
+        };
+        crate::error::check_len("feature output", total, out.len())?;
         if n == 0 {
             return self.joint_tiles(num_tilings, floats, &[], out);
         }
@@ -86,6 +90,14 @@ pub trait TileIndexer {
             self.joint_tiles(num_tilings, floats, &[a as i64], chunk)?;
         }
         Ok(())
+    }
+}
+
+/// The error for `num_actions · num_tilings` features that do not fit a `usize`.
+fn too_many_features() -> Error {
+    Error::InvalidParameter {
+        name: "num_actions",
+        expected: "num_actions * num_tilings to fit a usize",
     }
 }
 
@@ -250,8 +262,9 @@ impl JointTiling {
     /// [`crate::sarsa::Observation::features`] and of Sutton's Mountain Car code).
     ///
     /// # Errors
-    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`, and the
-    /// errors of [`JointTiling::tiles`].
+    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`,
+    /// [`Error::InvalidParameter`] if that product overflows a `usize`, and the errors of
+    /// [`JointTiling::tiles`].
     pub fn action_tiles<I: TileIndexer + ?Sized>(
         &self,
         indexer: &mut I,
@@ -374,6 +387,53 @@ mod tests {
         assert_eq!(safe.index(&[3]), Err(Error::TableFull));
         assert!(CollisionTable::new(0, CollisionPolicy::Resolve, [0u64; 1]).is_err());
         assert!(CollisionTable::new(2, CollisionPolicy::Resolve, [0u64; 3]).is_err());
+    }
+
+    /// Regression (fuzz target `tiles`, input `[7, 0, 0, 63, 6, 254]`): the tiles of no
+    /// actions with `u32::MAX` tilings and an empty output looped over all 2^32 tilings
+    /// (a hang with no floats) and, with 2 floats, overflowed `2 · dims · n²` in the fast
+    /// path's dispatch (a panic). Now they return at once.
+    #[test]
+    fn action_tiles_of_no_actions_with_huge_tilings_return_at_once() {
+        let joint = JointTiling::new(u32::MAX).unwrap();
+        let mut h = HashedTiles::new(20).unwrap();
+        for floats in [
+            &[][..],
+            &[0.5][..],
+            &[0.5, -0.5][..],
+            &[1.0, 2.0, 3.0, 4.0][..],
+        ] {
+            assert_eq!(joint.action_tiles(&mut h, floats, 0, &mut []), Ok(()));
+        }
+        // Validation still comes first.
+        assert_eq!(
+            joint.action_tiles(&mut h, &[f64::NAN], 0, &mut []),
+            Err(Error::NonFinite {
+                what: "tile-coding input"
+            })
+        );
+        let mut m = PythonModTiles { m: 7 };
+        assert_eq!(joint.action_tiles(&mut m, &[0.5, -0.5], 0, &mut []), Ok(()));
+    }
+
+    /// Regression: `num_actions · num_tilings` overflowed (a panic) for a huge action
+    /// count; it is now an error, in the fast path and the provided method alike.
+    #[test]
+    fn action_tiles_with_an_overflowing_feature_count_are_an_error() {
+        let joint = JointTiling::new(2).unwrap();
+        let mut out = [0u32; 4];
+        let want = Err(too_many_features());
+        let mut h = HashedTiles::new(8).unwrap();
+        assert_eq!(
+            joint.action_tiles(&mut h, &[0.5], usize::MAX, &mut out),
+            want
+        );
+        let mut m = PythonModTiles { m: 7 };
+        assert_eq!(
+            joint.action_tiles(&mut m, &[0.5], usize::MAX, &mut out),
+            want
+        );
+        assert_eq!(out, [0; 4]);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 
 mod bad_input;
 mod keepaway;
+mod safe_save;
 mod same_numbers;
 
 use crate::agent::*;
