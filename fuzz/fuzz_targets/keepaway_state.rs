@@ -146,10 +146,14 @@ fn free_functions(input: &mut Input<'_>) {
     let mut features = vec![u32::MAX; input.length_near(right, right + 2)];
     match tiles.features(&mut h, &state, &mut features) {
         Ok(()) => assert!(features.iter().all(|&f| (f as usize) < h.table_size())),
-        Err(Error::LengthMismatch { .. }) | Err(Error::NonFinite { .. }) => {
+        // Checked before anything is written: lengths and a non-finite state.
+        Err(Error::LengthMismatch { .. }) => assert!(features.iter().all(|&f| f == u32::MAX)),
+        Err(Error::NonFinite { .. }) if state.iter().any(|x| !x.is_finite()) => {
             assert!(features.iter().all(|&f| f == u32::MAX))
         }
-        Err(Error::CoordinateOutOfRange) => {}
+        // A finite state over a tiny width scales to ∞ (NonFinite) or past 2^53; the
+        // tile coder finds that variable by variable, after writing the earlier ones.
+        Err(Error::NonFinite { .. }) | Err(Error::CoordinateOutOfRange) => {}
         Err(e) => panic!("features: {e:?}"),
     }
 }
