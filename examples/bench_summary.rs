@@ -3,9 +3,12 @@
 //! against a baseline measured in the same run.
 //!
 //! ```text
-//! cargo run --release --example bench_summary            # the table
+//! cargo run --release --example bench_summary            # the table, then the experiment
 //! cargo run --release --example bench_summary -- NAME N  # N calls of one workload only
 //! ```
+//! After the table it times the README's main job, the default Mountain Car experiment
+//! (`mc_transfer`'s 8 trials × 600 target episodes, trials on every core), without its
+//! report.
 //! The second form is for instruction counts (`valgrind --tool=callgrind`), which are
 //! stable on a loaded machine where wall times are not.
 
@@ -17,12 +20,19 @@ use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer_lab::mc_transfer::{Settings, run_trial};
 use td_transfer_lab::mountain_car::NoOffsets;
+use td_transfer_lab::trials::{default_threads, run_parallel};
 
 #[path = "../benches/support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
 mod mc3d;
-use mc3d::{Eager, Lazy, Mc3dLoop};
+use mc3d::Mc3dLoop;
+use td_transfer::traces::{Eager, Lazy};
+
+#[path = "../benches/support/keepaway.rs"]
+#[allow(dead_code, unreachable_pub, missing_docs)]
+mod keepaway;
 
 /// [`HashedTiles`] through the trait's provided per-tiling path: the reference
 /// computation (coordinate vector, then hash), as the core did before the fast path.
@@ -162,10 +172,10 @@ fn workloads() -> Vec<Work> {
         } else {
             "sarsa/mc3d_step_eager_2^20"
         };
-        let lazy_name: &'static str = if bits == 16 {
-            "sarsa/mc3d_step_lazy_2^16"
+        let default_name: &'static str = if bits == 16 {
+            "sarsa/mc3d_step_2^16"
         } else {
-            "sarsa/mc3d_step_lazy_2^20"
+            "sarsa/mc3d_step_2^20"
         };
         w.push((
             eager_name,
@@ -176,7 +186,7 @@ fn workloads() -> Vec<Work> {
             }),
         ));
         w.push((
-            lazy_name,
+            default_name,
             Some(eager_name),
             setup(move || {
                 let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
@@ -224,13 +234,59 @@ fn workloads() -> Vec<Work> {
         ));
     }
     w.push((
-        "sarsa/mc3d_step_value_addition_lazy_2^20",
-        Some("sarsa/mc3d_step_lazy_2^20"),
+        "sarsa/mc3d_step_value_addition_2^20",
+        Some("sarsa/mc3d_step_2^20"),
         setup(move || {
             let mut l = Mc3dLoop::<Lazy, _>::new(va(), 20);
             Box::new(move || l.step())
         }),
     ));
+    w.extend(keepaway_workloads());
+    w
+}
+
+/// Keepaway: one simulated second of hand-coded 4v3 (simulated seconds per wall second
+/// = 10^9 / the median), and a 6v5 Value-Addition decision from 3v2, naive and cached.
+fn keepaway_workloads() -> Vec<Work> {
+    let mut w: Vec<Work> = vec![(
+        "keepaway/4v3_hand_coded_one_simulated_second",
+        None,
+        setup(|| {
+            let mut sim = keepaway::HandCoded4v3::new();
+            Box::new(move || {
+                black_box(sim.one_second());
+            })
+        }),
+    )];
+    let d: &'static _ = Box::leak(Box::new(keepaway::Decision6v5::new()));
+    for cached in [false, true] {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut out = [0.0; 6];
+        let mut i = 0usize;
+        let naive = "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_naive";
+        w.push((
+            if cached {
+                "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_cached"
+            } else {
+                naive
+            },
+            cached.then_some(naive),
+            setup(move || {
+                let mut t = d.transfer();
+                Box::new(move || {
+                    i += 1;
+                    let s = black_box(&d.positions[i & 1023]);
+                    if cached {
+                        t.offsets(s, &mut rng, &mut out)
+                    } else {
+                        t.offsets_naive(s, &mut rng, &mut out)
+                    }
+                    .unwrap();
+                    black_box(&out);
+                })
+            }),
+        ));
+    }
     w
 }
 
@@ -302,4 +358,16 @@ fn main() {
         };
         println!("| {name} | {m:.1} | {base_name} | {ratio} |");
     }
+    let settings = Settings::paper(1600, 600);
+    let threads = default_threads();
+    let start = Instant::now();
+    let trials = run_parallel(8, threads, |k| run_trial(&settings, 1, k), |_, _| {});
+    let wall = start.elapsed().as_secs_f64();
+    assert!(
+        trials.iter().all(Result::is_ok),
+        "a Mountain Car trial failed"
+    );
+    println!(
+        "\nexperiment/mc_transfer_default (8 trials x 600 episodes, {threads} threads): {wall:.1} s wall"
+    );
 }
