@@ -182,6 +182,33 @@ fn check_per_variable<I: TileIndexer>(
     }
 }
 
+fn check_per_variable_actions<I: TileIndexer>(
+    input: &mut Input<'_>,
+    indexer: &mut I,
+    n: u32,
+    floats: &[f64],
+) {
+    let size = indexer.table_size();
+    let Ok(per) = PerVariableTiling::new(n) else {
+        return;
+    };
+    let num_actions = input.count(17);
+    let right = num_actions.checked_mul(per.active_tiles(floats.len()));
+    let len = match right {
+        Some(r) if r <= 1 << 14 => input.length_near(r, r + 2),
+        _ => input.below(64),
+    };
+    let mut out = vec![u32::MAX; len];
+    match per.action_tiles(indexer, floats, num_actions, &mut out) {
+        Ok(()) => {
+            assert_eq!(Some(len), right);
+            assert!(out.iter().all(|&i| (i as usize) < size));
+        }
+        Err(Error::LengthMismatch { .. }) => assert!(out.iter().all(|&i| i == u32::MAX)),
+        Err(_) => {}
+    }
+}
+
 fuzz_target!(|data: &[u8]| {
     let mut input = Input::new(data);
     // Tilings: mostly the paper's (1..=64); 0 and huge values are tried as well.
@@ -272,6 +299,7 @@ fuzz_target!(|data: &[u8]| {
                 check_per_variable(&mut input, &mut h, n, &floats, &ints);
             }
             check_action_tiles(&mut input, &mut h, n, &floats);
+            check_per_variable_actions(&mut input, &mut h, n, &floats);
         }
         1 => {
             let mut p = PythonModTiles {
@@ -281,6 +309,7 @@ fuzz_target!(|data: &[u8]| {
                 let _ = check_joint(&mut input, &mut p, n, &floats, &ints);
                 check_per_variable(&mut input, &mut p, n, &floats, &ints);
                 check_action_tiles(&mut input, &mut p, n, &floats);
+                check_per_variable_actions(&mut input, &mut p, n, &floats);
             }
         }
         2 => {

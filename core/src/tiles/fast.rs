@@ -279,6 +279,10 @@ pub(crate) fn for_each_variable_action_tile(
 ) -> Result<(), Error> {
     let mut q = [0i64; MAX_COORDINATES];
     let len = prepare(num_tilings, &[x], 2, &mut q)?;
+    if num_actions == 0 {
+        // As in `joint_action_tiles`: no loop over the tilings when nothing is written.
+        return Ok(());
+    }
     let seed = HASH_SEED ^ len as u64;
     let shift = 64 - bits;
     for_each_prefix(num_tilings, &q, 1, seed, |t, p| {

@@ -113,7 +113,10 @@ pub trait TileIndexer {
     ) -> Result<(), Error> {
         let tiling = PerVariableTiling::new(num_tilings)?;
         let per_action = tiling.active_tiles(floats.len());
-        crate::error::check_len("feature output", num_actions * per_action, out.len())?;
+        let Some(total) = num_actions.checked_mul(per_action) else {
+            return Err(too_many_features());
+        };
+        crate::error::check_len("feature output", total, out.len())?;
         if per_action == 0 {
             return tiling.tiles(self, floats, &[], out);
         }
@@ -205,7 +208,10 @@ impl TileIndexer for HashedTiles {
     ) -> Result<(), Error> {
         let n = PerVariableTiling::new(num_tilings)?.num_tilings() as usize;
         let per_action = n * floats.len();
-        crate::error::check_len("feature output", num_actions * per_action, out.len())?;
+        let Some(total) = num_actions.checked_mul(per_action) else {
+            return Err(too_many_features());
+        };
+        crate::error::check_len("feature output", total, out.len())?;
         for (v, &x) in floats.iter().enumerate() {
             fast::for_each_variable_action_tile(
                 self.bits,
@@ -403,7 +409,8 @@ impl PerVariableTiling {
     /// [`crate::sarsa::Observation::features`]).
     ///
     /// # Errors
-    /// [`Error::LengthMismatch`] for a wrong `out`, and the errors of
+    /// [`Error::LengthMismatch`] for a wrong `out`, [`Error::InvalidParameter`] if
+    /// `num_actions · num_tilings · floats.len()` overflows a `usize`, and the errors of
     /// [`PerVariableTiling::tiles`].
     pub fn action_tiles<I: TileIndexer + ?Sized>(
         &self,
@@ -524,6 +531,29 @@ mod tests {
         );
         let mut m = PythonModTiles { m: 7 };
         assert_eq!(joint.action_tiles(&mut m, &[0.5, -0.5], 0, &mut []), Ok(()));
+    }
+
+    /// The same two faults in the per-variable action tiles (added after the fuzz runs,
+    /// with the same pattern): no actions with `u32::MAX` tilings looped over every
+    /// tiling, and `num_actions · per_action` overflowed (a panic).
+    #[test]
+    fn per_variable_action_tiles_of_no_or_too_many_actions() {
+        let per = PerVariableTiling::new(u32::MAX).unwrap();
+        let mut h = HashedTiles::new(20).unwrap();
+        assert_eq!(per.action_tiles(&mut h, &[0.5, -0.5], 0, &mut []), Ok(()));
+        assert_eq!(
+            per.action_tiles(&mut h, &[f64::NAN], 0, &mut []),
+            Err(Error::NonFinite {
+                what: "tile-coding input"
+            })
+        );
+        let per = PerVariableTiling::new(2).unwrap();
+        let mut out = [0u32; 4];
+        let want = Err(too_many_features());
+        assert_eq!(per.action_tiles(&mut h, &[0.5], usize::MAX, &mut out), want);
+        let mut m = PythonModTiles { m: 7 };
+        assert_eq!(per.action_tiles(&mut m, &[0.5], usize::MAX, &mut out), want);
+        assert_eq!(out, [0; 4]);
     }
 
     /// Regression: `num_actions · num_tilings` overflowed (a panic) for a huge action
