@@ -68,8 +68,9 @@ pub trait TileIndexer {
     /// `out[a · num_tilings .. (a + 1) · num_tilings]`.
     ///
     /// # Errors
-    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`, and the
-    /// errors of [`TileIndexer::joint_tiles`].
+    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`,
+    /// [`Error::InvalidParameter`] if that product overflows a `usize`, and the errors of
+    /// [`TileIndexer::joint_tiles`].
     fn joint_action_tiles(
         &mut self,
         num_tilings: u32,
@@ -78,7 +79,10 @@ pub trait TileIndexer {
         out: &mut [u32],
     ) -> Result<(), Error> {
         let n = num_tilings as usize;
-        crate::error::check_len("feature output", num_actions * n, out.len())?;
+        let Some(total) = num_actions.checked_mul(n) else {
+            return Err(too_many_features());
+        };
+        crate::error::check_len("feature output", total, out.len())?;
         if n == 0 {
             return self.joint_tiles(num_tilings, floats, &[], out);
         }
@@ -109,7 +113,10 @@ pub trait TileIndexer {
     ) -> Result<(), Error> {
         let tiling = PerVariableTiling::new(num_tilings)?;
         let per_action = tiling.active_tiles(floats.len());
-        crate::error::check_len("feature output", num_actions * per_action, out.len())?;
+        let Some(total) = num_actions.checked_mul(per_action) else {
+            return Err(too_many_features());
+        };
+        crate::error::check_len("feature output", total, out.len())?;
         if per_action == 0 {
             return tiling.tiles(self, floats, &[], out);
         }
@@ -117,6 +124,14 @@ pub trait TileIndexer {
             tiling.tiles(self, floats, &[a as i64], chunk)?;
         }
         Ok(())
+    }
+}
+
+/// The error for `num_actions · num_tilings` features that do not fit a `usize`.
+fn too_many_features() -> Error {
+    Error::InvalidParameter {
+        name: "num_actions",
+        expected: "num_actions * num_tilings to fit a usize",
     }
 }
 
@@ -193,7 +208,10 @@ impl TileIndexer for HashedTiles {
     ) -> Result<(), Error> {
         let n = PerVariableTiling::new(num_tilings)?.num_tilings() as usize;
         let per_action = n * floats.len();
-        crate::error::check_len("feature output", num_actions * per_action, out.len())?;
+        let Some(total) = num_actions.checked_mul(per_action) else {
+            return Err(too_many_features());
+        };
+        crate::error::check_len("feature output", total, out.len())?;
         for (v, &x) in floats.iter().enumerate() {
             fast::for_each_variable_action_tile(
                 self.bits,
@@ -306,8 +324,9 @@ impl JointTiling {
     /// [`crate::sarsa::Observation::features`] and of Sutton's Mountain Car code).
     ///
     /// # Errors
-    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`, and the
-    /// errors of [`JointTiling::tiles`].
+    /// [`Error::LengthMismatch`] unless `out.len() == num_actions · num_tilings`,
+    /// [`Error::InvalidParameter`] if that product overflows a `usize`, and the errors of
+    /// [`JointTiling::tiles`].
     pub fn action_tiles<I: TileIndexer + ?Sized>(
         &self,
         indexer: &mut I,
@@ -390,7 +409,8 @@ impl PerVariableTiling {
     /// [`crate::sarsa::Observation::features`]).
     ///
     /// # Errors
-    /// [`Error::LengthMismatch`] for a wrong `out`, and the errors of
+    /// [`Error::LengthMismatch`] for a wrong `out`, [`Error::InvalidParameter`] if
+    /// `num_actions · num_tilings · floats.len()` overflows a `usize`, and the errors of
     /// [`PerVariableTiling::tiles`].
     pub fn action_tiles<I: TileIndexer + ?Sized>(
         &self,
@@ -484,6 +504,76 @@ mod tests {
         assert_eq!(safe.index(&[3]), Err(Error::TableFull));
         assert!(CollisionTable::new(0, CollisionPolicy::Resolve, [0u64; 1]).is_err());
         assert!(CollisionTable::new(2, CollisionPolicy::Resolve, [0u64; 3]).is_err());
+    }
+
+    /// Regression (fuzz target `tiles`, input `[7, 0, 0, 63, 6, 254]`): the tiles of no
+    /// actions with `u32::MAX` tilings and an empty output looped over all 2^32 tilings
+    /// (a hang with no floats) and, with 2 floats, overflowed `2 · dims · n²` in the fast
+    /// path's dispatch (a panic). Now they return at once.
+    #[test]
+    fn action_tiles_of_no_actions_with_huge_tilings_return_at_once() {
+        let joint = JointTiling::new(u32::MAX).unwrap();
+        let mut h = HashedTiles::new(20).unwrap();
+        for floats in [
+            &[][..],
+            &[0.5][..],
+            &[0.5, -0.5][..],
+            &[1.0, 2.0, 3.0, 4.0][..],
+        ] {
+            assert_eq!(joint.action_tiles(&mut h, floats, 0, &mut []), Ok(()));
+        }
+        // Validation still comes first.
+        assert_eq!(
+            joint.action_tiles(&mut h, &[f64::NAN], 0, &mut []),
+            Err(Error::NonFinite {
+                what: "tile-coding input"
+            })
+        );
+        let mut m = PythonModTiles { m: 7 };
+        assert_eq!(joint.action_tiles(&mut m, &[0.5, -0.5], 0, &mut []), Ok(()));
+    }
+
+    /// The same two faults in the per-variable action tiles (added after the fuzz runs,
+    /// with the same pattern): no actions with `u32::MAX` tilings looped over every
+    /// tiling, and `num_actions · per_action` overflowed (a panic).
+    #[test]
+    fn per_variable_action_tiles_of_no_or_too_many_actions() {
+        let per = PerVariableTiling::new(u32::MAX).unwrap();
+        let mut h = HashedTiles::new(20).unwrap();
+        assert_eq!(per.action_tiles(&mut h, &[0.5, -0.5], 0, &mut []), Ok(()));
+        assert_eq!(
+            per.action_tiles(&mut h, &[f64::NAN], 0, &mut []),
+            Err(Error::NonFinite {
+                what: "tile-coding input"
+            })
+        );
+        let per = PerVariableTiling::new(2).unwrap();
+        let mut out = [0u32; 4];
+        let want = Err(too_many_features());
+        assert_eq!(per.action_tiles(&mut h, &[0.5], usize::MAX, &mut out), want);
+        let mut m = PythonModTiles { m: 7 };
+        assert_eq!(per.action_tiles(&mut m, &[0.5], usize::MAX, &mut out), want);
+        assert_eq!(out, [0; 4]);
+    }
+
+    /// Regression: `num_actions · num_tilings` overflowed (a panic) for a huge action
+    /// count; it is now an error, in the fast path and the provided method alike.
+    #[test]
+    fn action_tiles_with_an_overflowing_feature_count_are_an_error() {
+        let joint = JointTiling::new(2).unwrap();
+        let mut out = [0u32; 4];
+        let want = Err(too_many_features());
+        let mut h = HashedTiles::new(8).unwrap();
+        assert_eq!(
+            joint.action_tiles(&mut h, &[0.5], usize::MAX, &mut out),
+            want
+        );
+        let mut m = PythonModTiles { m: 7 };
+        assert_eq!(
+            joint.action_tiles(&mut m, &[0.5], usize::MAX, &mut out),
+            want
+        );
+        assert_eq!(out, [0; 4]);
     }
 
     #[test]
