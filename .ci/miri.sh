@@ -39,7 +39,8 @@ cargo +nightly miri setup
 # remaining tests take about 1 minute of interpretation in all.
 skip=(
   # core, tiles/coords.rs and tiles/fast.rs: 10^5..10^6 quantisations, divisions, floor
-  # steps and ceilings, 3000 random tilings
+  # steps and ceilings, 3000 random tilings, 2000 random per-variable action tilings
+  variable_action_tiles_are_the_per_variable_reference
   quantize_is_libm_floor
   float_estimate_gives_the_euclidean_quotient
   float_ceiling_is_exact
