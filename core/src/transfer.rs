@@ -232,7 +232,6 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
             self.meta.num_tilings,
             x,
             variable,
-            0,
             out.len(),
             |a, _, i| out[a] += w[i as usize],
         )

@@ -264,8 +264,8 @@ pub(crate) fn joint_action_tiles(
 }
 
 /// One variable of a [`super::PerVariableTiling`] with [`super::HashedTiles`] for a run of
-/// actions: calls `tile(k, t, index)` with the index of tiling `t` of `x` with the ints
-/// `[first_action + k, var]`, for `k < num_actions`, tilings in increasing order (so
+/// actions: calls `tile(a, t, index)` with the index of tiling `t` of `x` with the ints
+/// `[a, var]`, for `a < num_actions`, tilings in increasing order (so
 /// that a caller summing weights adds them in the order of the tile list). The prefix
 /// `[t, q]` is hashed once per tiling and finished for every action.
 pub(crate) fn for_each_variable_action_tile(
@@ -273,7 +273,6 @@ pub(crate) fn for_each_variable_action_tile(
     num_tilings: u32,
     x: f64,
     var: usize,
-    first_action: usize,
     num_actions: usize,
     mut tile: impl FnMut(usize, usize, u32),
 ) -> Result<(), Error> {
@@ -286,9 +285,12 @@ pub(crate) fn for_each_variable_action_tile(
     let seed = HASH_SEED ^ len as u64;
     let shift = 64 - bits;
     for_each_prefix(num_tilings, &q, 1, seed, |t, p| {
-        for k in 0..num_actions {
-            let a = (first_action + k) as u64;
-            tile(k, t, (fmix64(mix(mix(p, a), var as u64)) >> shift) as u32);
+        for a in 0..num_actions {
+            tile(
+                a,
+                t,
+                (fmix64(mix(mix(p, a as u64), var as u64)) >> shift) as u32,
+            );
         }
     });
     Ok(())
@@ -417,10 +419,10 @@ mod tests {
             let bits = [1u32, 12, 18, 32][case % 4];
             let x = (uniform_f64(&mut rng) - 0.5) * 2e3;
             let var = case % 23;
-            let (first, count) = [(0, 1), (0, 3), (2, 2), (1, 4)][case % 4];
+            let count = [1, 3, 2, 4][case % 4];
             let n_us = n as usize;
             let mut next = [0usize; 4];
-            for_each_variable_action_tile(bits, n, x, var, first, count, |k, t, i| {
+            for_each_variable_action_tile(bits, n, x, var, count, |k, t, i| {
                 assert_eq!(t, next[k], "tilings in order");
                 next[k] += 1;
                 all[k * n_us + t] = i;
@@ -428,19 +430,18 @@ mod tests {
             .unwrap();
             for k in 0..count {
                 assert_eq!(next[k], n_us);
-                let ints = [(first + k) as i64, var as i64];
+                let ints = [k as i64, var as i64];
                 reference(bits, n, &[x], &ints, &mut want[..n_us]);
                 assert_eq!(
                     &all[k * n_us..(k + 1) * n_us],
                     &want[..n_us],
-                    "case {case} action {}",
-                    first + k
+                    "case {case} action {k}"
                 );
             }
         }
         let never = |_: usize, _: usize, _: u32| panic!("no tiles for a bad input");
-        assert!(for_each_variable_action_tile(8, 4, f64::NAN, 0, 0, 1, never).is_err());
-        assert!(for_each_variable_action_tile(8, 0, 1.0, 0, 0, 1, never).is_err());
+        assert!(for_each_variable_action_tile(8, 4, f64::NAN, 0, 1, never).is_err());
+        assert!(for_each_variable_action_tile(8, 0, 1.0, 0, 1, never).is_err());
     }
 
     #[test]

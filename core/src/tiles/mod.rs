@@ -218,7 +218,6 @@ impl TileIndexer for HashedTiles {
                 num_tilings,
                 x,
                 v,
-                0,
                 num_actions,
                 // `a · per_action + v · n + t < num_actions · per_action == out.len()`.
                 |a, t, i| out[a * per_action + v * n + t] = i,
