@@ -343,7 +343,8 @@ type Frozen = Vec<FrozenQ<Vec<f64>>>;
 /// Frozen source keepers and their task `(Ks, Ts)`.
 pub type Source<'a> = (&'a [FrozenQ<Vec<f64>>], (usize, usize));
 
-type KeeperTransfer<'a> =
+/// One target keeper's transfer: its frozen source keeper and the mapping pool.
+pub type KeeperTransfer<'a> =
     Transfer<&'a FrozenQ<Vec<f64>>, Vec<InterTaskMapping<KeepawayMapping>>, KeepawayMapping>;
 
 /// Trains a `task` source from `seed` and freezes it after each of `checkpoints`
@@ -387,6 +388,24 @@ pub fn target_run(
     method: Method,
     max_hours: f64,
     seed: u64,
+) -> Result<Vec<u32>, Error> {
+    target_run_observed(target, source, method, max_hours, seed, &mut |_, _| {})
+}
+
+/// [`target_run`], calling `after_episode(cycles_so_far, transfers)` after every episode
+/// with the simulated cycles learnt so far and the keepers' transfers (empty without
+/// transfer; keeper `i`'s is `transfers[i]`, whose [`Transfer::usage`] counts the mappings
+/// it chose). Observing does not change the run: the same seed gives the same episodes.
+///
+/// # Errors
+/// As [`target_run`].
+pub fn target_run_observed(
+    target: (usize, usize),
+    source: Option<Source<'_>>,
+    method: Method,
+    max_hours: f64,
+    seed: u64,
+    after_episode: &mut dyn FnMut(u64, &[KeeperTransfer<'_>]),
 ) -> Result<Vec<u32>, Error> {
     let (k, t) = target;
     let config = KeepawayConfig::new(k, t).with_policy(KeeperPolicy::Learning);
@@ -435,6 +454,7 @@ pub fn target_run(
         };
         total += u64::from(e.cycles);
         cycles.push(e.cycles);
+        after_episode(total, &transfers);
     }
     Ok(cycles)
 }
@@ -457,19 +477,43 @@ pub fn source_checkpoints(spec: &TableSpec) -> Vec<((usize, usize), Vec<usize>)>
     out
 }
 
-/// Runs `trials` (trial indices) of `spec` on `threads` threads: the sources first, then
-/// every target run; `on_done` is called after each job (sources and runs).
+/// The frozen sources of some trials of a table ([`train_sources`]).
+#[derive(Debug, Clone)]
+pub struct TrainedSources {
+    /// One record per (trial, task, episode count).
+    pub records: Vec<SourceRecord>,
+    frozen: Vec<(usize, (usize, usize), usize, Frozen)>,
+}
+
+impl TrainedSources {
+    /// The source of `condition` in trial `trial`: `None` without transfer.
+    ///
+    /// # Panics
+    /// If that source was not trained (the trial or condition is not of this table).
+    pub fn source(&self, trial: usize, condition: &Condition) -> Option<Source<'_>> {
+        condition.source.map(|task| {
+            let f = self
+                .frozen
+                .iter()
+                .find(|f| f.0 == trial && f.1 == task && f.2 == condition.source_episodes)
+                .expect("every source was trained");
+            (f.3.as_slice(), task)
+        })
+    }
+}
+
+/// Trains and freezes the sources that `trials` (trial indices) of `spec` need, on
+/// `threads` threads; `on_done` is called after each source task of each trial.
 ///
 /// # Errors
 /// The first error of any job.
-pub fn run_trials(
+pub fn train_sources(
     spec: &TableSpec,
     seed: u64,
     trials: &[usize],
-    max_hours: f64,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
-) -> Result<(Vec<SourceRecord>, Vec<RunRecord>), Error> {
+) -> Result<TrainedSources, Error> {
     let tasks = source_checkpoints(spec);
     let jobs: Vec<(usize, usize)> = trials
         .iter()
@@ -490,21 +534,46 @@ pub fn run_trials(
         },
         |_, _| on_done(),
     );
-    let mut frozen: Vec<(usize, (usize, usize), usize, Frozen)> = Vec::new();
-    let mut sources = Vec::new();
+    let mut out = TrainedSources {
+        records: Vec::new(),
+        frozen: Vec::new(),
+    };
     for (j, r) in trained.into_iter().enumerate() {
         let (tr, s) = jobs[j];
         for (episodes, hours, performance, f) in r? {
-            sources.push(SourceRecord {
+            out.records.push(SourceRecord {
                 trial: tr,
                 task: tasks[s].0,
                 episodes,
                 hours,
                 performance,
             });
-            frozen.push((tr, tasks[s].0, episodes, f));
+            out.frozen.push((tr, tasks[s].0, episodes, f));
         }
     }
+    Ok(out)
+}
+
+/// The seed of every target run of trial `trial` (all conditions share it, which pairs
+/// the t-tests).
+pub fn target_seed(seed: u64, trial: usize) -> u64 {
+    derive_seed(crate::trials::trial_seed(seed, trial), 1)
+}
+
+/// Runs `trials` (trial indices) of `spec` on `threads` threads: the sources first, then
+/// every target run; `on_done` is called after each job (sources and runs).
+///
+/// # Errors
+/// The first error of any job.
+pub fn run_trials(
+    spec: &TableSpec,
+    seed: u64,
+    trials: &[usize],
+    max_hours: f64,
+    threads: usize,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<(Vec<SourceRecord>, Vec<RunRecord>), Error> {
+    let sources = train_sources(spec, seed, trials, threads, on_done)?;
     let runs: Vec<(usize, usize)> = trials
         .iter()
         .flat_map(|&tr| (0..spec.conditions.len()).map(move |c| (tr, c)))
@@ -514,16 +583,9 @@ pub fn run_trials(
         threads,
         |j| {
             let (tr, ci) = runs[j];
-            let c = spec.conditions[ci];
-            let src = c.source.map(|task| {
-                let f = frozen
-                    .iter()
-                    .find(|f| f.0 == tr && f.1 == task && f.2 == c.source_episodes)
-                    .expect("every source was trained");
-                (f.3.as_slice(), task)
-            });
-            let ts = crate::trials::trial_seed(seed, tr);
-            target_run(spec.target, src, c.method, max_hours, derive_seed(ts, 1))
+            let c = &spec.conditions[ci];
+            let src = sources.source(tr, c);
+            target_run(spec.target, src, c.method, max_hours, target_seed(seed, tr))
         },
         |_, _| on_done(),
     );
@@ -535,7 +597,7 @@ pub fn run_trials(
             cycles: r?,
         });
     }
-    Ok((sources, out))
+    Ok((sources.records, out))
 }
 
 /// The record file's text.

@@ -8,6 +8,7 @@
 
 pub mod keepaway;
 pub mod keepaway_experiment;
+pub mod keepaway_usage;
 pub mod mc_report;
 pub mod mc_transfer;
 pub mod mountain_car;

@@ -5,6 +5,7 @@ use rand_core::SeedableRng;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, Transition};
 use td_transfer::tiles::{HashedTiles, IndexHashTable, JointTiling, PythonModTiles, TileIndexer};
+use td_transfer::traces::TraceStrategy;
 use td_transfer::transfer::{SourceQ, Transfer};
 use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
@@ -237,13 +238,14 @@ where
 }
 
 /// Runs one episode and returns its length in steps. `offsets` is consulted at every
-/// decision, before the features, and its values join the agent's.
+/// decision, before the features, and its values join the agent's. Any trace strategy
+/// (the lazy default or the eager reference) learns the same way.
 ///
 /// # Errors
 /// Any error of the task, the tiling, the offsets or the agent.
-pub fn run_episode<T, I, O>(
+pub fn run_episode<T, I, O, S>(
     env: &mut T,
-    agent: &mut HeapSarsa,
+    agent: &mut SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP, S>,
     tiling: &JointTiling,
     indexer: &mut I,
     offsets: &mut O,
@@ -253,6 +255,7 @@ where
     T: Task,
     I: TileIndexer + ?Sized,
     O: Offsets + ?Sized,
+    S: TraceStrategy,
 {
     let mut features = vec![0u32; T::ACTIONS * tiling.num_tilings() as usize];
     let mut offset = vec![0.0; T::ACTIONS];

@@ -9,10 +9,11 @@ use td_transfer::rng::{uniform_below, uniform_f64};
 use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::traces::{Eager, Lazy, TraceStrategy, Traces, trace_lifetime};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+use td_transfer_lab::mountain_car::{NoOffsets, run_episode};
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
 use td_transfer_lab::welch::welch_t_test;
 
-const CAP: usize = 2048;
+const CAP: usize = td_transfer_lab::mountain_car::TRACE_CAP;
 type Agent<S> = SarsaLambda<Vec<f64>, Vec<u32>, CAP, S>;
 
 fn agent<S: TraceStrategy>(config: SarsaConfig, table: usize) -> Agent<S> {
@@ -252,47 +253,19 @@ fn mc3d_curve<S: TraceStrategy>(seed: u64, episodes: usize) -> Vec<f64> {
     let mut hashed = HashedTiles::new(20).unwrap();
     let mut env = MountainCar3D::new(settings.max_steps).unwrap();
     let mut agent = agent::<S>(settings.config, 1 << 20);
-    let mut features = [0u32; 70];
-    let mut curve = Vec::with_capacity(episodes);
-    for _ in 0..episodes {
-        let s = env.reset();
-        tiling
-            .action_tiles(
+    (0..episodes)
+        .map(|_| {
+            let steps = run_episode(
+                &mut env,
+                &mut agent,
+                &tiling,
                 &mut hashed,
-                &MountainCar3D::tile_inputs(s),
-                5,
-                &mut features,
-            )
-            .unwrap();
-        let mut action = agent
-            .start_episode(Observation::new(&features), &mut rng)
-            .unwrap();
-        let mut steps = 0;
-        loop {
-            let t = env.step(action).unwrap();
-            steps += 1;
-            if t.terminated {
-                agent.end_episode(t.reward).unwrap();
-                break;
-            }
-            tiling
-                .action_tiles(
-                    &mut hashed,
-                    &MountainCar3D::tile_inputs(t.observation),
-                    5,
-                    &mut features,
-                )
-                .unwrap();
-            let obs = Observation::new(&features);
-            if t.truncated {
-                agent.truncate_episode(t.reward, 1, obs, &mut rng).unwrap();
-                break;
-            }
-            action = agent.step(t.reward, 1, obs, &mut rng).unwrap();
-        }
-        curve.push(f64::from(steps));
-    }
-    curve
+                &mut NoOffsets,
+                &mut rng,
+            );
+            f64::from(steps.unwrap())
+        })
+        .collect()
 }
 
 /// 30 seeds × 200 MC3D episodes per learner: the per-seed mean steps of episodes 1–200 do

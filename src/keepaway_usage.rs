@@ -1,0 +1,375 @@
+//! Which mappings Value-Addition chooses in the Keepaway experiments.
+//!
+//! Value-Addition over many mappings did worse than Q-value reuse with the single
+//! nearest-agents (NA) mapping in Table 6, and worse with more source training and more
+//! mappings in Tables 3–5. The paper's criterion picks, at each decision, the mapping
+//! whose recomputed source state has the highest mean source Q-value; this module records
+//! which mapping that is, so that the explanation can be checked against counts rather
+//! than guessed.
+//!
+//! [`mapping_usage`] reruns the Value-Addition (MM) conditions of a table with the
+//! experiment's own sources and seeds ([`crate::keepaway_experiment`]), so every run here
+//! is the run of the table, episode for episode, and counts per simulated hour how often
+//! each keeper chose each mapping. [`UsageSummary`] condenses a condition: the share of
+//! decisions that chose the NA mapping (pool index 0, see
+//! [`td_transfer::keepaway::mapping::mapping_pool`]), the effective number of mappings
+//! `exp(H)` of the choice distribution (1 when one mapping is always chosen, `|X|` when all
+//! are chosen equally often), and the most chosen mapping.
+
+use crate::keepaway_experiment::{
+    KeeperTransfer, Method, TableSpec, target_run_observed, target_seed, train_sources,
+};
+use crate::plot::{Plot, Series};
+use crate::report::write_csv;
+use crate::stats::Summary;
+use std::fmt::Write as _;
+use std::path::Path;
+use td_transfer::Error;
+use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
+
+/// Simulated cycles (of 100 ms) in one hour.
+const CYCLES_PER_HOUR: u64 = 36_000;
+
+/// The mapping choices of one target run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunUsage {
+    /// Trial index.
+    pub trial: usize,
+    /// Index into [`TableSpec::conditions`].
+    pub condition: usize,
+    /// `per_hour[h][m]`: decisions, summed over keepers, that chose mapping `m` in
+    /// episodes ending in simulated hour `[h, h + 1)` of the run (the last episode, which
+    /// ends after `max_hours`, in the last hour).
+    pub per_hour: Vec<Vec<u64>>,
+    /// Episode durations, cycles (the same as the table's run).
+    pub cycles: Vec<u32>,
+}
+
+impl RunUsage {
+    /// Choices of each mapping over the whole run.
+    pub fn totals(&self) -> Vec<u64> {
+        let n = self.per_hour.first().map_or(0, Vec::len);
+        let mut t = vec![0; n];
+        for hour in &self.per_hour {
+            for (a, b) in t.iter_mut().zip(hour) {
+                *a += b;
+            }
+        }
+        t
+    }
+}
+
+fn sum_chosen(transfers: &[KeeperTransfer<'_>], out: &mut [u64]) {
+    out.fill(0);
+    for t in transfers {
+        for (m, o) in out.iter_mut().enumerate() {
+            *o += t.usage().chosen(m);
+        }
+    }
+}
+
+/// Reruns the Value-Addition (MM) conditions of `spec` for `trials` (trial indices) with
+/// the experiment's sources and seeds (base `seed`), `max_hours` simulated hours each, on
+/// `threads` threads; `on_done` is called after each source task and each run.
+///
+/// # Errors
+/// The simulator's, learners' and transfer's errors.
+pub fn mapping_usage(
+    spec: &TableSpec,
+    seed: u64,
+    trials: &[usize],
+    max_hours: f64,
+    threads: usize,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Vec<RunUsage>, Error> {
+    let sources = train_sources(spec, seed, trials, threads, on_done)?;
+    let runs: Vec<(usize, usize)> = trials
+        .iter()
+        .flat_map(|&tr| {
+            spec.conditions
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.method == Method::MultipleMappings)
+                .map(move |(ci, _)| (tr, ci))
+        })
+        .collect();
+    let results = crate::trials::run_parallel(
+        runs.len(),
+        threads,
+        |j| {
+            let (tr, ci) = runs[j];
+            let c = &spec.conditions[ci];
+            let (_, task) = sources.source(tr, c).expect("MM conditions have a source");
+            let n = mapping_pool(spec.target, task)?.len();
+            let mut per_hour: Vec<Vec<u64>> = Vec::new();
+            let last_hour = (max_hours.ceil() as usize).max(1) - 1;
+            let mut now = vec![0u64; n];
+            let mut before = vec![0u64; n];
+            let mut on_episode = |cycles: u64, transfers: &[KeeperTransfer<'_>]| {
+                sum_chosen(transfers, &mut now);
+                // The last episode ends past `max_hours`; it counts in the last hour.
+                let hour = (((cycles - 1) / CYCLES_PER_HOUR) as usize).min(last_hour);
+                per_hour.resize_with(per_hour.len().max(hour + 1), || vec![0; n]);
+                for ((h, a), b) in per_hour[hour].iter_mut().zip(&now).zip(&before) {
+                    *h += a - b;
+                }
+                before.copy_from_slice(&now);
+            };
+            let cycles = target_run_observed(
+                spec.target,
+                sources.source(tr, c),
+                c.method,
+                max_hours,
+                target_seed(seed, tr),
+                &mut on_episode,
+            )?;
+            Ok(RunUsage {
+                trial: tr,
+                condition: ci,
+                per_hour,
+                cycles,
+            })
+        },
+        |_, _| on_done(),
+    );
+    results.into_iter().collect()
+}
+
+/// `exp` of the Shannon entropy (nats) of the choice counts `counts`: the number of
+/// equally used mappings that would be as spread out. 0 for no choices.
+pub fn effective_mappings(counts: &[u64]) -> f64 {
+    let total: u64 = counts.iter().sum();
+    if total == 0 {
+        return 0.0;
+    }
+    let h: f64 = counts
+        .iter()
+        .filter(|&&c| c > 0)
+        .map(|&c| {
+            let p = c as f64 / total as f64;
+            -p * p.ln()
+        })
+        .sum();
+    h.exp()
+}
+
+fn share(count: u64, total: u64) -> f64 {
+    if total == 0 {
+        f64::NAN
+    } else {
+        count as f64 / total as f64
+    }
+}
+
+/// One condition's usage over its trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UsageSummary {
+    /// Index into [`TableSpec::conditions`].
+    pub condition: usize,
+    /// Mappings in the pool, `|X|`.
+    pub mappings: usize,
+    /// Share of decisions choosing the NA mapping, over trials (each trial's whole run).
+    pub na_share: Summary,
+    /// Effective number of mappings ([`effective_mappings`]), over trials.
+    pub effective: Summary,
+    /// The mapping chosen most often over all trials and its share of all decisions.
+    pub top: (usize, f64),
+    /// Mean over trials of the NA share in each simulated hour; a trial without decisions
+    /// in an hour is left out of it (NaN when every trial is).
+    pub na_share_by_hour: Vec<f64>,
+}
+
+/// Summarises the runs of each MM condition of `spec` in `usage`.
+pub fn summarise(spec: &TableSpec, usage: &[RunUsage]) -> Vec<UsageSummary> {
+    let mut out = Vec::new();
+    for ci in 0..spec.conditions.len() {
+        let runs: Vec<&RunUsage> = usage.iter().filter(|u| u.condition == ci).collect();
+        if runs.is_empty() {
+            continue;
+        }
+        let totals: Vec<Vec<u64>> = runs.iter().map(|r| r.totals()).collect();
+        let mappings = totals[0].len();
+        let na: Vec<f64> = totals.iter().map(|t| share(t[0], t.iter().sum())).collect();
+        let eff: Vec<f64> = totals.iter().map(|t| effective_mappings(t)).collect();
+        let mut pooled = vec![0u64; mappings];
+        for t in &totals {
+            for (p, c) in pooled.iter_mut().zip(t) {
+                *p += c;
+            }
+        }
+        let all: u64 = pooled.iter().sum();
+        let top = pooled
+            .iter()
+            .enumerate()
+            .max_by_key(|&(i, &c)| (c, std::cmp::Reverse(i)))
+            .map_or((0, f64::NAN), |(i, &c)| (i, share(c, all)));
+        let hours = runs.iter().map(|r| r.per_hour.len()).max().unwrap_or(0);
+        let na_share_by_hour = (0..hours)
+            .map(|h| {
+                let v: Vec<f64> = runs
+                    .iter()
+                    .filter_map(|r| r.per_hour.get(h))
+                    .map(|c| share(c[0], c.iter().sum()))
+                    .filter(|x| x.is_finite())
+                    .collect();
+                if v.is_empty() {
+                    f64::NAN
+                } else {
+                    v.iter().sum::<f64>() / v.len() as f64
+                }
+            })
+            .collect();
+        out.push(UsageSummary {
+            condition: ci,
+            mappings,
+            na_share: Summary::of(&na),
+            effective: Summary::of(&eff),
+            top,
+            na_share_by_hour,
+        });
+    }
+    out
+}
+
+/// `"mates 1,3 takers 0,2"`: the distance ranks a mapping keeps (teammate 1 is the
+/// closest to the holder, taker 0 the closest).
+pub fn describe(m: &KeepawayMapping) -> String {
+    let list = |v: Vec<usize>| v.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
+    format!(
+        "mates {} takers {}",
+        list(m.teammates().collect()),
+        list(m.takers().collect())
+    )
+}
+
+/// The report: one row per MM condition.
+///
+/// # Errors
+/// The errors of [`mapping_pool`] (none for a table's own tasks).
+pub fn report(
+    spec: &TableSpec,
+    summaries: &[UsageSummary],
+    trials: usize,
+) -> Result<String, Error> {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Table {}: mappings chosen by Value-Addition (mean-Q) on {}v{}, {} trials",
+        spec.table, spec.target.0, spec.target.1, trials
+    );
+    let _ = writeln!(
+        s,
+        "| condition | mappings | NA share | effective mappings | most chosen | its share | NA share, first hour | NA share, last hour |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---|---:|---:|---:|");
+    for u in summaries {
+        let c = &spec.conditions[u.condition];
+        let pool = mapping_pool(spec.target, c.source.expect("MM has a source"))?;
+        let top = pool
+            .get(u.top.0)
+            .map_or_else(|| "-".into(), |m| describe(&m.state));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.3} ± {:.3} | {:.2} ± {:.2} | {}{} | {:.3} | {:.3} | {:.3} |",
+            c.label(),
+            u.mappings,
+            u.na_share.mean,
+            u.na_share.std_dev,
+            u.effective.mean,
+            u.effective.std_dev,
+            top,
+            if u.top.0 == 0 { " (NA)" } else { "" },
+            u.top.1,
+            u.na_share_by_hour.first().copied().unwrap_or(f64::NAN),
+            u.na_share_by_hour.last().copied().unwrap_or(f64::NAN),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "NA share: decisions choosing the nearest-agents mapping / all decisions (uniform choice would give 1/mappings); \
+effective mappings: exp(entropy) of the choice counts; mean ± sd over trials."
+    );
+    Ok(s)
+}
+
+/// Writes `usage.csv` (trial, condition, hour, mapping, kept ranks, choices; zero counts
+/// left out), `report.txt` and `na_share.svg` (NA share per simulated hour) into `dir`.
+///
+/// # Errors
+/// File-system errors; a mapping-pool error as [`std::io::ErrorKind::InvalidInput`].
+pub fn write_outputs(
+    dir: &Path,
+    spec: &TableSpec,
+    usage: &[RunUsage],
+    trials: usize,
+) -> std::io::Result<()> {
+    let invalid = |e: Error| std::io::Error::new(std::io::ErrorKind::InvalidInput, e.to_string());
+    std::fs::create_dir_all(dir)?;
+    let mut rows = Vec::new();
+    for u in usage {
+        let c = &spec.conditions[u.condition];
+        let pool =
+            mapping_pool(spec.target, c.source.expect("MM has a source")).map_err(invalid)?;
+        for (h, counts) in u.per_hour.iter().enumerate() {
+            for (m, &n) in counts.iter().enumerate().filter(|(_, n)| **n > 0) {
+                rows.push(vec![
+                    u.trial.to_string(),
+                    c.label(),
+                    h.to_string(),
+                    m.to_string(),
+                    pool.get(m).map_or_else(String::new, |p| describe(&p.state)),
+                    n.to_string(),
+                ]);
+            }
+        }
+    }
+    write_csv(
+        &dir.join("usage.csv"),
+        &["trial", "condition", "hour", "mapping", "kept", "choices"],
+        &rows,
+    )?;
+    let summaries = summarise(spec, usage);
+    std::fs::write(
+        dir.join("report.txt"),
+        report(spec, &summaries, trials).map_err(invalid)?,
+    )?;
+    let mut plot = Plot::new(
+        format!(
+            "Table {}: share of Value-Addition decisions choosing the NA mapping ({}v{})",
+            spec.table, spec.target.0, spec.target.1
+        ),
+        "simulated target hours",
+        "NA share",
+    );
+    for u in &summaries {
+        let points = u
+            .na_share_by_hour
+            .iter()
+            .enumerate()
+            .map(|(h, &y)| (h as f64 + 0.5, y))
+            .collect();
+        plot.series.push(Series::new(
+            format!(
+                "{} (uniform {:.3})",
+                spec.conditions[u.condition].label(),
+                1.0 / u.mappings as f64
+            ),
+            points,
+        ));
+    }
+    std::fs::write(dir.join("na_share.svg"), plot.to_svg())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effective_mappings_on_hand_numbers() {
+        assert_eq!(effective_mappings(&[]), 0.0);
+        assert_eq!(effective_mappings(&[0, 7, 0]), 1.0);
+        assert!((effective_mappings(&[5, 5, 5, 5]) - 4.0).abs() < 1e-12);
+        // p = (3/4, 1/4): H = 0.5623351446 nats.
+        assert!((effective_mappings(&[3, 1]) - 0.562_335_144_6_f64.exp()).abs() < 1e-9);
+    }
+}
