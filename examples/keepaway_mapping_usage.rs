@@ -106,7 +106,7 @@ fn main() -> ExitCode {
         }
     };
     eprintln!("wall time {:.1} s", start.elapsed().as_secs_f64());
-    match report(&spec, &summarise(&spec, &usage), args.trials) {
+    match summarise(&spec, &usage).and_then(|s| report(&spec, &s, args.trials)) {
         Ok(text) => print!("{text}"),
         Err(e) => {
             eprintln!("cannot summarise: {e}");

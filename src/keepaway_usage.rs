@@ -172,6 +172,10 @@ pub struct UsageSummary {
     pub na_share: Summary,
     /// Effective number of mappings ([`effective_mappings`]), over trials.
     pub effective: Summary,
+    /// Share of decisions whose mapping keeps the taker closest to the holder, over trials.
+    pub closest_taker: Summary,
+    /// Share of decisions whose mapping keeps the holder's closest teammate, over trials.
+    pub closest_mate: Summary,
     /// The mapping chosen most often over all trials and its share of all decisions.
     pub top: (usize, f64),
     /// Mean over trials of the NA share in each simulated hour; a trial without decisions
@@ -180,16 +184,36 @@ pub struct UsageSummary {
 }
 
 /// Summarises the runs of each MM condition of `spec` in `usage`.
-pub fn summarise(spec: &TableSpec, usage: &[RunUsage]) -> Vec<UsageSummary> {
+///
+/// # Errors
+/// The errors of [`mapping_pool`] (none for a table's own tasks).
+pub fn summarise(spec: &TableSpec, usage: &[RunUsage]) -> Result<Vec<UsageSummary>, Error> {
     let mut out = Vec::new();
-    for ci in 0..spec.conditions.len() {
+    for (ci, c) in spec.conditions.iter().enumerate() {
         let runs: Vec<&RunUsage> = usage.iter().filter(|u| u.condition == ci).collect();
-        if runs.is_empty() {
+        let Some(task) = c.source.filter(|_| !runs.is_empty()) else {
             continue;
-        }
+        };
+        let pool = mapping_pool(spec.target, task)?;
         let totals: Vec<Vec<u64>> = runs.iter().map(|r| r.totals()).collect();
         let mappings = totals[0].len();
         let na: Vec<f64> = totals.iter().map(|t| share(t[0], t.iter().sum())).collect();
+        let keeping = |keeps: &dyn Fn(&KeepawayMapping) -> bool| -> Vec<f64> {
+            totals
+                .iter()
+                .map(|t| {
+                    let kept = t
+                        .iter()
+                        .zip(&pool)
+                        .filter(|(_, m)| keeps(&m.state))
+                        .map(|(n, _)| n)
+                        .sum();
+                    share(kept, t.iter().sum())
+                })
+                .collect()
+        };
+        let closest_taker = keeping(&|m| m.takers().any(|r| r == 0));
+        let closest_mate = keeping(&|m| m.teammates().any(|r| r == 1));
         let eff: Vec<f64> = totals.iter().map(|t| effective_mappings(t)).collect();
         let mut pooled = vec![0u64; mappings];
         for t in &totals {
@@ -224,11 +248,13 @@ pub fn summarise(spec: &TableSpec, usage: &[RunUsage]) -> Vec<UsageSummary> {
             mappings,
             na_share: Summary::of(&na),
             effective: Summary::of(&eff),
+            closest_taker: Summary::of(&closest_taker),
+            closest_mate: Summary::of(&closest_mate),
             top,
             na_share_by_hour,
         });
     }
-    out
+    Ok(out)
 }
 
 /// `"mates 1,3 takers 0,2"`: the distance ranks a mapping keeps (teammate 1 is the
@@ -242,7 +268,7 @@ pub fn describe(m: &KeepawayMapping) -> String {
     )
 }
 
-/// The report: one row per MM condition.
+/// The report: one row per MM condition of [`summarise`]'s output.
 ///
 /// # Errors
 /// The errors of [`mapping_pool`] (none for a table's own tasks).
@@ -259,9 +285,9 @@ pub fn report(
     );
     let _ = writeln!(
         s,
-        "| condition | mappings | NA share | effective mappings | most chosen | its share | NA share, first hour | NA share, last hour |"
+        "| condition | mappings | NA share | effective mappings | keeps closest taker | keeps closest teammate | most chosen | its share | NA share, first hour | NA share, last hour |"
     );
-    let _ = writeln!(s, "|---|---:|---:|---:|---|---:|---:|---:|");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---|---:|---:|---:|");
     for u in summaries {
         let c = &spec.conditions[u.condition];
         let pool = mapping_pool(spec.target, c.source.expect("MM has a source"))?;
@@ -270,13 +296,17 @@ pub fn report(
             .map_or_else(|| "-".into(), |m| describe(&m.state));
         let _ = writeln!(
             s,
-            "| {} | {} | {:.3} ± {:.3} | {:.2} ± {:.2} | {}{} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.3} ± {:.3} | {:.3} ± {:.3} | {}{} | {:.3} | {:.3} | {:.3} |",
             c.label(),
             u.mappings,
             u.na_share.mean,
             u.na_share.std_dev,
             u.effective.mean,
             u.effective.std_dev,
+            u.closest_taker.mean,
+            u.closest_taker.std_dev,
+            u.closest_mate.mean,
+            u.closest_mate.std_dev,
             top,
             if u.top.0 == 0 { " (NA)" } else { "" },
             u.top.1,
@@ -287,7 +317,9 @@ pub fn report(
     let _ = writeln!(
         s,
         "NA share: decisions choosing the nearest-agents mapping / all decisions (uniform choice would give 1/mappings); \
-effective mappings: exp(entropy) of the choice counts; mean ± sd over trials."
+effective mappings: exp(entropy) of the choice counts; keeps closest taker / teammate: share of decisions whose \
+mapping keeps the taker (teammate) closest to the holder (uniform choice: Ts/Tt and (Ks-1)/(Kt-1)); \
+mean ± sd over trials."
     );
     Ok(s)
 }
@@ -328,7 +360,7 @@ pub fn write_outputs(
         &["trial", "condition", "hour", "mapping", "kept", "choices"],
         &rows,
     )?;
-    let summaries = summarise(spec, usage);
+    let summaries = summarise(spec, usage).map_err(invalid)?;
     std::fs::write(
         dir.join("report.txt"),
         report(spec, &summaries, trials).map_err(invalid)?,

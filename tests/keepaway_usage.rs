@@ -52,7 +52,7 @@ fn usage_runs_are_the_tables_runs_and_count_every_choice() {
         let decisions_bound: u64 = u.cycles.iter().map(|&c| u64::from(c)).sum();
         assert!(choices <= decisions_bound, "more choices than cycles");
     }
-    let s = summarise(&spec, &usage);
+    let s = summarise(&spec, &usage).unwrap();
     assert_eq!(
         s.iter().map(|x| x.condition).collect::<Vec<_>>(),
         vec![1, 3]
@@ -62,6 +62,10 @@ fn usage_runs_are_the_tables_runs_and_count_every_choice() {
         assert!((0.0..=1.0).contains(&x.na_share.mean));
         assert!(x.effective.mean >= 1.0 && x.effective.mean <= 9.0);
         assert!(x.top.0 < 9 && x.top.1 > 0.0 && x.top.1 <= 1.0);
+        // NA keeps both the closest taker and the closest teammate.
+        assert!(x.closest_taker.mean >= x.na_share.mean);
+        assert!(x.closest_mate.mean >= x.na_share.mean);
+        assert!(x.closest_taker.mean <= 1.0 && x.closest_mate.mean <= 1.0);
     }
     assert!((effective_mappings(&[1, 1]) - 2.0).abs() < 1e-12);
 }
