@@ -99,7 +99,7 @@ pub fn mapping_usage(
         |j| {
             let (tr, ci) = runs[j];
             let c = &spec.conditions[ci];
-            let (_, task) = sources.source(tr, c).expect("MM conditions have a source");
+            let task = c.source.expect("MM conditions have a source");
             let n = mapping_pool(spec.target, task)?.len();
             let mut per_hour: Vec<Vec<u64>> = Vec::new();
             let last_hour = (max_hours.ceil() as usize).max(1) - 1;
@@ -367,11 +367,11 @@ pub fn write_outputs(
     )?;
     let mut plot = Plot::new(
         format!(
-            "Table {}: share of Value-Addition decisions choosing the NA mapping ({}v{})",
+            "Table {} ({}v{}): Value-Addition choices of the NA mapping",
             spec.table, spec.target.0, spec.target.1
         ),
         "simulated target hours",
-        "NA share",
+        "share of decisions",
     );
     for u in &summaries {
         let points = u
