@@ -389,13 +389,32 @@ pub fn target_run(
     max_hours: f64,
     seed: u64,
 ) -> Result<Vec<u32>, Error> {
-    target_run_observed(target, source, method, max_hours, seed, &mut |_, _| {})
+    let mut observer = Observer {
+        on_offsets: &mut |_| {},
+        after_episode: &mut |_, _| {},
+    };
+    target_run_observed(target, source, method, max_hours, seed, &mut observer)
 }
 
-/// [`target_run`], calling `after_episode(cycles_so_far, transfers)` after every episode
-/// with the simulated cycles learnt so far and the keepers' transfers (empty without
-/// transfer; keeper `i`'s is `transfers[i]`, whose [`Transfer::usage`] counts the mappings
-/// it chose). Observing does not change the run: the same seed gives the same episodes.
+/// What [`target_run_observed`] reports while it runs.
+pub struct Observer<'o> {
+    /// Called with the offsets (seconds, one per target action, hold first) that a
+    /// keeper's transfer added at a decision; not called where it added none.
+    pub on_offsets: &'o mut dyn FnMut(&[f64]),
+    /// Called after every episode with the simulated cycles learnt so far and the keepers'
+    /// transfers (empty without transfer; keeper `i`'s is `transfers[i]`, whose
+    /// [`Transfer::usage`] counts the mappings it chose).
+    pub after_episode: &'o mut dyn FnMut(u64, &[KeeperTransfer<'_>]),
+}
+
+impl std::fmt::Debug for Observer<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Observer").finish_non_exhaustive()
+    }
+}
+
+/// [`target_run`], reporting to `observer`. Observing does not change the run: the same
+/// seed gives the same episodes.
 ///
 /// # Errors
 /// As [`target_run`].
@@ -405,7 +424,7 @@ pub fn target_run_observed(
     method: Method,
     max_hours: f64,
     seed: u64,
-    after_episode: &mut dyn FnMut(u64, &[KeeperTransfer<'_>]),
+    observer: &mut Observer<'_>,
 ) -> Result<Vec<u32>, Error> {
     let (k, t) = target;
     let config = KeepawayConfig::new(k, t).with_policy(KeeperPolicy::Learning);
@@ -448,13 +467,16 @@ pub fn target_run_observed(
                 |sim, keeper, out| {
                     sim.positions(keeper, &mut positions)?;
                     let used = transfers[keeper].offsets(&positions, &mut mapping_rng, out)?;
+                    if used.is_some() {
+                        (observer.on_offsets)(out);
+                    }
                     Ok(used.is_some())
                 },
             )?
         };
         total += u64::from(e.cycles);
         cycles.push(e.cycles);
-        after_episode(total, &transfers);
+        (observer.after_episode)(total, &transfers);
     }
     Ok(cycles)
 }

@@ -17,7 +17,7 @@
 //! are chosen equally often), and the most chosen mapping.
 
 use crate::keepaway_experiment::{
-    KeeperTransfer, Method, TableSpec, target_run_observed, target_seed, train_sources,
+    KeeperTransfer, Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
 };
 use crate::plot::{Plot, Series};
 use crate::report::write_csv;
@@ -41,6 +41,9 @@ pub struct RunUsage {
     /// episodes ending in simulated hour `[h, h + 1)` of the run (the last episode, which
     /// ends after `max_hours`, in the last hour).
     pub per_hour: Vec<Vec<u64>>,
+    /// Sum over the run's decisions of the value Value-Addition added to hold (the source
+    /// keeper's Q-value of hold in the chosen mapped state), seconds.
+    pub hold_offset_sum: f64,
     /// Episode durations, cycles (the same as the table's run).
     pub cycles: Vec<u32>,
 }
@@ -115,18 +118,25 @@ pub fn mapping_usage(
                 }
                 before.copy_from_slice(&now);
             };
+            let mut hold_offset_sum = 0.0;
+            let mut on_offsets = |offsets: &[f64]| hold_offset_sum += offsets[0];
+            let mut observer = Observer {
+                on_offsets: &mut on_offsets,
+                after_episode: &mut on_episode,
+            };
             let cycles = target_run_observed(
                 spec.target,
                 sources.source(tr, c),
                 c.method,
                 max_hours,
                 target_seed(seed, tr),
-                &mut on_episode,
+                &mut observer,
             )?;
             Ok(RunUsage {
                 trial: tr,
                 condition: ci,
                 per_hour,
+                hold_offset_sum,
                 cycles,
             })
         },
@@ -176,6 +186,11 @@ pub struct UsageSummary {
     pub closest_taker: Summary,
     /// Share of decisions whose mapping keeps the holder's closest teammate, over trials.
     pub closest_mate: Summary,
+    /// Mean value added to hold per decision, seconds, over trials.
+    pub hold_offset: Summary,
+    /// Mean episode duration of the run, seconds, over trials (the scale of the target
+    /// keepers' own Q-values).
+    pub episode_seconds: Summary,
     /// The mapping chosen most often over all trials and its share of all decisions.
     pub top: (usize, f64),
     /// Mean over trials of the NA share in each simulated hour; a trial without decisions
@@ -214,6 +229,18 @@ pub fn summarise(spec: &TableSpec, usage: &[RunUsage]) -> Result<Vec<UsageSummar
         };
         let closest_taker = keeping(&|m| m.takers().any(|r| r == 0));
         let closest_mate = keeping(&|m| m.teammates().any(|r| r == 1));
+        let hold_offset: Vec<f64> = runs
+            .iter()
+            .zip(&totals)
+            .map(|(r, t)| r.hold_offset_sum / t.iter().sum::<u64>() as f64)
+            .collect();
+        let episode_seconds: Vec<f64> = runs
+            .iter()
+            .map(|r| {
+                let cycles: u64 = r.cycles.iter().map(|&c| u64::from(c)).sum();
+                cycles as f64 * 0.1 / r.cycles.len() as f64
+            })
+            .collect();
         let eff: Vec<f64> = totals.iter().map(|t| effective_mappings(t)).collect();
         let mut pooled = vec![0u64; mappings];
         for t in &totals {
@@ -250,6 +277,8 @@ pub fn summarise(spec: &TableSpec, usage: &[RunUsage]) -> Result<Vec<UsageSummar
             effective: Summary::of(&eff),
             closest_taker: Summary::of(&closest_taker),
             closest_mate: Summary::of(&closest_mate),
+            hold_offset: Summary::of(&hold_offset),
+            episode_seconds: Summary::of(&episode_seconds),
             top,
             na_share_by_hour,
         });
@@ -285,9 +314,12 @@ pub fn report(
     );
     let _ = writeln!(
         s,
-        "| condition | mappings | NA share | effective mappings | keeps closest taker | keeps closest teammate | most chosen | its share | NA share, first hour | NA share, last hour |"
+        "| condition | mappings | NA share | effective mappings | keeps closest taker | keeps closest teammate | added to hold s | mean episode s | most chosen | its share | NA share, first hour | NA share, last hour |"
     );
-    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|"
+    );
     for u in summaries {
         let c = &spec.conditions[u.condition];
         let pool = mapping_pool(spec.target, c.source.expect("MM has a source"))?;
@@ -296,7 +328,7 @@ pub fn report(
             .map_or_else(|| "-".into(), |m| describe(&m.state));
         let _ = writeln!(
             s,
-            "| {} | {} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.3} ± {:.3} | {:.3} ± {:.3} | {}{} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.2} ± {:.2} | {}{} | {:.3} | {:.3} | {:.3} |",
             c.label(),
             u.mappings,
             u.na_share.mean,
@@ -307,6 +339,10 @@ pub fn report(
             u.closest_taker.std_dev,
             u.closest_mate.mean,
             u.closest_mate.std_dev,
+            u.hold_offset.mean,
+            u.hold_offset.std_dev,
+            u.episode_seconds.mean,
+            u.episode_seconds.std_dev,
             top,
             if u.top.0 == 0 { " (NA)" } else { "" },
             u.top.1,
@@ -319,7 +355,8 @@ pub fn report(
         "NA share: decisions choosing the nearest-agents mapping / all decisions (uniform choice would give 1/mappings); \
 effective mappings: exp(entropy) of the choice counts; keeps closest taker / teammate: share of decisions whose \
 mapping keeps the taker (teammate) closest to the holder (uniform choice: Ts/Tt and (Ks-1)/(Kt-1)); \
-mean ± sd over trials."
+added to hold: mean source Q-value of hold that Value-Addition added per decision; mean episode: \
+the run's mean episode duration; mean ± sd over trials."
     );
     Ok(s)
 }

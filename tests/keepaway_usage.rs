@@ -66,6 +66,9 @@ fn usage_runs_are_the_tables_runs_and_count_every_choice() {
         assert!(x.closest_taker.mean >= x.na_share.mean);
         assert!(x.closest_mate.mean >= x.na_share.mean);
         assert!(x.closest_taker.mean <= 1.0 && x.closest_mate.mean <= 1.0);
+        // Rewards are positive durations, so a trained source values hold above 0.
+        assert!(x.hold_offset.mean.is_finite() && x.hold_offset.mean > 0.0);
+        assert!(x.episode_seconds.mean > 0.0);
     }
     assert!((effective_mappings(&[1, 1]) - 2.0).abs() < 1e-12);
 }
