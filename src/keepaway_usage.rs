@@ -14,7 +14,9 @@
 //! decisions that chose the NA mapping (pool index 0, see
 //! [`td_transfer::keepaway::mapping::mapping_pool`]), the effective number of mappings
 //! `exp(H)` of the choice distribution (1 when one mapping is always chosen, `|X|` when all
-//! are chosen equally often), and the most chosen mapping.
+//! are chosen equally often), the most chosen mapping, and the value Value-Addition added to
+//! hold per decision beside the run's mean episode duration (the scale of the target
+//! keepers' own Q-values).
 
 use crate::keepaway_experiment::{
     KeeperTransfer, Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
