@@ -241,10 +241,7 @@ pub(crate) fn joint_action_tiles(
     out: &mut [u32],
 ) -> Result<(), Error> {
     let n = num_tilings as usize;
-    let Some(total) = num_actions.checked_mul(n) else {
-        return Err(super::too_many_features());
-    };
-    check_len("feature output", total, out.len())?;
+    super::check_feature_output(num_actions, n, out.len())?;
     let mut q = [0i64; MAX_COORDINATES];
     let len = prepare(num_tilings, floats, 1, &mut q)?;
     if num_actions == 0 {

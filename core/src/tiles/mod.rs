@@ -78,18 +78,9 @@ pub trait TileIndexer {
         num_actions: usize,
         out: &mut [u32],
     ) -> Result<(), Error> {
-        let n = num_tilings as usize;
-        let Some(total) = num_actions.checked_mul(n) else {
-            return Err(too_many_features());
-        };
-        crate::error::check_len("feature output", total, out.len())?;
-        if n == 0 {
-            return self.joint_tiles(num_tilings, floats, &[], out);
-        }
-        for (a, chunk) in out.chunks_exact_mut(n).enumerate() {
-            self.joint_tiles(num_tilings, floats, &[a as i64], chunk)?;
-        }
-        Ok(())
+        each_action(num_actions, num_tilings as usize, out, |ints, chunk| {
+            self.joint_tiles(num_tilings, floats, ints, chunk)
+        })
     }
 
     /// The tiles of a [`PerVariableTiling`] of `floats` with the single int `a` for every
@@ -112,19 +103,46 @@ pub trait TileIndexer {
         out: &mut [u32],
     ) -> Result<(), Error> {
         let tiling = PerVariableTiling::new(num_tilings)?;
-        let per_action = tiling.active_tiles(floats.len());
-        let Some(total) = num_actions.checked_mul(per_action) else {
-            return Err(too_many_features());
-        };
-        crate::error::check_len("feature output", total, out.len())?;
-        if per_action == 0 {
-            return tiling.tiles(self, floats, &[], out);
-        }
-        for (a, chunk) in out.chunks_exact_mut(per_action).enumerate() {
-            tiling.tiles(self, floats, &[a as i64], chunk)?;
-        }
-        Ok(())
+        each_action(
+            num_actions,
+            tiling.active_tiles(floats.len()),
+            out,
+            |ints, chunk| tiling.tiles(self, floats, ints, chunk),
+        )
     }
+}
+
+/// Checks that `out` holds `num_actions · per_action` features, then calls
+/// `tiles(&[a], chunk)` for each action `a` with its `per_action` features (once with no
+/// int and all of `out` when `per_action` is 0, so that the tiler still checks its inputs).
+fn each_action(
+    num_actions: usize,
+    per_action: usize,
+    out: &mut [u32],
+    mut tiles: impl FnMut(&[i64], &mut [u32]) -> Result<(), Error>,
+) -> Result<(), Error> {
+    check_feature_output(num_actions, per_action, out.len())?;
+    if per_action == 0 {
+        return tiles(&[], out);
+    }
+    for (a, chunk) in out.chunks_exact_mut(per_action).enumerate() {
+        tiles(&[a as i64], chunk)?;
+    }
+    Ok(())
+}
+
+/// # Errors
+/// [`too_many_features`] when `num_actions · per_action` overflows a `usize`, and
+/// [`Error::LengthMismatch`] unless `out_len` equals it.
+fn check_feature_output(
+    num_actions: usize,
+    per_action: usize,
+    out_len: usize,
+) -> Result<(), Error> {
+    let Some(total) = num_actions.checked_mul(per_action) else {
+        return Err(too_many_features());
+    };
+    crate::error::check_len("feature output", total, out_len)
 }
 
 /// The error for `num_actions · num_tilings` features that do not fit a `usize`.
@@ -208,10 +226,7 @@ impl TileIndexer for HashedTiles {
     ) -> Result<(), Error> {
         let n = PerVariableTiling::new(num_tilings)?.num_tilings() as usize;
         let per_action = n * floats.len();
-        let Some(total) = num_actions.checked_mul(per_action) else {
-            return Err(too_many_features());
-        };
-        crate::error::check_len("feature output", total, out.len())?;
+        check_feature_output(num_actions, per_action, out.len())?;
         for (v, &x) in floats.iter().enumerate() {
             fast::for_each_variable_action_tile(
                 self.bits,
