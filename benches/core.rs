@@ -20,11 +20,11 @@ use criterion::{Criterion as Bench, criterion_group, criterion_main};
 use rand_core::SeedableRng;
 use std::hint::black_box;
 use td_transfer::Xoshiro256PlusPlus;
+use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar3D, mapping_pool};
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
-use td_transfer_lab::mountain_car::NoOffsets;
 
 #[path = "support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
@@ -81,7 +81,7 @@ fn tile_coding(c: &mut Bench) {
 
 fn sarsa_step(c: &mut Bench) {
     for bits in [16, 20] {
-        let mut l = Mc3dLoop::<Eager, _>::new(NoOffsets, bits);
+        let mut l = Mc3dLoop::<Eager, _>::new(NoTransfer, bits);
         eprintln!(
             "eager live traces after warm-up: {}",
             l.agent.traces().live()
@@ -89,7 +89,7 @@ fn sarsa_step(c: &mut Bench) {
         c.bench_function(&format!("sarsa/mc3d_step_eager_2^{bits}"), |b| {
             b.iter(|| l.step())
         });
-        let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
+        let mut l = Mc3dLoop::<Lazy, _>::new(NoTransfer, bits);
         eprintln!(
             "default (lazy) live traces after warm-up: {}",
             l.agent.traces().live()

@@ -16,12 +16,12 @@ use rand_core::SeedableRng;
 use std::hint::black_box;
 use std::time::Instant;
 use td_transfer::Xoshiro256PlusPlus;
+use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
 use td_transfer_lab::mc_transfer::{Settings, run_trial};
-use td_transfer_lab::mountain_car::NoOffsets;
 use td_transfer_lab::trials::{default_threads, run_parallel};
 
 #[path = "../benches/support/mc3d.rs"]
@@ -181,7 +181,7 @@ fn workloads() -> Vec<Work> {
             eager_name,
             None,
             setup(move || {
-                let mut e = Mc3dLoop::<Eager, _>::new(NoOffsets, bits);
+                let mut e = Mc3dLoop::<Eager, _>::new(NoTransfer, bits);
                 Box::new(move || e.step())
             }),
         ));
@@ -189,7 +189,7 @@ fn workloads() -> Vec<Work> {
             default_name,
             Some(eager_name),
             setup(move || {
-                let mut l = Mc3dLoop::<Lazy, _>::new(NoOffsets, bits);
+                let mut l = Mc3dLoop::<Lazy, _>::new(NoTransfer, bits);
                 Box::new(move || l.step())
             }),
         ));

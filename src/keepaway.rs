@@ -1,10 +1,12 @@
 //! Keepaway on the std side: heap-backed keeper learners, policy measurements and
 //! learning runs over the core's simulator ([`td_transfer::keepaway`]).
 
-use rand_core::SeedableRng;
-use td_transfer::keepaway::learn::run_episode_with;
-use td_transfer::keepaway::learn::{EpisodeSummary, KeepawayTiles, run_episode, sarsa_config};
-use td_transfer::keepaway::mapping::mapping_pool;
+use rand_core::{Rng, SeedableRng};
+use td_transfer::episode::OffsetSource;
+use td_transfer::keepaway::learn::{
+    EpisodeSummary, KeepawayTiles, KeeperView, run_episode, run_episode_with, sarsa_config,
+};
+use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::tiles::HashedTiles;
@@ -167,6 +169,69 @@ pub fn freeze(
         .collect()
 }
 
+/// One target keeper's transfer: its frozen source keeper and the mapping pool.
+pub type KeeperTransfer<'a> =
+    Transfer<&'a FrozenQ<Vec<f64>>, Vec<InterTaskMapping<KeepawayMapping>>, KeepawayMapping>;
+
+/// The keepers' transfers as the keepaway driver's offset source: keeper `i` maps the
+/// positions it sees ([`Keepaway::positions`]) through `transfers[i]`. The mappings draw
+/// from their own stream (seeded `seed ^ 0x9e37_79b9_7f4a_7c15`), not the simulator's, so
+/// a transfer method that draws (a random mapping) leaves the learning run's stream as it
+/// is; `on_offsets` sees every offset vector added.
+pub struct KeeperOffsets<'a, F> {
+    transfers: Vec<KeeperTransfer<'a>>,
+    positions: Vec<f64>,
+    rng: Xoshiro256PlusPlus,
+    on_offsets: F,
+}
+
+impl<F> std::fmt::Debug for KeeperOffsets<'_, F> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("KeeperOffsets")
+            .field("keepers", &self.transfers.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a, F: FnMut(&[f64])> KeeperOffsets<'a, F> {
+    /// The offsets of `transfers` (one per target keeper) on a task with `players`
+    /// players in all, for a run seeded `seed`.
+    pub fn new(
+        transfers: Vec<KeeperTransfer<'a>>,
+        players: usize,
+        seed: u64,
+        on_offsets: F,
+    ) -> Self {
+        Self {
+            transfers,
+            positions: vec![0.0; 2 * players],
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15),
+            on_offsets,
+        }
+    }
+
+    /// The keepers' transfers, whose [`Transfer::usage`] counts the mappings chosen.
+    pub fn transfers(&self) -> &[KeeperTransfer<'a>] {
+        &self.transfers
+    }
+}
+
+impl<F: FnMut(&[f64])> OffsetSource<KeeperView<'_>> for KeeperOffsets<'_, F> {
+    fn offsets<R: Rng + ?Sized>(
+        &mut self,
+        x: &KeeperView<'_>,
+        _: &mut R,
+        out: &mut [f64],
+    ) -> Result<Option<usize>, Error> {
+        x.sim.positions(x.keeper, &mut self.positions)?;
+        let used = self.transfers[x.keeper].offsets(&self.positions, &mut self.rng, out)?;
+        if used.is_some() {
+            (self.on_offsets)(out);
+        }
+        Ok(used)
+    }
+}
+
 /// A learning run on `target` where target keeper `i` adds the offsets of `method` from
 /// source keeper `i mod Ks` (`sources` frozen on a `source` = (Ks, Ts) task) over all
 /// `C(Kt−1, Ks−1)·C(Tt, Ts)` mappings, which read the positions seen by the keeper.
@@ -184,16 +249,15 @@ pub fn transfer_run(
     let config = target.with_policy(KeeperPolicy::Learning);
     let (k, t) = (config.keepers, config.takers);
     let pool: Vec<InterTaskMapping<_>> = mapping_pool((k, t), source)?.iter().copied().collect();
-    let mut transfers = (0..k)
+    let transfers = (0..k)
         .map(|i| Transfer::new(method, &sources[i % sources.len()], pool.clone()))
         .collect::<Result<Vec<_>, _>>()?;
+    let mut offsets = KeeperOffsets::new(transfers, k + t, seed, |_: &[f64]| {});
     let mut sim = Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(k, t)?;
     let mut indexer = HashedTiles::new(TABLE_BITS)?;
     let mut agents = keeper_agents(k, t)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut mapping_rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
-    let mut positions = vec![0.0; 2 * (k + t)];
     (0..episodes)
         .map(|_| {
             run_episode_with(
@@ -202,11 +266,7 @@ pub fn transfer_run(
                 &tiles,
                 &mut indexer,
                 &mut rng,
-                |sim, keeper, out| {
-                    sim.positions(keeper, &mut positions)?;
-                    let used = transfers[keeper].offsets(&positions, &mut mapping_rng, out)?;
-                    Ok(used.is_some())
-                },
+                &mut offsets,
             )
         })
         .collect()

@@ -35,7 +35,7 @@
 //! ([`crate::trials::trial_seed`]); a `Ks v Ts` source learns from
 //! [`derive_seed`]`(t, 100 + 10·Ks + Ts)`, every target run from `derive_seed(t, 1)`.
 
-use crate::keepaway::{TABLE_BITS, freeze, keeper_agents};
+use crate::keepaway::{KeeperOffsets, KeeperTransfer, TABLE_BITS, freeze, keeper_agents};
 use crate::mc_transfer::derive_seed;
 use crate::plot::{Plot, Series};
 use crate::report::{Json, write_csv, write_json};
@@ -44,9 +44,8 @@ use rand_core::SeedableRng;
 use std::fmt::Write as _;
 use std::path::Path;
 use td_transfer::keepaway::learn::{KeepawayTiles, run_episode, run_episode_with};
-use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool, nearest_agents};
+use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
-use td_transfer::mapping::InterTaskMapping;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
@@ -343,10 +342,6 @@ type Frozen = Vec<FrozenQ<Vec<f64>>>;
 /// Frozen source keepers and their task `(Ks, Ts)`.
 pub type Source<'a> = (&'a [FrozenQ<Vec<f64>>], (usize, usize));
 
-/// One target keeper's transfer: its frozen source keeper and the mapping pool.
-pub type KeeperTransfer<'a> =
-    Transfer<&'a FrozenQ<Vec<f64>>, Vec<InterTaskMapping<KeepawayMapping>>, KeepawayMapping>;
-
 /// Trains a `task` source from `seed` and freezes it after each of `checkpoints`
 /// (increasing episode counts).
 ///
@@ -433,7 +428,6 @@ pub fn target_run_observed(
     let mut indexer = HashedTiles::new(TABLE_BITS)?;
     let mut agents = keeper_agents(k, t)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut mapping_rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let limit = (max_hours * 36_000.0) as u64;
     let mut cycles = Vec::new();
     let mut total = 0u64;
@@ -453,9 +447,10 @@ pub fn target_run_observed(
             transfers.push(Transfer::new(tm, &frozen[i % frozen.len()], pool.clone())?);
         }
     }
-    let mut positions = vec![0.0; 2 * (k + t)];
+    let on_offsets = &mut *observer.on_offsets;
+    let mut offsets = KeeperOffsets::new(transfers, k + t, seed, |o: &[f64]| on_offsets(o));
     while total < limit {
-        let e = if transfers.is_empty() {
+        let e = if offsets.transfers().is_empty() {
             run_episode(&mut sim, &mut agents, &tiles, &mut indexer, &mut rng)?
         } else {
             run_episode_with(
@@ -464,19 +459,12 @@ pub fn target_run_observed(
                 &tiles,
                 &mut indexer,
                 &mut rng,
-                |sim, keeper, out| {
-                    sim.positions(keeper, &mut positions)?;
-                    let used = transfers[keeper].offsets(&positions, &mut mapping_rng, out)?;
-                    if used.is_some() {
-                        (observer.on_offsets)(out);
-                    }
-                    Ok(used.is_some())
-                },
+                &mut offsets,
             )?
         };
         total += u64::from(e.cycles);
         cycles.push(e.cycles);
-        (observer.after_episode)(total, &transfers);
+        (observer.after_episode)(total, offsets.transfers());
     }
     Ok(cycles)
 }

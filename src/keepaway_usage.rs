@@ -18,8 +18,9 @@
 //! hold per decision beside the run's mean episode duration (the scale of the target
 //! keepers' own Q-values).
 
+use crate::keepaway::KeeperTransfer;
 use crate::keepaway_experiment::{
-    KeeperTransfer, Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
+    Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
 };
 use crate::plot::{Plot, Series};
 use crate::report::write_csv;

@@ -8,15 +8,16 @@
 //! Seeds: trial `i` of base seed `b` has seed `t = b + i`; its source learns from
 //! [`derive_seed`]`(t, 0)` and agent `k` (in [`AGENTS`] order) from `derive_seed(t, k + 1)`.
 
-use crate::mountain_car::{LearningRun, NoOffsets, learn_with};
+use crate::mountain_car::{LearningRun, learn_with};
 use td_transfer::Error;
+use td_transfer::episode::NoTransfer;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::mountain_car::{
-    MountainCar2D, MountainCar3D, POSITION_TILE_WIDTH, TABLE_1_MAPPING, VELOCITY_TILE_WIDTH,
-    clamped_mapping_pool, mapping_pool,
+    MountainCar2D, MountainCar3D, TABLE_1_MAPPING, clamped_mapping_pool, mapping_pool,
 };
+use td_transfer::qfunction::QMeta;
 use td_transfer::rng::splitmix64;
-use td_transfer::snapshot::{MAX_INPUTS, QMeta, TileLayout};
+use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 
 /// The five agents of §5.1, in the order they are run and reported.
@@ -144,7 +145,12 @@ pub struct TrialResult {
     pub agents: Vec<AgentRun>,
 }
 
-/// The snapshot description of a paper-style MC2D source agent.
+/// The shape of a paper-style MC2D source agent, as its tile coder describes itself
+/// ([`td_transfer::qfunction::JointFeatures::meta`]).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a memory other than hashed tiles, 0 tilings or bits
+/// out of range.
 pub fn source_meta(source: &LearningRun) -> Result<QMeta, Error> {
     let bits = match source.memory {
         crate::mountain_car::Memory::Hashed { bits } => bits,
@@ -155,17 +161,7 @@ pub fn source_meta(source: &LearningRun) -> Result<QMeta, Error> {
             });
         }
     };
-    let mut tile_widths = [1.0; MAX_INPUTS];
-    tile_widths[0] = POSITION_TILE_WIDTH;
-    tile_widths[1] = VELOCITY_TILE_WIDTH;
-    Ok(QMeta {
-        num_actions: MountainCar2D::ACTIONS as u32,
-        num_tilings: source.num_tilings,
-        layout: TileLayout::Joint,
-        hash_bits: bits,
-        num_inputs: 2,
-        tile_widths,
-    })
+    Ok(MountainCar2D::features(source.num_tilings, HashedTiles::new(bits)?)?.meta())
 }
 
 /// Trains a source agent from `seed` and freezes it.
@@ -177,7 +173,7 @@ pub fn train_source(
     seed: u64,
 ) -> Result<(FrozenQ<Vec<f64>>, Vec<u32>), Error> {
     let meta = source_meta(source)?;
-    let (agent, result) = learn_with::<MountainCar2D, _>(source, seed, &mut NoOffsets)?;
+    let (agent, result) = learn_with::<MountainCar2D, _>(source, seed, &mut NoTransfer)?;
     let weights = agent.q_function().weights().to_vec();
     Ok((FrozenQ::new(meta, weights)?, result.steps))
 }

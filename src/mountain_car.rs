@@ -1,13 +1,13 @@
 //! Mountain Car learning runs: a heap-backed Sarsa(λ) agent over joint tilings, driven
 //! episode by episode, with the settings of Sutton's 2000 code and of the paper (§5.1).
 
-use rand_core::SeedableRng;
-use td_transfer::mapping::{InterTaskMapping, StateMapping};
-use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, Transition};
-use td_transfer::tiles::{HashedTiles, IndexHashTable, JointTiling, PythonModTiles, TileIndexer};
+use rand_core::{Rng, SeedableRng};
+use td_transfer::episode::{Environment, Episodes, NoTransfer, OffsetSource, Stepper};
+use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS};
+use td_transfer::qfunction::JointFeatures;
+use td_transfer::tiles::{HashedTiles, IndexHashTable, PythonModTiles, TileIndexer};
 use td_transfer::traces::TraceStrategy;
-use td_transfer::transfer::{SourceQ, Transfer};
-use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+use td_transfer::{Error, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
 /// Live-trace capacity of the heap agents. With λ = 0.95 and a minimum trace of 0.01 a
 /// trace lives 90 decisions, so at most 14 · 90 = 1260 traces are live, which the lazy
@@ -126,187 +126,71 @@ pub fn weight_digest(weights: &[f64]) -> u64 {
     })
 }
 
-/// The two Mountain Car tasks seen through one interface.
-pub trait Task {
-    /// The observation array.
-    type Obs: AsRef<[f64]> + Copy;
-    /// Number of actions.
-    const ACTIONS: usize;
+/// The two Mountain Car tasks as the learning runs build them.
+pub trait Task: Environment + Sized {
+    /// Number of state variables.
+    const INPUTS: usize;
+
     /// A task with this step cap.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a cap of 0.
-    fn with_cap(max_steps: u32) -> Result<Self, Error>
-    where
-        Self: Sized;
-    /// Starts an episode.
-    fn reset(&mut self) -> Self::Obs;
-    /// One step.
+    fn with_cap(max_steps: u32) -> Result<Self, Error>;
+
+    /// The task's tile coder: `num_tilings` joint tilings of its scaled state over
+    /// `indexer`.
     ///
     /// # Errors
-    /// The task's step errors.
-    fn step(&mut self, action: usize) -> Result<TransitionOf<Self>, Error>;
-    /// The observation in tile units.
-    fn tile_inputs(obs: Self::Obs) -> Self::Obs;
-}
-
-/// A task's transition type.
-pub type TransitionOf<T> = (<T as Task>::Obs, f64, bool, bool);
-
-fn split<const N: usize>(t: Transition<N>) -> ([f64; N], f64, bool, bool) {
-    (t.observation, t.reward, t.terminated, t.truncated)
+    /// [`Error::InvalidParameter`] for 0 tilings.
+    fn features<I: TileIndexer>(num_tilings: u32, indexer: I) -> Result<JointFeatures<I>, Error>;
 }
 
 impl Task for MountainCar2D {
-    type Obs = [f64; 2];
-    const ACTIONS: usize = MountainCar2D::ACTIONS;
+    const INPUTS: usize = 2;
     fn with_cap(max_steps: u32) -> Result<Self, Error> {
         MountainCar2D::new(max_steps)
     }
-    fn reset(&mut self) -> [f64; 2] {
-        MountainCar2D::reset(self)
-    }
-    fn step(&mut self, action: usize) -> Result<TransitionOf<Self>, Error> {
-        MountainCar2D::step(self, action).map(split)
-    }
-    fn tile_inputs(obs: [f64; 2]) -> [f64; 2] {
-        MountainCar2D::tile_inputs(obs)
+    fn features<I: TileIndexer>(num_tilings: u32, indexer: I) -> Result<JointFeatures<I>, Error> {
+        MountainCar2D::features(num_tilings, indexer)
     }
 }
 
 impl Task for MountainCar3D {
-    type Obs = [f64; 4];
-    const ACTIONS: usize = MountainCar3D::ACTIONS;
+    const INPUTS: usize = 4;
     fn with_cap(max_steps: u32) -> Result<Self, Error> {
         MountainCar3D::new(max_steps)
     }
-    fn reset(&mut self) -> [f64; 4] {
-        MountainCar3D::reset(self)
-    }
-    fn step(&mut self, action: usize) -> Result<TransitionOf<Self>, Error> {
-        MountainCar3D::step(self, action).map(split)
-    }
-    fn tile_inputs(obs: [f64; 4]) -> [f64; 4] {
-        MountainCar3D::tile_inputs(obs)
+    fn features<I: TileIndexer>(num_tilings: u32, indexer: I) -> Result<JointFeatures<I>, Error> {
+        MountainCar3D::features(num_tilings, indexer)
     }
 }
 
-/// Per-action Q offsets for a state: a transfer method, or nothing.
-pub trait Offsets {
-    /// Writes the offsets for the (unscaled) `state` into `out` and returns `true`, or
-    /// returns `false` when there are none.
-    ///
-    /// # Errors
-    /// Whatever the transfer method reports.
-    fn offsets(
-        &mut self,
-        state: &[f64],
-        rng: &mut Xoshiro256PlusPlus,
-        out: &mut [f64],
-    ) -> Result<bool, Error>;
-}
-
-/// No offsets: plain Sarsa(λ).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct NoOffsets;
-
-impl Offsets for NoOffsets {
-    fn offsets(
-        &mut self,
-        _: &[f64],
-        _: &mut Xoshiro256PlusPlus,
-        _: &mut [f64],
-    ) -> Result<bool, Error> {
-        Ok(false)
-    }
-}
-
-impl<Q, P, S> Offsets for Transfer<Q, P, S>
-where
-    Q: SourceQ,
-    P: AsRef<[InterTaskMapping<S>]>,
-    S: StateMapping,
-{
-    fn offsets(
-        &mut self,
-        state: &[f64],
-        rng: &mut Xoshiro256PlusPlus,
-        out: &mut [f64],
-    ) -> Result<bool, Error> {
-        Transfer::offsets(self, state, rng, out).map(|m| m.is_some())
-    }
-}
-
-/// Runs one episode and returns its length in steps. `offsets` is consulted at every
-/// decision, before the features, and its values join the agent's. Any trace strategy
-/// (the lazy default or the eager reference) learns the same way.
+/// Runs one episode through the core's stepper ([`td_transfer::episode`]) and returns
+/// its length in steps. `offsets` is consulted at every decision, before the features,
+/// and its values join the agent's. Any trace strategy (the lazy default or the eager
+/// reference) learns the same way.
 ///
 /// # Errors
 /// Any error of the task, the tiling, the offsets or the agent.
-pub fn run_episode<T, I, O, S>(
-    env: &mut T,
+pub fn run_episode<E, I, O, S, R>(
+    env: &mut E,
     agent: &mut SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP, S>,
-    tiling: &JointTiling,
-    indexer: &mut I,
+    features: &mut JointFeatures<I>,
     offsets: &mut O,
-    rng: &mut Xoshiro256PlusPlus,
+    rng: &mut R,
 ) -> Result<u32, Error>
 where
-    T: Task,
-    I: TileIndexer + ?Sized,
-    O: Offsets + ?Sized,
+    E: Environment,
+    I: TileIndexer,
+    O: OffsetSource<[f64]> + ?Sized,
     S: TraceStrategy,
+    R: Rng + ?Sized,
 {
-    let mut features = vec![0u32; T::ACTIONS * tiling.num_tilings() as usize];
-    let mut offset = vec![0.0; T::ACTIONS];
-    let mut observe = |obs: T::Obs,
-                       rng: &mut Xoshiro256PlusPlus,
-                       features: &mut [u32],
-                       offset: &mut [f64]|
-     -> Result<bool, Error> {
-        let has = offsets.offsets(obs.as_ref(), rng, offset)?;
-        tiling.action_tiles(indexer, T::tile_inputs(obs).as_ref(), T::ACTIONS, features)?;
-        Ok(has)
-    };
-    let has = observe(env.reset(), rng, &mut features, &mut offset)?;
-    let mut action = agent.start_episode(
-        Observation {
-            features: &features,
-            q_offset: has.then_some(&offset[..]),
-        },
-        rng,
-    )?;
-    let mut steps = 0u32;
-    loop {
-        let (obs, reward, terminated, truncated) = env.step(action)?;
-        steps += 1;
-        if terminated {
-            agent.end_episode(reward)?;
-            return Ok(steps);
-        }
-        let has = observe(obs, rng, &mut features, &mut offset)?;
-        if truncated {
-            agent.truncate_episode(
-                reward,
-                1,
-                Observation {
-                    features: &features,
-                    q_offset: has.then_some(&offset[..]),
-                },
-                rng,
-            )?;
-            return Ok(steps);
-        }
-        action = agent.step(
-            reward,
-            1,
-            Observation {
-                features: &features,
-                q_offset: has.then_some(&offset[..]),
-            },
-            rng,
-        )?;
-    }
+    let mut stepper = Stepper::new(
+        vec![0u32; agent.config().num_actions * agent.config().tiles_per_action],
+        vec![0.0; agent.config().num_actions],
+    );
+    Episodes::new().run(env, agent, &mut stepper, features, offsets, rng)
 }
 
 /// One independent learning run of `settings.episodes` episodes from `seed`.
@@ -314,7 +198,7 @@ where
 /// # Errors
 /// Any error of the task, the tiling or the agent (none for the presets).
 pub fn learn<T: Task>(settings: &LearningRun, seed: u64) -> Result<RunResult, Error> {
-    learn_with::<T, _>(settings, seed, &mut NoOffsets).map(|(_, r)| r)
+    learn_with::<T, _>(settings, seed, &mut NoTransfer).map(|(_, r)| r)
 }
 
 /// [`learn`] with per-decision offsets (a transfer method), returning the trained agent
@@ -322,13 +206,12 @@ pub fn learn<T: Task>(settings: &LearningRun, seed: u64) -> Result<RunResult, Er
 ///
 /// # Errors
 /// Any error of the task, the tiling, the offsets or the agent.
-pub fn learn_with<T: Task, O: Offsets + ?Sized>(
+pub fn learn_with<T: Task, O: OffsetSource<[f64]> + ?Sized>(
     settings: &LearningRun,
     seed: u64,
     offsets: &mut O,
 ) -> Result<(HeapSarsa, RunResult), Error> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let tiling = JointTiling::new(settings.num_tilings)?;
     let mut env = T::with_cap(settings.max_steps)?;
     let mut hashed;
     let mut modulo;
@@ -343,17 +226,22 @@ pub fn learn_with<T: Task, O: Offsets + ?Sized>(
             &mut modulo
         }
         Memory::Iht { capacity } => {
-            let max_len = 2 + core::mem::size_of::<T::Obs>() / core::mem::size_of::<f64>();
+            let max_len = 2 + T::INPUTS;
             let (k, s) = IndexHashTable::<Vec<i64>, Vec<u32>>::storage_lengths(capacity, max_len);
             iht = IndexHashTable::new(capacity, max_len, vec![0; k], vec![0; s])?;
             &mut iht
         }
     };
     let mut agent = heap_agent(settings.config, indexer.table_size())?;
+    let mut features = T::features(settings.num_tilings, indexer)?;
     let mut steps = Vec::with_capacity(settings.episodes);
     for _ in 0..settings.episodes {
         steps.push(run_episode(
-            &mut env, &mut agent, &tiling, indexer, offsets, &mut rng,
+            &mut env,
+            &mut agent,
+            &mut features,
+            offsets,
+            &mut rng,
         )?);
     }
     let result = RunResult {

@@ -12,9 +12,8 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use td_transfer::snapshot::{
-    self, MAX_INPUTS, QMeta, SnapshotError, TileLayout, decode_meta, decode_weights, encoded_len,
-};
+use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
+use td_transfer::snapshot::{self, SnapshotError, decode_meta, decode_weights, encoded_len};
 
 /// Why a snapshot file could not be saved or loaded.
 #[derive(Debug)]
@@ -262,7 +261,7 @@ fn sync_dir(_dir: &Path) -> io::Result<()> {
 /// file is touched; [`SnapshotFileError::Io`] with the errors of [`write_atomic`].
 pub fn save_q(path: &Path, meta: &QMeta, weights: &[f64]) -> Result<(), SnapshotFileError> {
     // Validate first: encoded_len of an invalid meta is only a saturated bound.
-    meta.validate()?;
+    snapshot::check_meta(meta)?;
     let mut bytes = vec![0u8; encoded_len(meta)];
     let len = snapshot::encode(meta, weights, &mut bytes)?;
     bytes.truncate(len);

@@ -4,12 +4,13 @@
 //! indistinguishable MC3D learning curves over 30 seeds.
 
 use rand_core::SeedableRng;
+use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::{uniform_below, uniform_f64};
-use td_transfer::tiles::{HashedTiles, JointTiling};
+use td_transfer::tiles::HashedTiles;
 use td_transfer::traces::{Eager, Lazy, TraceStrategy, Traces, trace_lifetime};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
-use td_transfer_lab::mountain_car::{NoOffsets, run_episode};
+use td_transfer_lab::mountain_car::run_episode;
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
 use td_transfer_lab::welch::welch_t_test;
 
@@ -249,8 +250,7 @@ fn lambda_zero_is_bit_identical() {
 fn mc3d_curve<S: TraceStrategy>(seed: u64, episodes: usize) -> Vec<f64> {
     let settings = td_transfer_lab::mountain_car::LearningRun::paper_mc3d(episodes);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let tiling = JointTiling::new(14).unwrap();
-    let mut hashed = HashedTiles::new(20).unwrap();
+    let mut features = MountainCar3D::features(14, HashedTiles::new(20).unwrap()).unwrap();
     let mut env = MountainCar3D::new(settings.max_steps).unwrap();
     let mut agent = agent::<S>(settings.config, 1 << 20);
     (0..episodes)
@@ -258,9 +258,8 @@ fn mc3d_curve<S: TraceStrategy>(seed: u64, episodes: usize) -> Vec<f64> {
             let steps = run_episode(
                 &mut env,
                 &mut agent,
-                &tiling,
-                &mut hashed,
-                &mut NoOffsets,
+                &mut features,
+                &mut NoTransfer,
                 &mut rng,
             );
             f64::from(steps.unwrap())

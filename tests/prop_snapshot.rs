@@ -3,9 +3,8 @@
 //! bytes, and any single flipped bit is an error.
 
 use proptest::prelude::*;
-use td_transfer::snapshot::{
-    MAX_INPUTS, QMeta, TileLayout, decode_meta, decode_weights, encode, encoded_len,
-};
+use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
+use td_transfer::snapshot::{decode_meta, decode_weights, encode, encoded_len};
 
 /// Finite floats of every kind: signed zeros, subnormals, normals of every exponent.
 fn finite() -> impl Strategy<Value = f64> {

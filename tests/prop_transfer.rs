@@ -17,8 +17,8 @@
 use proptest::prelude::*;
 use rand_core::SeedableRng;
 use td_transfer::mapping::{ActionMapping, IndexStateMapping, InterTaskMapping};
+use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
 use td_transfer::rng::uniform_below;
-use td_transfer::snapshot::{MAX_INPUTS, QMeta, TileLayout};
 use td_transfer::transfer::{Criterion, FrozenQ, SourceQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
 

@@ -12,7 +12,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use td_transfer::snapshot::QMeta;
+use td_transfer::qfunction::QMeta;
 use td_transfer_lab::snapshot_file::{
     SaveFault, load_q, mc_meta, save_q, write_atomic, write_atomic_with_fault,
 };

@@ -7,11 +7,13 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 use rand_core::SeedableRng;
+use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH};
-use td_transfer::snapshot::{SnapshotError, TileLayout};
+use td_transfer::qfunction::TileLayout;
+use td_transfer::snapshot::SnapshotError;
 use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
-use td_transfer_lab::mountain_car::{HeapSarsa, NoOffsets, TRACE_CAP, heap_agent, run_episode};
+use td_transfer_lab::mountain_car::{HeapSarsa, TRACE_CAP, heap_agent, run_episode};
 use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q, mc_meta, save_q, write_atomic};
 
 const TILINGS: u32 = 14;
@@ -39,8 +41,7 @@ fn names_in(dir: &Path) -> Vec<String> {
 /// A Mountain Car 2D agent after a few episodes of learning.
 fn trained_agent() -> HeapSarsa {
     let config = SarsaConfig::new(MountainCar2D::ACTIONS, TILINGS as usize);
-    let mut indexer = HashedTiles::new(BITS).unwrap();
-    let tiling = JointTiling::new(TILINGS).unwrap();
+    let mut features = MountainCar2D::features(TILINGS, HashedTiles::new(BITS).unwrap()).unwrap();
     let mut agent = heap_agent(config, 1 << BITS).unwrap();
     let mut env = MountainCar2D::new(1000).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
@@ -48,9 +49,8 @@ fn trained_agent() -> HeapSarsa {
         run_episode(
             &mut env,
             &mut agent,
-            &tiling,
-            &mut indexer,
-            &mut NoOffsets,
+            &mut features,
+            &mut NoTransfer,
             &mut rng,
         )
         .unwrap();
@@ -58,7 +58,7 @@ fn trained_agent() -> HeapSarsa {
     agent
 }
 
-fn meta_2d() -> td_transfer::snapshot::QMeta {
+fn meta_2d() -> td_transfer::qfunction::QMeta {
     mc_meta(
         MountainCar2D::ACTIONS as u32,
         TILINGS,
@@ -91,7 +91,7 @@ fn mc_meta_describes_a_joint_mountain_car_coder() {
     // Too many widths never panics; validation rejects the result.
     let meta = mc_meta(3, 14, 12, &[1.0; 40]);
     assert_eq!(
-        meta.validate(),
+        td_transfer::snapshot::check_meta(&meta),
         Err(SnapshotError::InvalidShape {
             field: "num_inputs"
         })

@@ -6,8 +6,8 @@
 use rand_core::SeedableRng;
 use std::cell::Cell;
 use td_transfer::mountain_car::{MountainCar2D, mapping_pool};
+use td_transfer::qfunction::{QMeta, TileLayout};
 use td_transfer::rng::{uniform_below, uniform_f64};
-use td_transfer::snapshot::{QMeta, TileLayout};
 use td_transfer::transfer::{Criterion, FrozenQ, SourceQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
 use td_transfer_lab::mc_transfer::source_meta;

@@ -3,94 +3,62 @@
 //! step, with the default (lazy) or the eager reference Sarsa(λ).
 
 use rand_core::SeedableRng;
+use td_transfer::episode::{Episodes, OffsetSource, Stepper};
 use td_transfer::mountain_car::MountainCar3D;
+use td_transfer::qfunction::{JointFeatures, QMeta};
 use td_transfer::rng::uniform_f64;
-use td_transfer::snapshot::QMeta;
-use td_transfer::tiles::{HashedTiles, JointTiling};
+use td_transfer::tiles::HashedTiles;
 use td_transfer::traces::TraceStrategy;
 use td_transfer::transfer::FrozenQ;
-use td_transfer::{Observation, SarsaLambda, Xoshiro256PlusPlus};
-use td_transfer_lab::mountain_car::{LearningRun, Offsets, TRACE_CAP};
+use td_transfer::{SarsaLambda, Xoshiro256PlusPlus};
+use td_transfer_lab::mountain_car::{LearningRun, TRACE_CAP};
 
-/// One MC3D learner with trace strategy `S` in the middle of a run.
+/// One MC3D learner with trace strategy `S` in the middle of a run, stepped by the core's
+/// episode stepper.
 pub struct Mc3dLoop<S: TraceStrategy, O> {
     offsets: O,
-    offset: [f64; 5],
-    has_offset: bool,
     env: MountainCar3D,
     pub agent: SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP, S>,
-    tiling: JointTiling,
-    indexer: HashedTiles,
+    features: JointFeatures<HashedTiles>,
+    stepper: Stepper<[u32; 70], [f64; 5]>,
+    episodes: Episodes,
     rng: Xoshiro256PlusPlus,
-    features: [u32; 70],
-    action: usize,
 }
 
-impl<S: TraceStrategy, O: Offsets> Mc3dLoop<S, O> {
+impl<S: TraceStrategy, O: OffsetSource<[f64]>> Mc3dLoop<S, O> {
     /// The paper's MC3D settings over `2^bits` weights, warmed up by 20 500 steps so that
     /// the trace list is in its steady state.
     pub fn new(offsets: O, bits: u32) -> Self {
         let settings = LearningRun::paper_mc3d(1);
         let mut s = Self {
             offsets,
-            offset: [0.0; 5],
-            has_offset: false,
             env: MountainCar3D::new(settings.max_steps).unwrap(),
             agent: SarsaLambda::new(settings.config, vec![0.0; 1 << bits], vec![0; 1 << bits])
                 .unwrap(),
-            tiling: JointTiling::new(14).unwrap(),
-            indexer: HashedTiles::new(bits).unwrap(),
+            features: MountainCar3D::features(14, HashedTiles::new(bits).unwrap()).unwrap(),
+            stepper: Stepper::new([0; 70], [0.0; 5]),
+            episodes: Episodes::new(),
             rng: Xoshiro256PlusPlus::seed_from_u64(5),
-            features: [0; 70],
-            action: 0,
         };
-        s.start();
         for _ in 0..20_500 {
             s.step();
         }
         s
     }
 
-    fn observe(&mut self, state: [f64; 4]) {
-        self.has_offset = self
-            .offsets
-            .offsets(&state, &mut self.rng, &mut self.offset)
-            .unwrap();
-        let obs = MountainCar3D::tile_inputs(state);
-        self.tiling
-            .action_tiles(&mut self.indexer, &obs, 5, &mut self.features)
-            .unwrap();
-    }
-
-    fn start(&mut self) {
-        let state = self.env.reset();
-        self.observe(state);
-        let o = Observation {
-            features: &self.features,
-            q_offset: self.has_offset.then_some(&self.offset[..]),
-        };
-        self.action = self.agent.start_episode(o, &mut self.rng).unwrap();
-    }
-
-    /// One environment step and one learner step.
+    /// One environment step and one learner step (and the next episode's start when the
+    /// episode ended).
     pub fn step(&mut self) {
-        let t = self.env.step(self.action).unwrap();
-        if t.terminated {
-            self.agent.end_episode(t.reward).unwrap();
-            return self.start();
-        }
-        self.observe(t.observation);
-        let o = Observation {
-            features: &self.features,
-            q_offset: self.has_offset.then_some(&self.offset[..]),
-        };
-        if t.truncated {
-            self.agent
-                .truncate_episode(t.reward, 1, o, &mut self.rng)
-                .unwrap();
-            return self.start();
-        }
-        self.action = self.agent.step(t.reward, 1, o, &mut self.rng).unwrap();
+        self.episodes
+            .step(
+                &mut self.env,
+                &mut self.agent,
+                &mut self.stepper,
+                &mut self.features,
+                &mut self.offsets,
+                &mut self.rng,
+            )
+            .unwrap();
     }
 }
 

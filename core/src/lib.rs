@@ -8,8 +8,9 @@
 //! | module | holds |
 //! |---|---|
 //! | [`tiles`] | tiles3-compatible tile coding, the fixed tile hash, tiles3's IHT, collision tables |
-//! | [`qfunction`] | linear action values over tiles |
+//! | [`qfunction`] | linear action values over tiles and their shape ([`qfunction::QMeta`]) |
 //! | [`traces`] | replacing eligibility traces, updated lazily (the default) or eagerly (the reference) |
+//! | [`episode`] | the one episode stepper: environments, features, offsets, the decision order |
 //! | [`policy`] | ε-greedy selection with random tie-breaking |
 //! | [`sarsa`] | Sarsa(λ) for MDPs and SMDPs over either kind of traces |
 //! | [`mountain_car`] | Mountain Car 2D and 3D |
@@ -27,6 +28,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod episode;
 pub mod error;
 pub mod keepaway;
 pub mod mapping;

@@ -5,8 +5,8 @@
 //! temporal difference learning", JMLR 8, 2007; Fachantidis et al., SETN 2014, §2.2.
 
 use crate::error::{Error, check_len};
+use crate::qfunction::MAX_INPUTS;
 use crate::sarsa::MAX_ACTIONS;
-use crate::snapshot::MAX_INPUTS;
 
 /// X^S: computes the source-task state that corresponds to a target-task state.
 ///

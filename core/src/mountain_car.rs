@@ -72,8 +72,12 @@
 //! 9 × 9 grid per tiling); [`MountainCar2D::tile_inputs`] and
 //! [`MountainCar3D::tile_inputs`] scale a state to tile units for [`crate::tiles`].
 
+use crate::episode::{Environment, Transition};
 use crate::error::{Error, check_finite};
 use crate::mapping::{ActionMapping, ClampedStateMapping, IndexStateMapping, InterTaskMapping};
+use crate::qfunction::JointFeatures;
+use crate::tiles::TileIndexer;
+use rand_core::Rng;
 
 /// Lower bound of every position, in position units.
 pub const MIN_POSITION: f64 = -1.2;
@@ -97,19 +101,6 @@ pub const PAPER_MAX_STEPS: u32 = 5000;
 pub const START_3D: f64 = -core::f64::consts::FRAC_PI_6;
 /// The 2-D start position.
 pub const START_2D: f64 = -0.5;
-
-/// The result of one environment step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Transition<const N: usize> {
-    /// The state reached.
-    pub observation: [f64; N],
-    /// The reward of the step (−1).
-    pub reward: f64,
-    /// The goal was reached; the episode is over and must not bootstrap.
-    pub terminated: bool,
-    /// The step cap was reached without the goal; the episode is over but bootstraps.
-    pub truncated: bool,
-}
 
 /// The actions of Mountain Car 2D, in index order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -260,7 +251,7 @@ impl MountainCar2D {
     /// # Errors
     /// [`Error::UnknownAction`] for an action ≥ 3; [`Error::EpisodeState`] after the
     /// episode ended (call [`MountainCar2D::reset`]).
-    pub fn step(&mut self, action: usize) -> Result<Transition<2>, Error> {
+    pub fn step(&mut self, action: usize) -> Result<Transition<[f64; 2]>, Error> {
         self.clock.check_running(action, Self::ACTIONS)?;
         let [x, v] = self.state;
         let (x, v) = axis_step(x, v, action as f64 - 1.0, false);
@@ -285,13 +276,29 @@ impl MountainCar2D {
         self.clock.steps
     }
 
-    /// A state in tile units: position / [`POSITION_TILE_WIDTH`], velocity /
+    /// The tile width of each state variable: [`POSITION_TILE_WIDTH`],
     /// [`VELOCITY_TILE_WIDTH`].
+    pub const TILE_WIDTHS: [f64; 2] = [POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH];
+
+    /// A state in tile units: each variable divided by its [`MountainCar2D::TILE_WIDTHS`]
+    /// entry.
     pub fn tile_inputs(state: [f64; 2]) -> [f64; 2] {
         [
-            state[0] / POSITION_TILE_WIDTH,
-            state[1] / VELOCITY_TILE_WIDTH,
+            state[0] / Self::TILE_WIDTHS[0],
+            state[1] / Self::TILE_WIDTHS[1],
         ]
+    }
+
+    /// The paper's tile coder of this task: `num_tilings` joint tilings of
+    /// [`MountainCar2D::tile_inputs`] over `indexer`, for the 3 actions.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for 0 tilings.
+    pub fn features<I: TileIndexer>(
+        num_tilings: u32,
+        indexer: I,
+    ) -> Result<JointFeatures<I>, Error> {
+        JointFeatures::new(num_tilings, Self::ACTIONS, &Self::TILE_WIDTHS, indexer)
     }
 }
 
@@ -349,7 +356,7 @@ impl MountainCar3D {
     /// # Errors
     /// [`Error::UnknownAction`] for an action ≥ 5; [`Error::EpisodeState`] after the
     /// episode ended.
-    pub fn step(&mut self, action: usize) -> Result<Transition<4>, Error> {
+    pub fn step(&mut self, action: usize) -> Result<Transition<[f64; 4]>, Error> {
         self.clock.check_running(action, Self::ACTIONS)?;
         let (px, py) = match action {
             1 => (-1.0, 0.0),
@@ -382,17 +389,67 @@ impl MountainCar3D {
         self.clock.steps
     }
 
-    /// A state in tile units: positions / [`POSITION_TILE_WIDTH`], velocities /
-    /// [`VELOCITY_TILE_WIDTH`].
+    /// The tile width of each state variable: [`POSITION_TILE_WIDTH`] for the positions,
+    /// [`VELOCITY_TILE_WIDTH`] for the velocities.
+    pub const TILE_WIDTHS: [f64; 4] = [
+        POSITION_TILE_WIDTH,
+        POSITION_TILE_WIDTH,
+        VELOCITY_TILE_WIDTH,
+        VELOCITY_TILE_WIDTH,
+    ];
+
+    /// A state in tile units: each variable divided by its [`MountainCar3D::TILE_WIDTHS`]
+    /// entry.
     pub fn tile_inputs(state: [f64; 4]) -> [f64; 4] {
+        let w = Self::TILE_WIDTHS;
         [
-            state[0] / POSITION_TILE_WIDTH,
-            state[1] / POSITION_TILE_WIDTH,
-            state[2] / VELOCITY_TILE_WIDTH,
-            state[3] / VELOCITY_TILE_WIDTH,
+            state[0] / w[0],
+            state[1] / w[1],
+            state[2] / w[2],
+            state[3] / w[3],
         ]
     }
+
+    /// The paper's tile coder of this task: `num_tilings` joint tilings of
+    /// [`MountainCar3D::tile_inputs`] over `indexer`, for the 5 actions.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for 0 tilings.
+    pub fn features<I: TileIndexer>(
+        num_tilings: u32,
+        indexer: I,
+    ) -> Result<JointFeatures<I>, Error> {
+        JointFeatures::new(num_tilings, Self::ACTIONS, &Self::TILE_WIDTHS, indexer)
+    }
 }
+
+/// Mountain Car's reset and step draw nothing: the start state is fixed.
+macro_rules! environment {
+    ($task:ty, $n:literal) => {
+        impl Environment for $task {
+            type Observation = [f64; $n];
+
+            fn num_actions(&self) -> usize {
+                Self::ACTIONS
+            }
+
+            fn reset<R: Rng + ?Sized>(&mut self, _: &mut R) -> Result<[f64; $n], Error> {
+                Ok(<$task>::reset(self))
+            }
+
+            fn step<R: Rng + ?Sized>(
+                &mut self,
+                action: usize,
+                _: &mut R,
+            ) -> Result<Transition<[f64; $n]>, Error> {
+                <$task>::step(self, action)
+            }
+        }
+    };
+}
+
+environment!(MountainCar2D, 2);
+environment!(MountainCar3D, 4);
 
 /// The paper's pool of seven MC3D → MC2D mappings (§5.1), in Table 2's order.
 ///

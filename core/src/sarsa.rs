@@ -14,7 +14,7 @@ use crate::error::{Error, check_finite, check_len};
 use crate::policy::epsilon_greedy;
 use crate::qfunction::LinearQ;
 use crate::traces::sealed::Update;
-use crate::traces::{Lazy, TraceStrategy};
+use crate::traces::{Lazy, TraceSettings, TraceStrategy};
 use core::fmt;
 use rand_core::Rng;
 
@@ -239,7 +239,14 @@ where
             positions.as_ref().len(),
         )?;
         Ok(Self {
-            traces: S::traces(&config, positions)?,
+            traces: S::traces(
+                TraceSettings {
+                    decay: config.gamma * config.lambda,
+                    min_trace: config.min_trace,
+                    tiles_per_action: config.tiles_per_action,
+                },
+                positions,
+            )?,
             config,
             q,
             epsilon: config.epsilon,

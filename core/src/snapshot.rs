@@ -17,7 +17,7 @@
 //! | 0             | 4     | magic          | the bytes `b"TDTQ"` |
 //! | 4             | 2     | version        | u16, [`FORMAT_VERSION`] = 1 |
 //! | 6             | 2     | flags          | u16, must be 0 in version 1 (reserved for options) |
-//! | 8             | 4     | num_actions    | u32, `1..=`[`MAX_ACTIONS`] |
+//! | 8             | 4     | num_actions    | u32, `1..=`[`MAX_ACTIONS`](crate::sarsa::MAX_ACTIONS) |
 //! | 12            | 4     | num_tilings    | u32, at least 1 |
 //! | 16            | 1     | layout         | u8, a [`TileLayout`]: 0 joint, 1 per variable |
 //! | 17            | 1     | hash_bits      | u8, `1..=32`, and `2^hash_bits` must fit `usize` |
@@ -56,124 +56,27 @@
 
 use core::fmt;
 
-use crate::sarsa::MAX_ACTIONS;
+use crate::error::Error;
+use crate::qfunction::{MAX_INPUTS, QMeta, TileLayout};
 
-/// The most state variables a snapshot (and a mapping, a frozen source) can describe: 32,
-/// enough for Keepaway 6v5 (31 variables) as a source. A joint tiling holds fewer
-/// ([`crate::tiles::MAX_COORDINATES`] − 2 with one int), so a joint-layout source with more inputs is
-/// rejected when it is evaluated; a per-variable layout has no such limit.
-pub const MAX_INPUTS: usize = 32;
-
-/// How a snapshot's tile coder groups the state variables.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum TileLayout {
-    /// All variables tiled together ([`crate::tiles::JointTiling`]); ints `[action]`.
-    Joint = 0,
-    /// Each variable tiled alone ([`crate::tiles::PerVariableTiling`]); ints
-    /// `[action, variable]`.
-    PerVariable = 1,
-}
-
-/// Everything needed to rebuild a trained linear Q-function's features, besides its
-/// weights: the tile coder and the action count.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct QMeta {
-    /// Number of actions, `1..=MAX_ACTIONS`.
-    pub num_actions: u32,
-    /// Tilings (per variable for [`TileLayout::PerVariable`]).
-    pub num_tilings: u32,
-    /// The tile layout.
-    pub layout: TileLayout,
-    /// log2 of the weight count; indices come from [`crate::tiles::HashedTiles`].
-    pub hash_bits: u32,
-    /// Number of state variables, `1..=MAX_INPUTS`.
-    pub num_inputs: u32,
-    /// Tile width of each variable, in the variable's own unit (only the first
-    /// `num_inputs` are used): a state variable `x_i` enters the tile coder as
-    /// `x_i / tile_widths[i]`.
-    pub tile_widths: [f64; MAX_INPUTS],
-}
-
-impl QMeta {
-    /// Active tiles per action: `num_tilings` for a joint layout, `num_tilings ·
-    /// num_inputs` per variable.
-    pub fn tiles_per_action(&self) -> usize {
-        match self.layout {
-            TileLayout::Joint => self.num_tilings as usize,
-            TileLayout::PerVariable => self.num_tilings as usize * self.num_inputs as usize,
+/// [`QMeta::validate`] in the snapshot's own error terms: the field out of range as
+/// [`SnapshotError::InvalidShape`], a bad tile width as [`SnapshotError::InvalidTileWidth`].
+///
+/// # Errors
+/// As described; any other core error (none is documented) as `InvalidShape` of its name.
+pub fn check_meta(meta: &QMeta) -> Result<(), SnapshotError> {
+    match meta.validate() {
+        Ok(()) => Ok(()),
+        Err(Error::InvalidParameter {
+            name: "tile_widths",
+            ..
+        }) => Err(SnapshotError::InvalidTileWidth {
+            index: meta.first_invalid_width().unwrap_or(0),
+        }),
+        Err(Error::InvalidParameter { name, .. }) => {
+            Err(SnapshotError::InvalidShape { field: name })
         }
-    }
-
-    /// Number of weights, `2^hash_bits`.
-    pub fn num_weights(&self) -> usize {
-        1usize << self.hash_bits
-    }
-}
-
-impl QMeta {
-    /// The tile widths in use: the first `num_inputs` entries of
-    /// [`QMeta::tile_widths`] (all of them if `num_inputs` exceeds [`MAX_INPUTS`]).
-    pub fn used_tile_widths(&self) -> &[f64] {
-        usize::try_from(self.num_inputs)
-            .ok()
-            .and_then(|n| self.tile_widths.get(..n))
-            .unwrap_or(&self.tile_widths)
-    }
-
-    /// `2^hash_bits` if that fits a `usize`, otherwise `None`. Unlike
-    /// [`QMeta::num_weights`], this never overflows, whatever `hash_bits` holds.
-    pub fn checked_num_weights(&self) -> Option<usize> {
-        1usize.checked_shl(self.hash_bits)
-    }
-
-    /// Checks every field against the ranges of the snapshot format (see the
-    /// [module docs](self)). Entries of `tile_widths` past `num_inputs` are not looked at.
-    ///
-    /// # Errors
-    /// - [`SnapshotError::InvalidShape`] naming the first of `num_actions`
-    ///   (`1..=MAX_ACTIONS`), `num_tilings` (at least 1, and for a per-variable layout
-    ///   `num_tilings · num_inputs` must fit a `usize`), `hash_bits` (`1..=32`, and
-    ///   `2^hash_bits` must fit a `usize`) or `num_inputs` (`1..=MAX_INPUTS`) that is out
-    ///   of range;
-    /// - [`SnapshotError::InvalidTileWidth`] for the first tile width that is NaN,
-    ///   infinite, zero or negative.
-    pub fn validate(&self) -> Result<(), SnapshotError> {
-        let in_range =
-            |value: u32, max: usize| usize::try_from(value).is_ok_and(|v| (1..=max).contains(&v));
-        if !in_range(self.num_actions, MAX_ACTIONS) {
-            return Err(SnapshotError::InvalidShape {
-                field: "num_actions",
-            });
-        }
-        if !in_range(self.num_inputs, MAX_INPUTS) {
-            return Err(SnapshotError::InvalidShape {
-                field: "num_inputs",
-            });
-        }
-        let tiles_fit = match self.layout {
-            TileLayout::Joint => usize::try_from(self.num_tilings).is_ok(),
-            TileLayout::PerVariable => usize::try_from(self.num_tilings)
-                .ok()
-                .and_then(|t| t.checked_mul(self.num_inputs as usize))
-                .is_some(),
-        };
-        if self.num_tilings == 0 || !tiles_fit {
-            return Err(SnapshotError::InvalidShape {
-                field: "num_tilings",
-            });
-        }
-        if !(1..=MAX_HASH_BITS).contains(&self.hash_bits) || self.checked_num_weights().is_none() {
-            return Err(SnapshotError::InvalidShape { field: "hash_bits" });
-        }
-        match self
-            .used_tile_widths()
-            .iter()
-            .position(|w| !(w.is_finite() && *w > 0.0))
-        {
-            Some(index) => Err(SnapshotError::InvalidTileWidth { index }),
-            None => Ok(()),
-        }
+        Err(_) => Err(SnapshotError::InvalidShape { field: "meta" }),
     }
 }
 
@@ -182,9 +85,6 @@ pub const MAGIC: [u8; 4] = *b"TDTQ";
 
 /// The format version this module writes and the only one it reads.
 pub const FORMAT_VERSION: u16 = 1;
-
-/// The largest `hash_bits` a snapshot may carry (that of [`crate::tiles::HashedTiles`]).
-pub const MAX_HASH_BITS: u32 = 32;
 
 /// Bytes from the magic to the end of `num_inputs`.
 const FIXED_HEADER_LEN: usize = 24;
@@ -380,7 +280,7 @@ pub fn encoded_len(meta: &QMeta) -> usize {
 /// - [`SnapshotError::NonFiniteWeight`] for the first NaN or infinite weight;
 /// - [`SnapshotError::BufferTooSmall`] if `out` is shorter than [`encoded_len`]`(meta)`.
 pub fn encode(meta: &QMeta, weights: &[f64], out: &mut [u8]) -> Result<usize, SnapshotError> {
-    meta.validate()?;
+    check_meta(meta)?;
     let expected = meta.num_weights();
     if weights.len() != expected {
         return Err(SnapshotError::ShapeMismatch {
@@ -584,7 +484,7 @@ impl Raw<'_> {
             num_inputs: self.num_inputs,
             tile_widths,
         };
-        meta.validate()?;
+        check_meta(&meta)?;
         let expected = meta.num_weights() as u64;
         if self.weight_count != expected {
             return Err(SnapshotError::WeightCountMismatch {
@@ -677,6 +577,7 @@ impl<'a> Writer<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sarsa::MAX_ACTIONS;
 
     /// 3 actions, 14 joint tilings, 2 inputs, 4 weights: 84 bytes.
     fn meta_2d() -> QMeta {
@@ -1157,7 +1058,7 @@ mod tests {
         let check = |change: fn(&mut QMeta), want: SnapshotError| {
             let mut meta = meta_2d();
             change(&mut meta);
-            assert_eq!(meta.validate(), Err(want));
+            assert_eq!(check_meta(&meta), Err(want));
             let mut buf = [0u8; 128];
             assert_eq!(encode(&meta, &WEIGHTS_2D, &mut buf), Err(want));
         };
@@ -1200,7 +1101,7 @@ mod tests {
     fn thirty_two_hash_bits_are_valid_on_64_bit_targets() {
         let mut meta = meta_2d();
         meta.hash_bits = 32;
-        assert_eq!(meta.validate(), Ok(()));
+        assert_eq!(check_meta(&meta), Ok(()));
         assert_eq!(meta.checked_num_weights(), Some(1 << 32));
         assert_eq!(encoded_len(&meta), 36 + 16 + (8 << 32));
     }

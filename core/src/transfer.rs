@@ -10,12 +10,12 @@
 //! - Fachantidis, Partalas, Taylor & Vlahavas, SETN 2014, §3 and Algorithm 1.
 //! - Taylor, Stone & Liu, JMLR 8, 2007 (Q-value reuse).
 
+use crate::episode::OffsetSource;
 use crate::error::{Error, check_finite, check_len};
 use crate::mapping::{InterTaskMapping, StateMapping};
-use crate::qfunction::LinearQ;
+use crate::qfunction::{LinearQ, MAX_INPUTS, QMeta, TileLayout};
 use crate::rng::uniform_below;
 use crate::sarsa::MAX_ACTIONS;
-use crate::snapshot::{MAX_INPUTS, QMeta, TileLayout};
 use crate::term_cache::TermCache;
 use crate::tiles::{HashedTiles, JointTiling, fast};
 use core::marker::PhantomData;
@@ -104,21 +104,14 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] unless `weights.len() == meta.num_weights()`;
-    /// [`Error::InvalidParameter`] for a shape outside the documented ranges or more than
-    /// [`MAX_SOURCE_TILES`] tiles per action; [`Error::NonFinite`] for a NaN weight.
+    /// [`Error::InvalidParameter`] for a shape outside the documented ranges
+    /// ([`QMeta::validate`]) or more than [`MAX_SOURCE_TILES`] tiles per action; [`Error::NonFinite`] for a NaN weight.
     pub fn new(meta: QMeta, weights: W) -> Result<Self, Error> {
-        let shape_ok = (1..=MAX_ACTIONS).contains(&(meta.num_actions as usize))
-            && (1..=MAX_INPUTS).contains(&(meta.num_inputs as usize))
-            && meta.num_tilings >= 1
-            && (1..=32).contains(&meta.hash_bits)
-            && meta.tiles_per_action() <= MAX_SOURCE_TILES
-            && meta.tile_widths[..meta.num_inputs as usize]
-                .iter()
-                .all(|w| w.is_finite() && *w > 0.0);
-        if !shape_ok {
+        meta.validate()?;
+        if meta.tiles_per_action() > MAX_SOURCE_TILES {
             return Err(Error::InvalidParameter {
                 name: "source Q shape",
-                expected: "actions, inputs, tilings, hash bits and tile widths in range",
+                expected: "at most MAX_SOURCE_TILES tiles per action",
             });
         }
         check_len("source weights", meta.num_weights(), weights.as_ref().len())?;
@@ -675,6 +668,23 @@ where
     /// The pool.
     pub fn pool(&self) -> &[InterTaskMapping<S>] {
         self.pool.as_ref()
+    }
+}
+
+impl<Q, P, S> OffsetSource<[f64]> for Transfer<Q, P, S>
+where
+    Q: SourceQ,
+    P: AsRef<[InterTaskMapping<S>]>,
+    S: StateMapping,
+{
+    /// [`Transfer::offsets`] of the target state `x`.
+    fn offsets<R: Rng + ?Sized>(
+        &mut self,
+        x: &[f64],
+        rng: &mut R,
+        out: &mut [f64],
+    ) -> Result<Option<usize>, Error> {
+        Transfer::offsets(self, x, rng, out)
     }
 }
 

@@ -9,7 +9,8 @@ use crate::status::{Fail, tdt_status};
 use core::ffi::c_char;
 use rand_core::SeedableRng;
 use std::borrow::Cow;
-use tdt_core::snapshot::{self, MAX_INPUTS, QMeta, TileLayout};
+use tdt_core::qfunction::{MAX_INPUTS, QMeta, TileLayout};
+use tdt_core::snapshot;
 use tdt_core::traces::Traces;
 use tdt_core::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
@@ -110,6 +111,11 @@ fn table_len(bits: u32) -> Result<usize, Fail> {
 }
 
 impl tdt_agent {
+    /// The learner, its generator and log2 of its table size, for the episode runner.
+    pub(crate) fn parts(&mut self) -> (&mut Learner, &mut Xoshiro256PlusPlus, u32) {
+        (&mut self.learner, &mut self.rng, self.table_bits)
+    }
+
     fn build(config: SarsaConfig, weights: Option<Vec<f64>>, bits: u32) -> Result<Learner, Fail> {
         config.validate()?;
         let len = table_len(bits)?;

@@ -1,10 +1,16 @@
 //! Mountain Car 2D and 3D, so that a C host can run the experiments itself.
 
+use crate::agent::tdt_agent;
 use crate::boundary::{
-    Out, free_handle, guard, handle, handle_mut, index, input, into_handle, output,
+    Out, free_handle, guard, handle, handle_mut, index, input, into_handle, optional_handle_mut,
+    output, try_vec,
 };
 use crate::status::{Fail, tdt_status};
+use crate::transfer::tdt_transfer;
+use tdt_core::episode::{Environment, Episodes, NoTransfer, Stepper};
 use tdt_core::mountain_car::{MountainCar2D, MountainCar3D};
+use tdt_core::qfunction::JointFeatures;
+use tdt_core::tiles::HashedTiles;
 
 /// Tile width of a position, in position units (1.7 / 8).
 pub const TDT_MC_POSITION_TILE_WIDTH: f64 = 0.2125;
@@ -27,6 +33,62 @@ pub struct tdt_mc_transition {
     pub truncated: bool,
 }
 
+/// One episode of `env` (see [`tdt_mountain_car::run_episode`]).
+fn episode<E: Environment>(
+    env: &mut E,
+    agent: &mut tdt_agent,
+    transfer: Option<&mut tdt_transfer>,
+    features: fn(u32, HashedTiles) -> Result<JointFeatures<HashedTiles>, tdt_core::Error>,
+) -> Result<u32, Fail> {
+    let (learner, rng, bits) = agent.parts();
+    let config = *learner.config();
+    if config.num_actions != env.num_actions() {
+        return Err(Fail::new(
+            tdt_status::LengthMismatch,
+            format_args!(
+                "the agent has {} actions, the task {}",
+                config.num_actions,
+                env.num_actions()
+            ),
+        ));
+    }
+    let tilings = u32::try_from(config.tiles_per_action).map_err(|_| {
+        Fail::new(
+            tdt_status::InvalidParameter,
+            format_args!("{} tiles per action", config.tiles_per_action),
+        )
+    })?;
+    let mut features = features(tilings, HashedTiles::new(bits)?)?;
+    let mut stepper = Stepper::new(
+        try_vec(
+            "features",
+            0u32,
+            config.num_actions * config.tiles_per_action,
+        )?,
+        try_vec("offsets", 0.0, config.num_actions)?,
+    );
+    let mut episodes = Episodes::new();
+    let steps = match transfer {
+        Some(t) => episodes.run(
+            env,
+            learner,
+            &mut stepper,
+            &mut features,
+            t.method_mut(),
+            rng,
+        ),
+        None => episodes.run(
+            env,
+            learner,
+            &mut stepper,
+            &mut features,
+            &mut NoTransfer,
+            rng,
+        ),
+    }?;
+    Ok(steps)
+}
+
 #[derive(Debug)]
 enum Env {
     D2(MountainCar2D),
@@ -43,6 +105,21 @@ pub struct tdt_mountain_car {
 }
 
 impl tdt_mountain_car {
+    /// Runs one episode with `agent`'s learner through the core's episode stepper: the
+    /// paper's tile coder of the task with the learner's `tiles_per_action` tilings over
+    /// its `2^table_bits` hashed weights, and `transfer`'s offsets (drawing from the
+    /// agent's generator) when there is one.
+    pub(crate) fn run_episode(
+        &mut self,
+        agent: &mut tdt_agent,
+        transfer: Option<&mut tdt_transfer>,
+    ) -> Result<u32, Fail> {
+        match &mut self.env {
+            Env::D2(e) => episode(e, agent, transfer, MountainCar2D::features),
+            Env::D3(e) => episode(e, agent, transfer, MountainCar3D::features),
+        }
+    }
+
     fn state_len(&self) -> usize {
         match self.env {
             Env::D2(_) => 2,
@@ -197,6 +274,47 @@ pub unsafe extern "C" fn tdt_mountain_car_reset_to(
                 .reset_to([state[0], state[1], state[2], state[3]])
                 .map(drop)?,
         }
+        Ok(())
+    })
+}
+
+/// Runs one whole episode of `env` with `agent`, through the same episode stepper as the
+/// Rust experiments (`td_transfer::episode`), and stores its length in steps in
+/// `*out_steps`. The task is reset first. The features are the paper's tile coder of the
+/// task: the agent's `tiles_per_action` joint tilings of the state divided by
+/// `TDT_MC_POSITION_TILE_WIDTH` / `TDT_MC_VELOCITY_TILE_WIDTH`, hashed into the agent's
+/// `2^table_bits` weights. `transfer` is NULL for none; its offsets are computed at every
+/// decision before the features, and `TDT_METHOD_RANDOM_MAPPING` draws from the agent's
+/// generator. A seed therefore gives the Rust run's episode, bit for bit.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER` (`env`, `agent`, `out_steps`),
+/// `TDT_STATUS_LENGTH_MISMATCH` (the agent's or the transfer's actions or state do not fit
+/// the task), `TDT_STATUS_EPISODE_STATE` (the agent is in an episode: end or abort it
+/// first), `TDT_STATUS_NON_FINITE` (a diverged learner). An error before the first step
+/// changes nothing; an error later abandons the agent's episode (its earlier updates
+/// stay), and `*out_steps` is written only on success.
+///
+/// # Safety
+/// `env`, `agent` must be NULL or live handles; `transfer` NULL or a live handle;
+/// `out_steps` NULL or valid for one write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_mountain_car_run_episode(
+    env: *mut tdt_mountain_car,
+    agent: *mut tdt_agent,
+    transfer: *mut tdt_transfer,
+    out_steps: *mut u32,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises live handles or NULL.
+        let env = unsafe { handle_mut("env", env) }?;
+        // Safety: as above.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: as above.
+        let transfer = unsafe { optional_handle_mut("transfer", transfer) }?;
+        let out = Out::new("out_steps", out_steps)?;
+        let steps = env.run_episode(agent, transfer)?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(steps) };
         Ok(())
     })
 }

@@ -66,6 +66,15 @@ pub struct tdt_transfer {
     rng: Xoshiro256PlusPlus,
 }
 
+impl tdt_transfer {
+    /// The transfer method, for the episode runner.
+    pub(crate) fn method_mut(
+        &mut self,
+    ) -> &mut Transfer<FrozenQ<Vec<f64>>, Pool, IndexStateMapping> {
+        &mut self.transfer
+    }
+}
+
 impl tdt_source {
     /// The frozen Q-function.
     pub(crate) fn q(&self) -> &FrozenQ<Vec<f64>> {
@@ -235,7 +244,7 @@ pub(crate) unsafe fn mapping(
     let from = unsafe { input("state_from", m.state_from, m.state_from_len) }?;
     // Safety: as above.
     let to = unsafe { input("action_to", m.action_to, m.action_to_len) }?;
-    let mut from_idx = [0usize; tdt_core::snapshot::MAX_INPUTS];
+    let mut from_idx = [0usize; tdt_core::qfunction::MAX_INPUTS];
     let from_idx = from_idx.get_mut(..from.len()).ok_or_else(|| {
         Fail::new(
             tdt_status::InvalidParameter,

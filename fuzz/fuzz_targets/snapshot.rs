@@ -14,9 +14,8 @@
 use libfuzzer_sys::fuzz_target;
 use std::path::PathBuf;
 use std::sync::OnceLock;
-use td_transfer::snapshot::{
-    MAX_INPUTS, QMeta, SnapshotError, TileLayout, decode_meta, decode_weights, encode, encoded_len,
-};
+use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
+use td_transfer::snapshot::{SnapshotError, decode_meta, decode_weights, encode, encoded_len};
 use td_transfer_fuzz::Input;
 use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q};
 

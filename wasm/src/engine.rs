@@ -1,29 +1,26 @@
-//! The episode loop behind the handles, in plain Rust (no JavaScript types), so that it
-//! runs and is tested natively too.
+//! The learners behind the handles, in plain Rust (no JavaScript types), so that they run
+//! and are tested natively too.
 //!
-//! [`Runner`] advances one environment step per call but consumes its random stream exactly
-//! as `td_transfer_lab::mountain_car::learn_with` does: the generator is
-//! `Xoshiro256PlusPlus::seed_from_u64(seed)`; at every decision the transfer offsets are
-//! computed first and the tile features second; an episode starts with
-//! [`SarsaLambda::start_episode`], ends with [`SarsaLambda::end_episode`] at the goal and
-//! with [`SarsaLambda::truncate_episode`] at the step cap.
+//! [`Runner`] advances one environment step per call through the core's episode stepper
+//! ([`td_transfer::episode`]), the same one `td_transfer_lab::mountain_car::learn_with`
+//! runs, so the random stream is consumed in the order specified there: the generator is
+//! `Xoshiro256PlusPlus::seed_from_u64(seed)`, and at every decision the transfer offsets
+//! come first and the tile features second.
 
 use alloc::boxed::Box;
 use alloc::rc::Rc;
 use alloc::vec;
 use alloc::vec::Vec;
 
-use rand_core::SeedableRng;
+use rand_core::{Rng, SeedableRng};
+use td_transfer::episode::{Environment, Episodes, OffsetSource, Stepper};
 use td_transfer::mapping::{IndexStateMapping, InterTaskMapping};
-use td_transfer::mountain_car::{
-    MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, POSITION_TILE_WIDTH, Transition,
-    VELOCITY_TILE_WIDTH, mapping_pool,
-};
+use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, mapping_pool};
+use td_transfer::qfunction::JointFeatures;
 use td_transfer::rng::splitmix64;
-use td_transfer::snapshot::{MAX_INPUTS, QMeta, TileLayout};
-use td_transfer::tiles::{HashedTiles, JointTiling, TileIndexer};
+use td_transfer::tiles::{HashedTiles, TileIndexer};
 use td_transfer::transfer::{FrozenQ, SourceQ, Transfer, TransferMethod};
-use td_transfer::{Error, Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+use td_transfer::{Error, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
 /// Live-trace capacity, the same as the std side's `TRACE_CAP` (a lazy agent needs
 /// `tiles_per_action · trace lifetime` entries: 14 · 90 with the paper's settings).
@@ -78,48 +75,34 @@ impl Settings {
     }
 }
 
-/// The two Mountain Car tasks behind one interface.
-pub trait Task: Sized {
-    /// The observation.
-    type Obs: AsRef<[f64]> + Copy;
-    /// Number of actions.
-    const ACTIONS: usize;
+/// The two Mountain Car tasks as the handles build and show them.
+pub trait Task: Environment + Sized {
     /// A task capped at `max_steps`.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a cap of 0.
     fn with_cap(max_steps: u32) -> Result<Self, Error>;
-    /// Starts an episode and returns its first state.
-    fn reset(&mut self) -> Self::Obs;
-    /// One step: (state, reward, terminated, truncated).
+    /// The task's tile coder over `indexer`.
     ///
     /// # Errors
-    /// The task's step errors.
-    fn step(&mut self, action: usize) -> Result<(Self::Obs, f64, bool, bool), Error>;
-    /// A state in tile units.
-    fn tile_inputs(obs: Self::Obs) -> Self::Obs;
+    /// [`Error::InvalidParameter`] for 0 tilings.
+    fn features(
+        num_tilings: u32,
+        indexer: HashedTiles,
+    ) -> Result<JointFeatures<HashedTiles>, Error>;
     /// The current state.
-    fn state(&self) -> Self::Obs;
-}
-
-fn split<const N: usize>(t: Transition<N>) -> ([f64; N], f64, bool, bool) {
-    (t.observation, t.reward, t.terminated, t.truncated)
+    fn state(&self) -> Self::Observation;
 }
 
 impl Task for MountainCar2D {
-    type Obs = [f64; 2];
-    const ACTIONS: usize = MountainCar2D::ACTIONS;
     fn with_cap(max_steps: u32) -> Result<Self, Error> {
         MountainCar2D::new(max_steps)
     }
-    fn reset(&mut self) -> [f64; 2] {
-        MountainCar2D::reset(self)
-    }
-    fn step(&mut self, action: usize) -> Result<([f64; 2], f64, bool, bool), Error> {
-        MountainCar2D::step(self, action).map(split)
-    }
-    fn tile_inputs(obs: [f64; 2]) -> [f64; 2] {
-        MountainCar2D::tile_inputs(obs)
+    fn features(
+        num_tilings: u32,
+        indexer: HashedTiles,
+    ) -> Result<JointFeatures<HashedTiles>, Error> {
+        MountainCar2D::features(num_tilings, indexer)
     }
     fn state(&self) -> [f64; 2] {
         MountainCar2D::state(self)
@@ -127,19 +110,14 @@ impl Task for MountainCar2D {
 }
 
 impl Task for MountainCar3D {
-    type Obs = [f64; 4];
-    const ACTIONS: usize = MountainCar3D::ACTIONS;
     fn with_cap(max_steps: u32) -> Result<Self, Error> {
         MountainCar3D::new(max_steps)
     }
-    fn reset(&mut self) -> [f64; 4] {
-        MountainCar3D::reset(self)
-    }
-    fn step(&mut self, action: usize) -> Result<([f64; 4], f64, bool, bool), Error> {
-        MountainCar3D::step(self, action).map(split)
-    }
-    fn tile_inputs(obs: [f64; 4]) -> [f64; 4] {
-        MountainCar3D::tile_inputs(obs)
+    fn features(
+        num_tilings: u32,
+        indexer: HashedTiles,
+    ) -> Result<JointFeatures<HashedTiles>, Error> {
+        MountainCar3D::features(num_tilings, indexer)
     }
     fn state(&self) -> [f64; 4] {
         MountainCar3D::state(self)
@@ -180,23 +158,6 @@ impl Offsets {
         Transfer::new(method, source, mapping_pool()).map(|t| Offsets::Transfer(Box::new(t)))
     }
 
-    /// Writes the offsets of `state` into `out`; returns the mapping used, `None` when
-    /// there are no offsets.
-    ///
-    /// # Errors
-    /// The errors of [`Transfer::offsets`].
-    pub fn offsets(
-        &mut self,
-        state: &[f64],
-        rng: &mut Xoshiro256PlusPlus,
-        out: &mut [f64],
-    ) -> Result<Option<usize>, Error> {
-        match self {
-            Offsets::None => Ok(None),
-            Offsets::Transfer(t) => t.offsets(state, rng, out),
-        }
-    }
-
     /// The share, in `[0, 1]`, of decisions that chose each mapping (all 0 without
     /// transfer).
     pub fn shares(&self) -> [f64; POOL_SIZE] {
@@ -218,23 +179,30 @@ impl Offsets {
     }
 }
 
+impl OffsetSource<[f64]> for Offsets {
+    fn offsets<R: Rng + ?Sized>(
+        &mut self,
+        x: &[f64],
+        rng: &mut R,
+        out: &mut [f64],
+    ) -> Result<Option<usize>, Error> {
+        match self {
+            Offsets::None => Ok(None),
+            Offsets::Transfer(t) => t.offsets(x, rng, out),
+        }
+    }
+}
+
 /// A learner on task `T`, advanced one environment step at a time.
 #[derive(Debug)]
 pub struct Runner<T: Task> {
     rng: Xoshiro256PlusPlus,
-    tiling: JointTiling,
-    indexer: HashedTiles,
+    features: JointFeatures<HashedTiles>,
     env: T,
     agent: HeapSarsa,
-    features: Vec<u32>,
-    offset: Vec<f64>,
-    has_offset: bool,
-    action: usize,
-    running: bool,
-    steps_in_episode: u32,
-    total_steps: u64,
+    stepper: Stepper<Vec<u32>, Vec<f64>>,
+    episodes: Episodes,
     finished: Vec<u32>,
-    last_mapping: Option<usize>,
 }
 
 impl<T: Task> Runner<T> {
@@ -243,40 +211,22 @@ impl<T: Task> Runner<T> {
     /// # Errors
     /// [`Error::InvalidParameter`] for settings out of range.
     pub fn new(settings: &Settings, seed: u64) -> Result<Self, Error> {
-        let rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let tiling = JointTiling::new(settings.num_tilings)?;
+        let features = T::features(settings.num_tilings, HashedTiles::new(settings.hash_bits)?)?;
+        let n = features.indexer().table_size();
         let env = T::with_cap(settings.max_steps)?;
-        let indexer = HashedTiles::new(settings.hash_bits)?;
-        let n = indexer.table_size();
-        let agent = SarsaLambda::new(settings.config, vec![0.0; n], vec![0; n])?;
+        let actions = env.num_actions();
         Ok(Self {
-            rng,
-            tiling,
-            indexer,
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            agent: SarsaLambda::new(settings.config, vec![0.0; n], vec![0; n])?,
+            stepper: Stepper::new(
+                vec![0; actions * settings.num_tilings as usize],
+                vec![0.0; actions],
+            ),
+            features,
             env,
-            agent,
-            features: vec![0; T::ACTIONS * settings.num_tilings as usize],
-            offset: vec![0.0; T::ACTIONS],
-            has_offset: false,
-            action: 0,
-            running: false,
-            steps_in_episode: 0,
-            total_steps: 0,
+            episodes: Episodes::new(),
             finished: Vec::new(),
-            last_mapping: None,
         })
-    }
-
-    fn observe(&mut self, obs: T::Obs, offsets: &mut Offsets) -> Result<(), Error> {
-        let mapping = offsets.offsets(obs.as_ref(), &mut self.rng, &mut self.offset)?;
-        self.has_offset = mapping.is_some();
-        self.last_mapping = mapping;
-        self.tiling.action_tiles(
-            &mut self.indexer,
-            T::tile_inputs(obs).as_ref(),
-            T::ACTIONS,
-            &mut self.features,
-        )
     }
 
     /// One environment step (starting an episode first if none is running). Returns the
@@ -286,41 +236,18 @@ impl<T: Task> Runner<T> {
     /// Any error of the task, the tiling, the offsets or the agent; after an error the
     /// learner should be dropped.
     pub fn step(&mut self, offsets: &mut Offsets) -> Result<Option<u32>, Error> {
-        if !self.running {
-            let obs = self.env.reset();
-            self.observe(obs, offsets)?;
-            let o = Observation {
-                features: &self.features,
-                q_offset: self.has_offset.then_some(&self.offset[..]),
-            };
-            self.action = self.agent.start_episode(o, &mut self.rng)?;
-            self.running = true;
-            self.steps_in_episode = 0;
+        let ended = self.episodes.step(
+            &mut self.env,
+            &mut self.agent,
+            &mut self.stepper,
+            &mut self.features,
+            offsets,
+            &mut self.rng,
+        )?;
+        if let Some(n) = ended {
+            self.finished.push(n);
         }
-        let (obs, reward, terminated, truncated) = self.env.step(self.action)?;
-        self.steps_in_episode += 1;
-        self.total_steps += 1;
-        if terminated {
-            self.agent.end_episode(reward)?;
-            return Ok(Some(self.finish()));
-        }
-        self.observe(obs, offsets)?;
-        let o = Observation {
-            features: &self.features,
-            q_offset: self.has_offset.then_some(&self.offset[..]),
-        };
-        if truncated {
-            self.agent.truncate_episode(reward, 1, o, &mut self.rng)?;
-            return Ok(Some(self.finish()));
-        }
-        self.action = self.agent.step(reward, 1, o, &mut self.rng)?;
-        Ok(None)
-    }
-
-    fn finish(&mut self) -> u32 {
-        self.running = false;
-        self.finished.push(self.steps_in_episode);
-        self.steps_in_episode
+        Ok(ended)
     }
 
     /// Runs until the running (or next) episode ends and returns its length.
@@ -342,32 +269,28 @@ impl<T: Task> Runner<T> {
 
     /// Steps taken in the running episode (0 between episodes).
     pub fn steps_in_episode(&self) -> u32 {
-        if self.running {
-            self.steps_in_episode
-        } else {
-            0
-        }
+        self.episodes.steps_in_episode()
     }
 
     /// Environment steps over all episodes.
     pub fn total_steps(&self) -> u64 {
-        self.total_steps
+        self.episodes.total_steps()
     }
 
     /// The task's current state.
-    pub fn state(&self) -> T::Obs {
+    pub fn state(&self) -> T::Observation {
         self.env.state()
     }
 
-    /// The action being executed.
+    /// The action being executed (0 between episodes).
     pub fn action(&self) -> usize {
-        self.action
+        self.episodes.action().unwrap_or(0)
     }
 
     /// The mapping chosen at the last decision (`None` without transfer or before the
     /// first decision).
     pub fn last_mapping(&self) -> Option<usize> {
-        self.last_mapping
+        self.stepper.last_mapping()
     }
 
     /// The agent.
@@ -376,31 +299,17 @@ impl<T: Task> Runner<T> {
     }
 }
 
-/// The snapshot description of a source trained with `settings` on MC2D.
-pub fn mc2d_meta(settings: &Settings) -> QMeta {
-    let mut tile_widths = [1.0; MAX_INPUTS];
-    tile_widths[0] = POSITION_TILE_WIDTH;
-    tile_widths[1] = VELOCITY_TILE_WIDTH;
-    QMeta {
-        num_actions: MountainCar2D::ACTIONS as u32,
-        num_tilings: settings.num_tilings,
-        layout: TileLayout::Joint,
-        hash_bits: settings.hash_bits,
-        num_inputs: 2,
-        tile_widths,
-    }
-}
-
 /// Freezes an MC2D learner's weights, with every update so far (mid-episode too), as a
-/// transfer source.
+/// transfer source; its shape (tilings, tile widths, hash bits) is that of the learner's
+/// own tile coder.
 ///
 /// # Errors
 /// The errors of [`FrozenQ::new`] (none for settings the runner accepted).
-pub fn freeze(runner: &Runner<MountainCar2D>, settings: &Settings) -> Result<SharedSource, Error> {
+pub fn freeze(runner: &Runner<MountainCar2D>) -> Result<SharedSource, Error> {
     let mut weights = vec![0.0; runner.agent.q_function().weights().len()];
     runner.agent.current_weights(&mut weights)?;
     Ok(SharedSource(Rc::new(FrozenQ::new(
-        mc2d_meta(settings),
+        runner.features.meta(),
         weights,
     )?)))
 }

@@ -45,7 +45,6 @@ fn js(e: td_transfer::Error) -> JsError {
 #[derive(Debug)]
 pub struct SourceTrainer {
     runner: Runner<MountainCar2D>,
-    settings: Settings,
 }
 
 #[wasm_bindgen]
@@ -56,10 +55,8 @@ impl SourceTrainer {
     /// None for the paper's settings (the core's parameter errors otherwise).
     #[wasm_bindgen(constructor)]
     pub fn new(seed: u64) -> Result<SourceTrainer, JsError> {
-        let settings = Settings::paper_mc2d();
         Ok(Self {
-            runner: Runner::new(&settings, seed).map_err(js)?,
-            settings,
+            runner: Runner::new(&Settings::paper_mc2d(), seed).map_err(js)?,
         })
     }
 
@@ -96,7 +93,7 @@ impl SourceTrainer {
     /// None for the paper's settings.
     pub fn freeze(&self) -> Result<FrozenSource, JsError> {
         Ok(FrozenSource {
-            source: engine::freeze(&self.runner, &self.settings).map_err(js)?,
+            source: engine::freeze(&self.runner).map_err(js)?,
         })
     }
 }

@@ -3,9 +3,10 @@
 //! `tests/web.rs` checks under wasm.
 #![cfg(not(target_arch = "wasm32"))]
 
+use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
 use td_transfer_lab::mc_transfer::{self, Settings as LabSettings};
-use td_transfer_lab::mountain_car::{LearningRun, NoOffsets, learn_with};
+use td_transfer_lab::mountain_car::{LearningRun, learn_with};
 use td_transfer_wasm::{Mc3dLearner, SourceTrainer, derive_seed, mapping_description};
 
 /// The shared constants of the "same numbers" check (also in tests/web.rs).
@@ -60,7 +61,7 @@ fn golden() {
 fn handles_equal_learn_with() {
     let (source_steps, plain, va, _) = handle_run();
     let mut src_run = LearningRun::paper_mc2d(SOURCE_EPISODES as usize);
-    let (_, r) = learn_with::<MountainCar2D, _>(&src_run, SOURCE_SEED, &mut NoOffsets).unwrap();
+    let (_, r) = learn_with::<MountainCar2D, _>(&src_run, SOURCE_SEED, &mut NoTransfer).unwrap();
     assert_eq!(r.steps, source_steps);
 
     src_run.episodes = SOURCE_EPISODES as usize;
@@ -77,7 +78,7 @@ fn handles_equal_learn_with() {
     let t = learn_with::<MountainCar3D, _>(
         &LearningRun::paper_mc3d(TARGET_EPISODES as usize),
         TARGET_SEED,
-        &mut NoOffsets,
+        &mut NoTransfer,
     )
     .unwrap();
     assert_eq!(t.1.steps, plain);

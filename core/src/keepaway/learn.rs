@@ -10,8 +10,9 @@
 
 use super::state::{MAX_STATE, is_angle, state_len};
 use super::{EpisodeEnd, Keepaway, MAX_KEEPERS, Step};
+use crate::episode::{Features, NoTransfer, OffsetSource, Stepper};
 use crate::error::{Error, check_len};
-use crate::sarsa::{Observation, SarsaConfig, SarsaLambda};
+use crate::sarsa::{SarsaConfig, SarsaLambda};
 use crate::tiles::{PerVariableTiling, TileIndexer};
 use rand_core::Rng;
 
@@ -108,21 +109,21 @@ impl KeepawayTiles {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] when the task has more than
-    /// [`crate::snapshot::MAX_INPUTS`] state variables (32: every task up to 6v5 fits).
-    pub fn q_meta(&self, hash_bits: u32) -> Result<crate::snapshot::QMeta, Error> {
+    /// [`crate::qfunction::MAX_INPUTS`] state variables (32: every task up to 6v5 fits).
+    pub fn q_meta(&self, hash_bits: u32) -> Result<crate::qfunction::QMeta, Error> {
         let n = state_len(self.keepers, self.takers);
-        if n > crate::snapshot::MAX_INPUTS {
+        if n > crate::qfunction::MAX_INPUTS {
             return Err(Error::InvalidParameter {
                 name: "source task",
                 expected: "at most MAX_INPUTS state variables",
             });
         }
-        let mut tile_widths = [1.0; crate::snapshot::MAX_INPUTS];
+        let mut tile_widths = [1.0; crate::qfunction::MAX_INPUTS];
         tile_widths[..n].copy_from_slice(self.widths());
-        Ok(crate::snapshot::QMeta {
+        Ok(crate::qfunction::QMeta {
             num_actions: self.keepers as u32,
             num_tilings: NUM_TILINGS,
-            layout: crate::snapshot::TileLayout::PerVariable,
+            layout: crate::qfunction::TileLayout::PerVariable,
             hash_bits,
             num_inputs: n as u32,
             tile_widths,
@@ -211,8 +212,45 @@ impl EpisodeSummary {
     }
 }
 
+/// What keeper `keeper` sees at its decision: the simulator, from which the tile coder
+/// reads the keeper's state variables ([`Keepaway::state_vars`]) and a transfer method the
+/// positions it maps ([`Keepaway::positions`]).
+#[derive(Debug, Clone, Copy)]
+pub struct KeeperView<'a> {
+    /// The simulator at the decision.
+    pub sim: &'a Keepaway,
+    /// The deciding keeper, `0..K`.
+    pub keeper: usize,
+}
+
+/// [`KeepawayTiles`] over a borrowed indexer, as the [`Features`] of a [`KeeperView`].
+#[derive(Debug)]
+pub struct KeeperFeatures<'a, I: ?Sized> {
+    /// The tile coder.
+    pub tiles: &'a KeepawayTiles,
+    /// The weight-index source.
+    pub indexer: &'a mut I,
+}
+
+impl<I: TileIndexer + ?Sized> Features<KeeperView<'_>> for KeeperFeatures<'_, I> {
+    fn num_actions(&self) -> usize {
+        self.tiles.keepers
+    }
+
+    fn tiles_per_action(&self) -> usize {
+        self.tiles.tiles_per_action()
+    }
+
+    fn write(&mut self, x: &KeeperView<'_>, out: &mut [u32]) -> Result<(), Error> {
+        let n = state_len(self.tiles.keepers, self.tiles.takers);
+        let mut state = [0.0; MAX_STATE];
+        x.sim.state_vars(x.keeper, &mut state[..n])?;
+        self.tiles.features(self.indexer, &state[..n], out)
+    }
+}
+
 /// Runs one episode from [`Keepaway::reset`] with learning keeper `k` driven by
-/// `agents[k]`. See [`run_episode_with`].
+/// `agents[k]` and no transfer. See [`run_episode_with`].
 ///
 /// # Errors
 /// As [`run_episode_with`].
@@ -229,12 +267,13 @@ where
     I: TileIndexer + ?Sized,
     R: Rng + ?Sized,
 {
-    run_episode_with(sim, agents, tiles, indexer, rng, |_, _, _| Ok(false))
+    run_episode_with(sim, agents, tiles, indexer, rng, &mut NoTransfer)
 }
 
-/// Runs one episode from [`Keepaway::reset`]. At each decision of keeper `k` the state
-/// variables are tiled; `offsets(sim, k, out)` may write per-action values added to the
-/// learner's Q (a transfer method; return `false` to add none); `agents[k]` starts its
+/// Runs one episode from [`Keepaway::reset`], every decision through one
+/// [`Stepper`] (the order of [`crate::episode`]): at each decision of keeper `k`,
+/// `offsets` is asked for per-action values added to the learner's Q (a transfer method,
+/// which sees a [`KeeperView`]), the state variables are tiled, and `agents[k]` starts its
 /// episode or learns from `r = cycles/10` s over `cycles` steps and picks the action. At
 /// the end every keeper that decided learns from the time since its last decision
 /// (terminal), or bootstraps from its current state after a time limit.
@@ -244,20 +283,20 @@ where
 /// # Errors
 /// [`Error::LengthMismatch`] unless there are K agents whose configs fit `tiles`; the
 /// errors of the agents, of `offsets` and of the indexer.
-pub fn run_episode_with<W, P, const CAP: usize, I, R, F>(
+pub fn run_episode_with<W, P, const CAP: usize, I, R, T>(
     sim: &mut Keepaway,
     agents: &mut [SarsaLambda<W, P, CAP>],
     tiles: &KeepawayTiles,
     indexer: &mut I,
     rng: &mut R,
-    mut offsets: F,
+    offsets: &mut T,
 ) -> Result<EpisodeSummary, Error>
 where
     W: AsRef<[f64]> + AsMut<[f64]>,
     P: AsRef<[u32]> + AsMut<[u32]>,
     I: TileIndexer + ?Sized,
     R: Rng + ?Sized,
-    F: FnMut(&Keepaway, usize, &mut [f64]) -> Result<bool, Error>,
+    T: for<'v> OffsetSource<KeeperView<'v>> + ?Sized,
 {
     let cfg = *sim.config();
     let (k, t) = (cfg.keepers, cfg.takers);
@@ -277,29 +316,29 @@ where
         check_len("agent actions", k, a.config().num_actions)?;
         a.abort_episode();
     }
-    let n = state_len(k, t);
-    let mut state = [0.0; MAX_STATE];
     let mut feats = [0u32; MAX_KEEPERS * MAX_TILES_PER_ACTION];
-    let feats = &mut feats[..k * tiles.tiles_per_action()];
     let mut off = [0.0; MAX_KEEPERS];
+    let mut stepper = Stepper::new(&mut feats[..k * tiles.tiles_per_action()], &mut off[..k]);
+    let mut features = KeeperFeatures { tiles, indexer };
     sim.reset(rng);
     let mut decisions = 0;
     loop {
         match sim.step(rng)? {
             Step::Cycle => {}
             Step::Decision { keeper, since_last } => {
-                sim.state_vars(keeper, &mut state[..n])?;
-                tiles.features(indexer, &state[..n], feats)?;
-                let mut obs = Observation::new(feats);
-                if offsets(sim, keeper, &mut off[..k])? {
-                    obs = obs.with_offset(&off[..k]);
-                }
+                let view = KeeperView { sim, keeper };
                 let agent = &mut agents[keeper];
                 let action = match since_last {
-                    Some(c) if agent.in_episode() => {
-                        agent.step(f64::from(c) * 0.1, c.max(1), obs, rng)?
-                    }
-                    _ => agent.start_episode(obs, rng)?,
+                    Some(c) if agent.in_episode() => stepper.step(
+                        agent,
+                        f64::from(c) * 0.1,
+                        c.max(1),
+                        &view,
+                        &mut features,
+                        offsets,
+                        rng,
+                    )?,
+                    _ => stepper.start(agent, &view, &mut features, offsets, rng)?,
                 };
                 sim.decide(keeper, action)?;
                 decisions += 1;
@@ -311,13 +350,16 @@ where
                     }
                     let c = sim.cycles_since_decision(i).unwrap_or(0);
                     if end == EpisodeEnd::TimeLimit {
-                        sim.state_vars(i, &mut state[..n])?;
-                        tiles.features(indexer, &state[..n], feats)?;
-                        let mut obs = Observation::new(feats);
-                        if offsets(sim, i, &mut off[..k])? {
-                            obs = obs.with_offset(&off[..k]);
-                        }
-                        agent.truncate_episode(f64::from(c) * 0.1, c.max(1), obs, rng)?;
+                        let view = KeeperView { sim, keeper: i };
+                        stepper.truncate(
+                            agent,
+                            f64::from(c) * 0.1,
+                            c.max(1),
+                            &view,
+                            &mut features,
+                            offsets,
+                            rng,
+                        )?;
                     } else {
                         agent.end_episode(f64::from(c) * 0.1)?;
                     }

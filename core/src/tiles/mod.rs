@@ -112,6 +112,44 @@ pub trait TileIndexer {
     }
 }
 
+/// A borrowed indexer indexes as the indexer itself, fast paths included (so a coder that
+/// owns its indexer can also borrow one).
+impl<T: TileIndexer + ?Sized> TileIndexer for &mut T {
+    fn table_size(&self) -> usize {
+        (**self).table_size()
+    }
+    fn index(&mut self, coords: &[i64]) -> Result<u32, Error> {
+        (**self).index(coords)
+    }
+    fn joint_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        ints: &[i64],
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        (**self).joint_tiles(num_tilings, floats, ints, out)
+    }
+    fn joint_action_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        (**self).joint_action_tiles(num_tilings, floats, num_actions, out)
+    }
+    fn per_variable_action_tiles(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        (**self).per_variable_action_tiles(num_tilings, floats, num_actions, out)
+    }
+}
+
 /// Checks that `out` holds `num_actions · per_action` features, then calls
 /// `tiles(&[a], chunk)` for each action `a` with its `per_action` features (once with no
 /// int and all of `out` when `per_action` is 0, so that the tiler still checks its inputs).

@@ -23,7 +23,6 @@ pub use lazy::{LazyTraces, MAX_TRACE_LIFETIME, trace_lifetime};
 pub use replacing::ReplacingTraces;
 
 use crate::error::Error;
-use crate::sarsa::SarsaConfig;
 
 /// Marks a weight without a live trace in a position map (the map's entries are list or
 /// ring slots, so a table must have fewer than `u32::MAX` weights).
@@ -47,18 +46,30 @@ pub trait Traces: sealed::Update + core::fmt::Debug {
     fn evictions(&self) -> u64;
 }
 
+/// What traces need of a learner's settings ([`crate::SarsaConfig`]), so that this module
+/// does not depend on the learner's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceSettings {
+    /// The decay per decision of an MDP step, γλ.
+    pub decay: f64,
+    /// Traces below this are dropped, in `(0, 1]`.
+    pub min_trace: f64,
+    /// Active tiles per action (traces set per decision).
+    pub tiles_per_action: usize,
+}
+
 /// How a [`crate::SarsaLambda`] keeps its traces: [`Lazy`] or [`Eager`].
 pub trait TraceStrategy {
     /// The traces over a position map `P` (one `u32` per weight) with `CAP` inline entries.
     type Traces<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize>: Traces;
 
-    /// Empty traces for a learner with `config` (already validated) over
+    /// Empty traces for a learner with `settings` (already validated) over
     /// `positions.len()` weights; `positions` is overwritten.
     ///
     /// # Errors
     /// The errors of [`ReplacingTraces::new`] or [`LazyTraces::new`].
     fn traces<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize>(
-        config: &SarsaConfig,
+        settings: TraceSettings,
         positions: P,
     ) -> Result<Self::Traces<P, CAP>, Error>;
 }
@@ -79,13 +90,13 @@ impl TraceStrategy for Lazy {
     type Traces<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> = LazyTraces<P, CAP>;
 
     fn traces<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize>(
-        config: &SarsaConfig,
+        settings: TraceSettings,
         positions: P,
     ) -> Result<LazyTraces<P, CAP>, Error> {
         LazyTraces::new(
-            config.gamma * config.lambda,
-            config.min_trace,
-            config.tiles_per_action,
+            settings.decay,
+            settings.min_trace,
+            settings.tiles_per_action,
             positions,
         )
     }
@@ -95,10 +106,10 @@ impl TraceStrategy for Eager {
     type Traces<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> = ReplacingTraces<P, CAP>;
 
     fn traces<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize>(
-        config: &SarsaConfig,
+        settings: TraceSettings,
         positions: P,
     ) -> Result<ReplacingTraces<P, CAP>, Error> {
-        ReplacingTraces::new(config.min_trace, positions)
+        ReplacingTraces::new(settings.min_trace, positions)
     }
 }
 

@@ -16,7 +16,7 @@ use core::ptr;
 #[test]
 fn constants_match_the_core() {
     assert_eq!(TDT_MAX_ACTIONS, tdt_core::sarsa::MAX_ACTIONS);
-    assert_eq!(TDT_MAX_INPUTS, tdt_core::snapshot::MAX_INPUTS);
+    assert_eq!(TDT_MAX_INPUTS, tdt_core::qfunction::MAX_INPUTS);
     assert_eq!(TDT_MAX_COORDINATES, tdt_core::tiles::MAX_COORDINATES);
     assert_eq!(TDT_MAX_MAPPINGS, tdt_core::transfer::MAX_MAPPINGS);
     assert_eq!(

@@ -2,7 +2,8 @@
 
 use super::*;
 use td_transfer_lab::mc_transfer::{Settings, run_agent, train_source};
-use td_transfer_lab::mountain_car::{LearningRun, NoOffsets, learn_with};
+use td_transfer_lab::mountain_car::{LearningRun, learn_with};
+use tdt_core::episode::NoTransfer;
 use tdt_core::mountain_car::{MountainCar2D, MountainCar3D};
 use tdt_core::transfer::{Criterion, TransferMethod};
 
@@ -135,6 +136,21 @@ unsafe fn c_episode(
     }
 }
 
+/// One episode through `tdt_mountain_car_run_episode` (the core's stepper).
+///
+/// # Safety
+/// Live handles; `transfer` may be NULL.
+unsafe fn stepper_episode(
+    env: *mut tdt_mountain_car,
+    agent: *mut tdt_agent,
+    transfer: *mut tdt_transfer,
+) -> u32 {
+    let mut steps = 0;
+    // Safety: the caller's handles, a valid out-parameter.
+    ok(unsafe { tdt_mountain_car_run_episode(env, agent, transfer, &mut steps) });
+    steps
+}
+
 fn weights(agent: *const tdt_agent) -> Vec<u64> {
     let mut n = 0;
     // Safety: live handle, valid out-parameter.
@@ -149,7 +165,7 @@ fn weights(agent: *const tdt_agent) -> Vec<u64> {
 fn mc2d_through_c_is_the_rust_run_bit_for_bit() {
     let (episodes, seed) = (25, 42);
     let (rust_agent, rust) =
-        learn_with::<MountainCar2D, _>(&LearningRun::paper_mc2d(episodes), seed, &mut NoOffsets)
+        learn_with::<MountainCar2D, _>(&LearningRun::paper_mc2d(episodes), seed, &mut NoTransfer)
             .expect("the Rust run");
     let env = mountain_car(2);
     let agent = agent(3, 20, seed);
@@ -165,9 +181,17 @@ fn mc2d_through_c_is_the_rust_run_bit_for_bit() {
         .map(|x| x.to_bits())
         .collect();
     assert!(weights(agent) == rust_weights, "weights differ");
+    let stepped = self::agent(3, 20, seed);
+    // Safety: live handles from the constructors above.
+    let steps: Vec<u32> = (0..episodes)
+        .map(|_| unsafe { stepper_episode(env, stepped, ptr::null_mut()) })
+        .collect();
+    assert_eq!(steps, rust.steps);
+    assert!(weights(stepped) == rust_weights, "weights differ");
     // Safety: handles from the constructors, freed once.
     unsafe {
         tdt_agent_free(agent);
+        tdt_agent_free(stepped);
         tdt_mountain_car_free(env);
     }
 }
@@ -223,21 +247,25 @@ fn value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit() {
     ok(unsafe { tdt_source_from_bytes(bytes.as_ptr(), bytes.len(), &mut source) });
     let pool = CPool::paper();
     let maps = pool.mappings();
-    let mut transfer = ptr::null_mut();
-    // Safety: live handle, valid arrays and out-parameter.
-    ok(unsafe {
-        tdt_transfer_new(
-            TDT_METHOD_VALUE_ADDITION_MEAN,
-            0,
-            source,
-            4,
-            maps.as_ptr(),
-            maps.len(),
-            0,
-            &mut transfer,
-        )
-    });
-    // Safety: freed once; the transfer holds its own copy.
+    let new_transfer = || {
+        let mut transfer = ptr::null_mut();
+        // Safety: live handle, valid arrays and out-parameter.
+        ok(unsafe {
+            tdt_transfer_new(
+                TDT_METHOD_VALUE_ADDITION_MEAN,
+                0,
+                source,
+                4,
+                maps.as_ptr(),
+                maps.len(),
+                0,
+                &mut transfer,
+            )
+        });
+        transfer
+    };
+    let (transfer, stepped_transfer) = (new_transfer(), new_transfer());
+    // Safety: freed once; the transfers hold their own copies.
     unsafe { tdt_source_free(source) };
 
     let env3 = mountain_car(3);
@@ -248,12 +276,19 @@ fn value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit() {
     let mut config = unsafe { config.assume_init() };
     config.alpha = 0.2;
     config.seed = target_seed;
-    let mut target = ptr::null_mut();
+    let (mut target, mut stepped) = (ptr::null_mut(), ptr::null_mut());
     // Safety: valid pointers.
     ok(unsafe { tdt_agent_new(&config, &mut target) });
+    // Safety: valid pointers.
+    ok(unsafe { tdt_agent_new(&config, &mut stepped) });
     // Safety: live handles.
     let steps: Vec<u32> = (0..target_episodes)
         .map(|_| unsafe { c_episode(env3, target, transfer) })
+        .collect();
+    assert_eq!(steps, rust_steps);
+    // Safety: live handles.
+    let steps: Vec<u32> = (0..target_episodes)
+        .map(|_| unsafe { stepper_episode(env3, stepped, stepped_transfer) })
         .collect();
     assert_eq!(steps, rust_steps);
     let mut decisions = 0;
@@ -270,8 +305,10 @@ fn value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit() {
     // Safety: handles from the constructors, freed once.
     unsafe {
         tdt_transfer_free(transfer);
+        tdt_transfer_free(stepped_transfer);
         tdt_agent_free(src_agent);
         tdt_agent_free(target);
+        tdt_agent_free(stepped);
         tdt_mountain_car_free(env2);
         tdt_mountain_car_free(env3);
     }
