@@ -24,7 +24,7 @@ use td_transfer::mountain_car::{MountainCar3D, mapping_pool};
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
-use td_transfer_lab::mountain_car::NoOffsets;
+use td_transfer_lab::mountain_car::run::NoOffsets;
 
 #[path = "support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]

@@ -20,8 +20,8 @@ use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
-use td_transfer_lab::mc_transfer::{Settings, run_trial};
-use td_transfer_lab::mountain_car::NoOffsets;
+use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
+use td_transfer_lab::mountain_car::run::NoOffsets;
 use td_transfer_lab::trials::{default_threads, run_parallel};
 
 #[path = "../benches/support/mc3d.rs"]

@@ -6,7 +6,7 @@
 
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
 use td_transfer::transfer::{Criterion, TransferMethod};
-use td_transfer_lab::keepaway::{
+use td_transfer_lab::keepaway::run::{
     DurationStats, freeze, learning_curve, learning_run, measure_policy, train, transfer_run,
 };
 

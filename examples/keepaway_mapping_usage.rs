@@ -1,5 +1,5 @@
 //! Which mappings Value-Addition chooses in a Keepaway table's MM conditions
-//! ([`td_transfer_lab::keepaway_usage`]). The runs are the table's own (same sources and
+//! ([`td_transfer_lab::keepaway::usage`]). The runs are the table's own (same sources and
 //! seeds as `keepaway_transfer` with the same `--seed` and `--max-hours`).
 //!
 //! ```text
@@ -11,8 +11,8 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use td_transfer_lab::keepaway_experiment::table_spec;
-use td_transfer_lab::keepaway_usage::{mapping_usage, report, summarise, write_outputs};
+use td_transfer_lab::keepaway::experiment::table_spec;
+use td_transfer_lab::keepaway::usage::{mapping_usage, report, summarise, write_outputs};
 use td_transfer_lab::report::Progress;
 use td_transfer_lab::trials::default_threads;
 
@@ -77,11 +77,11 @@ fn main() -> ExitCode {
         ))
     });
     let trials: Vec<usize> = (0..args.trials).collect();
-    let sources = td_transfer_lab::keepaway_experiment::source_checkpoints(&spec).len();
+    let sources = td_transfer_lab::keepaway::experiment::source_checkpoints(&spec).len();
     let mm = spec
         .conditions
         .iter()
-        .filter(|c| c.method == td_transfer_lab::keepaway_experiment::Method::MultipleMappings)
+        .filter(|c| c.method == td_transfer_lab::keepaway::experiment::Method::MultipleMappings)
         .count();
     eprintln!(
         "keepaway_mapping_usage: Table {}, {} trials, {mm} MM conditions, {} simulated h per run, seed {}, {} threads",

@@ -1,6 +1,6 @@
 //! The paper's Keepaway transfer experiments (§5.2, Tables 3–6): time-to-threshold and
 //! total time, paired t-tests, both threshold settings (the paper's and a calibrated one,
-//! see [`td_transfer_lab::keepaway_experiment`]) and the verdicts on the claims.
+//! see [`td_transfer_lab::keepaway::experiment`]) and the verdicts on the claims.
 //!
 //! ```text
 //! cargo run --release --example keepaway_transfer -- [--table 3|4|5|6] [--trials N]
@@ -13,7 +13,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use td_transfer_lab::keepaway_experiment::{
+use td_transfer_lab::keepaway::experiment::{
     Records, analyse, merge, records_from_str, records_to_string, run_trials, table_spec,
     write_outputs,
 };
@@ -123,7 +123,7 @@ fn main() -> ExitCode {
         );
         let jobs = mine.len()
             * (spec.conditions.len()
-                + td_transfer_lab::keepaway_experiment::source_checkpoints(&spec).len());
+                + td_transfer_lab::keepaway::experiment::source_checkpoints(&spec).len());
         let progress = Progress::new("source and target runs", jobs);
         let start = std::time::Instant::now();
         let result = run_trials(

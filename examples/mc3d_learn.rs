@@ -10,7 +10,7 @@
 
 use std::process::ExitCode;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
-use td_transfer_lab::mountain_car::{LearningRun, RunResult, learn};
+use td_transfer_lab::mountain_car::run::{LearningRun, RunResult, learn};
 use td_transfer_lab::report::Progress;
 use td_transfer_lab::stats::{Summary, per_episode, window};
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};

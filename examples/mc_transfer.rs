@@ -15,10 +15,12 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use td_transfer_lab::mc_report::{
-    RecordSettings, analyse, merge, records_from_str, records_to_string, write_outputs,
+use td_transfer_lab::mountain_car::analysis::analyse;
+use td_transfer_lab::mountain_car::records::{
+    RecordSettings, merge, records_from_str, records_to_string,
 };
-use td_transfer_lab::mc_transfer::{Settings, run_trial};
+use td_transfer_lab::mountain_car::render::{report, write_outputs};
+use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
 use td_transfer_lab::report::Progress;
 use td_transfer_lab::trials::{default_threads, run_parallel};
 
@@ -193,7 +195,7 @@ fn main() -> ExitCode {
         return ExitCode::FAILURE;
     }
     let analysis = analyse(settings, &trials);
-    print!("{}", analysis.text);
+    print!("{}", report(&analysis));
     if let Err(e) = write_outputs(&args.out, &analysis, &trials) {
         eprintln!("cannot write outputs to {}: {e}", args.out.display());
         return ExitCode::FAILURE;

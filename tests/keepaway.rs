@@ -9,7 +9,7 @@ use td_transfer::keepaway::state::hand_coded_action;
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::StateMapping;
 use td_transfer::{Error, Xoshiro256PlusPlus};
-use td_transfer_lab::keepaway::{DurationStats, learning_run, measure_policy};
+use td_transfer_lab::keepaway::run::{DurationStats, learning_run, measure_policy};
 
 fn player(x: f64, y: f64, angle: f64) -> Player {
     Player {
@@ -323,7 +323,7 @@ fn learning_keepers_beat_random_keepers() {
 #[test]
 fn reduced_transfer_run_is_deterministic_and_uses_the_source() {
     use td_transfer::transfer::{Criterion, TransferMethod};
-    use td_transfer_lab::keepaway::{freeze, train, transfer_run};
+    use td_transfer_lab::keepaway::run::{freeze, train, transfer_run};
     let (_, source) = train(KeepawayConfig::new(3, 2), 150, 4).unwrap();
     let frozen = freeze(&source, 3, 2).unwrap();
     let va = TransferMethod::ValueAddition(Criterion::MeanQ);

@@ -1,7 +1,7 @@
 //! The mapping-usage study reruns the table's own runs and counts every choice.
 
-use td_transfer_lab::keepaway_experiment::{Condition, Method, TableSpec, run_trials};
-use td_transfer_lab::keepaway_usage::{effective_mappings, mapping_usage, summarise};
+use td_transfer_lab::keepaway::experiment::{Condition, Method, TableSpec, run_trials};
+use td_transfer_lab::keepaway::usage::{effective_mappings, mapping_usage, summarise};
 
 fn reduced_spec() -> TableSpec {
     let row = |source, source_episodes, method| Condition {

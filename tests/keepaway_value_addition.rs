@@ -9,7 +9,7 @@ use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::rng::uniform_f64;
 use td_transfer::transfer::{Criterion, SourceQ, Transfer, TransferMethod};
-use td_transfer_lab::keepaway::{freeze, train};
+use td_transfer_lab::keepaway::run::{freeze, train};
 
 /// Positions (holder first) from hand-coded play, and as many drawn uniformly over a
 /// region larger than the field, so that the test sees both the states the experiments

@@ -9,11 +9,11 @@ use td_transfer::rng::{uniform_below, uniform_f64};
 use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::traces::{Eager, Lazy, TraceStrategy, Traces, trace_lifetime};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
-use td_transfer_lab::mountain_car::{NoOffsets, run_episode};
+use td_transfer_lab::mountain_car::run::{NoOffsets, run_episode};
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
 use td_transfer_lab::welch::welch_t_test;
 
-const CAP: usize = td_transfer_lab::mountain_car::TRACE_CAP;
+const CAP: usize = td_transfer_lab::mountain_car::run::TRACE_CAP;
 type Agent<S> = SarsaLambda<Vec<f64>, Vec<u32>, CAP, S>;
 
 fn agent<S: TraceStrategy>(config: SarsaConfig, table: usize) -> Agent<S> {
@@ -247,7 +247,7 @@ fn lambda_zero_is_bit_identical() {
 /// α = 0.2, λ = 0.95, ε = 0.5 decayed ×0.99 — `LearningRun::paper_mc3d`) with trace
 /// strategy `S`; returns the steps of each episode.
 fn mc3d_curve<S: TraceStrategy>(seed: u64, episodes: usize) -> Vec<f64> {
-    let settings = td_transfer_lab::mountain_car::LearningRun::paper_mc3d(episodes);
+    let settings = td_transfer_lab::mountain_car::run::LearningRun::paper_mc3d(episodes);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let tiling = JointTiling::new(14).unwrap();
     let mut hashed = HashedTiles::new(20).unwrap();

@@ -32,8 +32,8 @@ use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::traces::{Traces, trace_lifetime};
 use td_transfer::{Observation, SarsaLambda, Xoshiro256PlusPlus};
-use td_transfer_lab::keepaway::{TABLE_BITS, fixed_policy_episode, keeper_agents};
-use td_transfer_lab::mountain_car::LearningRun;
+use td_transfer_lab::keepaway::run::{TABLE_BITS, fixed_policy_episode, keeper_agents};
+use td_transfer_lab::mountain_car::run::LearningRun;
 
 /// The most the resident set may grow after the warm-up: 1 MiB (256 pages).
 const RSS_SLACK_BYTES: u64 = 1 << 20;

@@ -1,8 +1,8 @@
 //! Record files of the Mountain Car transfer experiment: round trip, shard merge and
 //! malformed input.
 
-use td_transfer_lab::mc_report::{RecordSettings, merge, records_from_str, records_to_string};
-use td_transfer_lab::mc_transfer::{AgentRun, TrialResult, Usage};
+use td_transfer_lab::mountain_car::records::{RecordSettings, merge, records_from_str, records_to_string};
+use td_transfer_lab::mountain_car::experiment::{AgentRun, TrialResult, Usage};
 
 fn settings() -> RecordSettings {
     RecordSettings {

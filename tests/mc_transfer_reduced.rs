@@ -13,8 +13,8 @@
 //! states carry little guidance), Q-value reuse with Table 1's mapping is much faster,
 //! and a random mapping is much slower. The checks pin those three relations.
 
-use td_transfer_lab::mc_report::score;
-use td_transfer_lab::mc_transfer::{AGENTS, Settings, run_trial};
+use td_transfer_lab::mountain_car::analysis::score;
+use td_transfer_lab::mountain_car::experiment::{AGENTS, Settings, run_trial};
 use td_transfer_lab::stats::Summary;
 use td_transfer_lab::trials::{default_threads, run_parallel};
 

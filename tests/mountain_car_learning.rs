@@ -3,11 +3,11 @@
 //! determinism.
 
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
-use td_transfer_lab::mountain_car::{LearningRun, learn};
+use td_transfer_lab::mountain_car::run::{LearningRun, learn};
 use td_transfer_lab::stats::{Summary, per_episode, window};
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
 
-fn curves<T: td_transfer_lab::mountain_car::Task>(
+fn curves<T: td_transfer_lab::mountain_car::run::Task>(
     settings: &LearningRun,
     runs: usize,
     seed: u64,

@@ -10,8 +10,8 @@ use td_transfer::rng::{uniform_below, uniform_f64};
 use td_transfer::snapshot::{QMeta, TileLayout};
 use td_transfer::transfer::{Criterion, FrozenQ, SourceQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
-use td_transfer_lab::mc_transfer::source_meta;
-use td_transfer_lab::mountain_car::LearningRun;
+use td_transfer_lab::mountain_car::experiment::source_meta;
+use td_transfer_lab::mountain_car::run::LearningRun;
 
 /// Counts the source evaluations of the wrapped Q-function.
 struct Counting<'a> {

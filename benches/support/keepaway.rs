@@ -8,7 +8,7 @@ use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
-use td_transfer_lab::keepaway::{freeze, train};
+use td_transfer_lab::keepaway::run::{freeze, train};
 
 /// 4v3 on 25 × 25 m with the hand-coded keepers, episodes restarted as they end.
 pub struct HandCoded4v3 {

@@ -10,7 +10,7 @@ use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::traces::TraceStrategy;
 use td_transfer::transfer::FrozenQ;
 use td_transfer::{Observation, SarsaLambda, Xoshiro256PlusPlus};
-use td_transfer_lab::mountain_car::{LearningRun, Offsets, TRACE_CAP};
+use td_transfer_lab::mountain_car::run::{LearningRun, Offsets, TRACE_CAP};
 
 /// One MC3D learner with trace strategy `S` in the middle of a run.
 pub struct Mc3dLoop<S: TraceStrategy, O> {
@@ -99,7 +99,7 @@ impl<S: TraceStrategy, O: Offsets> Mc3dLoop<S, O> {
 pub fn source() -> FrozenQ<Vec<f64>> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
     let meta: QMeta =
-        td_transfer_lab::mc_transfer::source_meta(&LearningRun::paper_mc2d(1)).unwrap();
+        td_transfer_lab::mountain_car::experiment::source_meta(&LearningRun::paper_mc2d(1)).unwrap();
     let weights = (0..meta.num_weights())
         .map(|_| -100.0 * uniform_f64(&mut rng))
         .collect();

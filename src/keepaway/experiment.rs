@@ -2,7 +2,7 @@
 //! simulator ([`td_transfer::keepaway`]).
 //!
 //! **Protocol.** Per trial, each source task (3v2, 4v3 or 5v4 on 25 × 25 m) is trained once
-//! with SMDP Sarsa keepers ([`crate::keepaway::train`]'s settings) and frozen after every
+//! with SMDP Sarsa keepers ([`crate::keepaway::run::train`]'s settings) and frozen after every
 //! episode count a table asks for (so 800 and 1600 episodes of one trial share their
 //! first 800 episodes, as a single learning run would). Then every condition of the table
 //! learns the target task for `max_hours` simulated hours (no early stop, so any threshold
@@ -35,8 +35,8 @@
 //! ([`crate::trials::trial_seed`]); a `Ks v Ts` source learns from
 //! [`derive_seed`]`(t, 100 + 10·Ks + Ts)`, every target run from `derive_seed(t, 1)`.
 
-use crate::keepaway::{TABLE_BITS, freeze, keeper_agents};
-use crate::mc_transfer::derive_seed;
+use crate::keepaway::run::{TABLE_BITS, freeze, keeper_agents};
+use crate::seeds::derive_seed;
 use crate::plot::{Plot, Series};
 use crate::report::{Json, write_csv, write_json};
 use crate::welch::student_t_two_sided_p;

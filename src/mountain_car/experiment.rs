@@ -8,14 +8,14 @@
 //! Seeds: trial `i` of base seed `b` has seed `t = b + i`; its source learns from
 //! [`derive_seed`]`(t, 0)` and agent `k` (in [`AGENTS`] order) from `derive_seed(t, k + 1)`.
 
-use crate::mountain_car::{LearningRun, NoOffsets, learn_with};
+use crate::mountain_car::run::{LearningRun, NoOffsets, learn_with};
+use crate::seeds::derive_seed;
 use td_transfer::Error;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::mountain_car::{
     MountainCar2D, MountainCar3D, POSITION_TILE_WIDTH, TABLE_1_MAPPING, VELOCITY_TILE_WIDTH,
     clamped_mapping_pool, mapping_pool,
 };
-use td_transfer::rng::splitmix64;
 use td_transfer::snapshot::{MAX_INPUTS, QMeta, TileLayout};
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 
@@ -38,15 +38,6 @@ pub const THRESHOLDS: [f64; 8] = [4000.0, 3000.0, 2000.0, 1000.0, 750.0, 500.0, 
 
 /// Episodes averaged by the time-to-threshold criterion.
 pub const THRESHOLD_WINDOW: usize = 10;
-
-/// A seed for stream `stream` of a trial seeded with `trial_seed`:
-/// `splitmix64(trial_seed XOR splitmix64(stream))`, with splitmix64 applied to a copy of
-/// its argument as state.
-pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
-    let mut s = stream;
-    let mut t = trial_seed ^ splitmix64(&mut s);
-    splitmix64(&mut t)
-}
 
 /// Settings of the experiment.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,7 +138,7 @@ pub struct TrialResult {
 /// The snapshot description of a paper-style MC2D source agent.
 pub fn source_meta(source: &LearningRun) -> Result<QMeta, Error> {
     let bits = match source.memory {
-        crate::mountain_car::Memory::Hashed { bits } => bits,
+        crate::mountain_car::run::Memory::Hashed { bits } => bits,
         _ => {
             return Err(Error::InvalidParameter {
                 name: "source memory",

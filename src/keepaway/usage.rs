@@ -8,7 +8,7 @@
 //! than guessed.
 //!
 //! [`mapping_usage`] reruns the Value-Addition (MM) conditions of a table with the
-//! experiment's own sources and seeds ([`crate::keepaway_experiment`]), so every run here
+//! experiment's own sources and seeds ([`crate::keepaway::experiment`]), so every run here
 //! is the run of the table, episode for episode, and counts per simulated hour how often
 //! each keeper chose each mapping. [`UsageSummary`] condenses a condition: the share of
 //! decisions that chose the NA mapping (pool index 0, see
@@ -18,7 +18,7 @@
 //! hold per decision beside the run's mean episode duration (the scale of the target
 //! keepers' own Q-values).
 
-use crate::keepaway_experiment::{
+use crate::keepaway::experiment::{
     KeeperTransfer, Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
 };
 use crate::plot::{Plot, Series};

@@ -1,0 +1,5 @@
+//! The Keepaway wing.
+
+pub mod experiment;
+pub mod run;
+pub mod usage;
