@@ -12,7 +12,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 use td_transfer_lab::keepaway::experiment::table_spec;
-use td_transfer_lab::keepaway::usage::{mapping_usage, report, summarise, write_outputs};
+use td_transfer_lab::keepaway::render::{usage_report, write_usage_outputs};
+use td_transfer_lab::keepaway::usage::{mapping_usage, summarise};
 use td_transfer_lab::report::Progress;
 use td_transfer_lab::trials::default_threads;
 
@@ -106,14 +107,21 @@ fn main() -> ExitCode {
         }
     };
     eprintln!("wall time {:.1} s", start.elapsed().as_secs_f64());
-    match summarise(&spec, &usage).and_then(|s| report(&spec, &s, args.trials)) {
+    let summaries = match summarise(&spec, &usage) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("cannot summarise: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match usage_report(&spec, &summaries, args.trials) {
         Ok(text) => print!("{text}"),
         Err(e) => {
             eprintln!("cannot summarise: {e}");
             return ExitCode::FAILURE;
         }
     }
-    if let Err(e) = write_outputs(&out, &spec, &usage, args.trials) {
+    if let Err(e) = write_usage_outputs(&out, &spec, &usage, &summaries, args.trials) {
         eprintln!("cannot write {}: {e}", out.display());
         return ExitCode::FAILURE;
     }

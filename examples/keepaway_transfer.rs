@@ -1,6 +1,6 @@
 //! The paper's Keepaway transfer experiments (§5.2, Tables 3–6): time-to-threshold and
 //! total time, paired t-tests, both threshold settings (the paper's and a calibrated one,
-//! see [`td_transfer_lab::keepaway::experiment`]) and the verdicts on the claims.
+//! see [`td_transfer_lab::keepaway::analysis`]) and the verdicts on the claims.
 //!
 //! ```text
 //! cargo run --release --example keepaway_transfer -- [--table 3|4|5|6] [--trials N]
@@ -13,10 +13,10 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use td_transfer_lab::keepaway::experiment::{
-    Records, analyse, merge, records_from_str, records_to_string, run_trials, table_spec,
-    write_outputs,
-};
+use td_transfer_lab::keepaway::analysis::analyse;
+use td_transfer_lab::keepaway::experiment::{run_trials, table_spec};
+use td_transfer_lab::keepaway::records::{Records, merge, records_from_str, records_to_string};
+use td_transfer_lab::keepaway::render::{report, write_outputs};
 use td_transfer_lab::report::Progress;
 use td_transfer_lab::trials::default_threads;
 
@@ -200,7 +200,7 @@ fn main() -> ExitCode {
         );
         return ExitCode::FAILURE;
     }
-    print!("{}", analysis.text);
+    print!("{}", report(&analysis, &records));
     let out = args.out.unwrap_or_else(|| {
         PathBuf::from(format!("target/keepaway_transfer/table-{}", records.table))
     });

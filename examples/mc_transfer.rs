@@ -16,11 +16,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 use td_transfer_lab::mountain_car::analysis::analyse;
+use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
 use td_transfer_lab::mountain_car::records::{
     RecordSettings, merge, records_from_str, records_to_string,
 };
 use td_transfer_lab::mountain_car::render::{report, write_outputs};
-use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
 use td_transfer_lab::report::Progress;
 use td_transfer_lab::trials::{default_threads, run_parallel};
 

@@ -1,8 +1,10 @@
 //! Record files of the Mountain Car transfer experiment: round trip, shard merge and
 //! malformed input.
 
-use td_transfer_lab::mountain_car::records::{RecordSettings, merge, records_from_str, records_to_string};
 use td_transfer_lab::mountain_car::experiment::{AgentRun, TrialResult, Usage};
+use td_transfer_lab::mountain_car::records::{
+    RecordSettings, merge, records_from_str, records_to_string,
+};
 
 fn settings() -> RecordSettings {
     RecordSettings {

@@ -11,7 +11,9 @@ use td_transfer::mountain_car::{MountainCar2D, POSITION_TILE_WIDTH, VELOCITY_TIL
 use td_transfer::snapshot::{SnapshotError, TileLayout};
 use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
-use td_transfer_lab::mountain_car::run::{HeapSarsa, NoOffsets, TRACE_CAP, heap_agent, run_episode};
+use td_transfer_lab::mountain_car::run::{
+    HeapSarsa, NoOffsets, TRACE_CAP, heap_agent, run_episode,
+};
 use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q, mc_meta, save_q, write_atomic};
 
 const TILINGS: u32 = 14;

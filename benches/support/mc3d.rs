@@ -99,7 +99,8 @@ impl<S: TraceStrategy, O: Offsets> Mc3dLoop<S, O> {
 pub fn source() -> FrozenQ<Vec<f64>> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
     let meta: QMeta =
-        td_transfer_lab::mountain_car::experiment::source_meta(&LearningRun::paper_mc2d(1)).unwrap();
+        td_transfer_lab::mountain_car::experiment::source_meta(&LearningRun::paper_mc2d(1))
+            .unwrap();
     let weights = (0..meta.num_weights())
         .map(|_| -100.0 * uniform_f64(&mut rng))
         .collect();

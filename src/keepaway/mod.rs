@@ -1,5 +1,20 @@
-//! The Keepaway wing.
+//! The Keepaway wing: keeper learners on the core's stand-alone simulator
+//! ([`td_transfer::keepaway`]) and the paper's transfer experiments (§5.2, Tables 3–6).
+//!
+//! Data flows one way through the modules:
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`run`] | heap-backed keeper agents, fixed-policy measurements, learning and transfer runs |
+//! | [`experiment`] | the tables' conditions, source training, target runs, trials and seeds |
+//! | [`records`] | the record file of sources and target runs, read back and merged across shards |
+//! | [`analysis`] | numbers only: time-to-threshold, both threshold settings, paired t-tests, claims as data |
+//! | [`usage`] | which mappings Value-Addition chooses: reruns of the MM conditions and their summary |
+//! | [`render`] | the report, CSV, JSON and SVG files of an [`analysis::Analysis`] and of the usage summaries |
 
+pub mod analysis;
 pub mod experiment;
+pub mod records;
+pub mod render;
 pub mod run;
 pub mod usage;

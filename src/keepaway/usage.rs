@@ -16,16 +16,14 @@
 //! `exp(H)` of the choice distribution (1 when one mapping is always chosen, `|X|` when all
 //! are chosen equally often), the most chosen mapping, and the value Value-Addition added to
 //! hold per decision beside the run's mean episode duration (the scale of the target
-//! keepers' own Q-values).
+//! keepers' own Q-values). The report and files of these numbers are
+//! [`crate::keepaway::render::usage_report`] and
+//! [`crate::keepaway::render::write_usage_outputs`].
 
 use crate::keepaway::experiment::{
     KeeperTransfer, Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
 };
-use crate::plot::{Plot, Series};
-use crate::report::write_csv;
 use crate::stats::Summary;
-use std::fmt::Write as _;
-use std::path::Path;
 use td_transfer::Error;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 
@@ -286,149 +284,6 @@ pub fn summarise(spec: &TableSpec, usage: &[RunUsage]) -> Result<Vec<UsageSummar
         });
     }
     Ok(out)
-}
-
-/// `"mates 1,3 takers 0,2"`: the distance ranks a mapping keeps (teammate 1 is the
-/// closest to the holder, taker 0 the closest).
-pub fn describe(m: &KeepawayMapping) -> String {
-    let list = |v: Vec<usize>| v.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
-    format!(
-        "mates {} takers {}",
-        list(m.teammates().collect()),
-        list(m.takers().collect())
-    )
-}
-
-/// The report: one row per MM condition of [`summarise`]'s output.
-///
-/// # Errors
-/// The errors of [`mapping_pool`] (none for a table's own tasks).
-pub fn report(
-    spec: &TableSpec,
-    summaries: &[UsageSummary],
-    trials: usize,
-) -> Result<String, Error> {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "Table {}: mappings chosen by Value-Addition (mean-Q) on {}v{}, {} trials",
-        spec.table, spec.target.0, spec.target.1, trials
-    );
-    let _ = writeln!(
-        s,
-        "| condition | mappings | NA share | effective mappings | keeps closest taker | keeps closest teammate | added to hold s | mean episode s | most chosen | its share | NA share, first hour | NA share, last hour |"
-    );
-    let _ = writeln!(
-        s,
-        "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|"
-    );
-    for u in summaries {
-        let c = &spec.conditions[u.condition];
-        let pool = mapping_pool(spec.target, c.source.expect("MM has a source"))?;
-        let top = pool
-            .get(u.top.0)
-            .map_or_else(|| "-".into(), |m| describe(&m.state));
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.2} ± {:.2} | {}{} | {:.3} | {:.3} | {:.3} |",
-            c.label(),
-            u.mappings,
-            u.na_share.mean,
-            u.na_share.std_dev,
-            u.effective.mean,
-            u.effective.std_dev,
-            u.closest_taker.mean,
-            u.closest_taker.std_dev,
-            u.closest_mate.mean,
-            u.closest_mate.std_dev,
-            u.hold_offset.mean,
-            u.hold_offset.std_dev,
-            u.episode_seconds.mean,
-            u.episode_seconds.std_dev,
-            top,
-            if u.top.0 == 0 { " (NA)" } else { "" },
-            u.top.1,
-            u.na_share_by_hour.first().copied().unwrap_or(f64::NAN),
-            u.na_share_by_hour.last().copied().unwrap_or(f64::NAN),
-        );
-    }
-    let _ = writeln!(
-        s,
-        "NA share: decisions choosing the nearest-agents mapping / all decisions (uniform choice would give 1/mappings); \
-effective mappings: exp(entropy) of the choice counts; keeps closest taker / teammate: share of decisions whose \
-mapping keeps the taker (teammate) closest to the holder (uniform choice: Ts/Tt and (Ks-1)/(Kt-1)); \
-added to hold: mean source Q-value of hold that Value-Addition added per decision; mean episode: \
-the run's mean episode duration; mean ± sd over trials."
-    );
-    Ok(s)
-}
-
-/// Writes `usage.csv` (trial, condition, hour, mapping, kept ranks, choices; zero counts
-/// left out), `report.txt` and `na_share.svg` (NA share per simulated hour) into `dir`.
-///
-/// # Errors
-/// File-system errors; a mapping-pool error as [`std::io::ErrorKind::InvalidInput`].
-pub fn write_outputs(
-    dir: &Path,
-    spec: &TableSpec,
-    usage: &[RunUsage],
-    trials: usize,
-) -> std::io::Result<()> {
-    let invalid = |e: Error| std::io::Error::new(std::io::ErrorKind::InvalidInput, e.to_string());
-    std::fs::create_dir_all(dir)?;
-    let mut rows = Vec::new();
-    for u in usage {
-        let c = &spec.conditions[u.condition];
-        let pool =
-            mapping_pool(spec.target, c.source.expect("MM has a source")).map_err(invalid)?;
-        for (h, counts) in u.per_hour.iter().enumerate() {
-            for (m, &n) in counts.iter().enumerate().filter(|(_, n)| **n > 0) {
-                rows.push(vec![
-                    u.trial.to_string(),
-                    c.label(),
-                    h.to_string(),
-                    m.to_string(),
-                    pool.get(m).map_or_else(String::new, |p| describe(&p.state)),
-                    n.to_string(),
-                ]);
-            }
-        }
-    }
-    write_csv(
-        &dir.join("usage.csv"),
-        &["trial", "condition", "hour", "mapping", "kept", "choices"],
-        &rows,
-    )?;
-    let summaries = summarise(spec, usage).map_err(invalid)?;
-    std::fs::write(
-        dir.join("report.txt"),
-        report(spec, &summaries, trials).map_err(invalid)?,
-    )?;
-    let mut plot = Plot::new(
-        format!(
-            "Table {} ({}v{}): Value-Addition choices of the NA mapping",
-            spec.table, spec.target.0, spec.target.1
-        ),
-        "simulated target hours",
-        "share of decisions",
-    );
-    for u in &summaries {
-        let points = u
-            .na_share_by_hour
-            .iter()
-            .enumerate()
-            .map(|(h, &y)| (h as f64 + 0.5, y))
-            .collect();
-        plot.series.push(Series::new(
-            format!(
-                "{} (uniform {:.3})",
-                spec.conditions[u.condition].label(),
-                1.0 / u.mappings as f64
-            ),
-            points,
-        ));
-    }
-    std::fs::write(dir.join("na_share.svg"), plot.to_svg())
 }
 
 #[cfg(test)]

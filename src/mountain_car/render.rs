@@ -3,9 +3,7 @@
 //! verdicts), `results.json`, two CSV files and Fig. 2 and the learning curves as SVG.
 //! Every number shown was computed by the analysis; this module only formats it.
 
-use crate::mountain_car::analysis::{
-    AgentAnalysis, Analysis, Claim, Evidence, Outcome, Verdict,
-};
+use crate::mountain_car::analysis::{AgentAnalysis, Analysis, Claim, Evidence, Outcome, Verdict};
 use crate::mountain_car::experiment::{THRESHOLD_WINDOW, THRESHOLDS, TrialResult};
 use crate::plot::{Plot, Series};
 use crate::report::{Json, write_csv};
