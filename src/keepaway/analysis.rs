@@ -278,7 +278,8 @@ fn verdict(diff: f64, p: f64) -> Outcome {
     }
 }
 
-fn row_result(ttt: Vec<(f64, bool)>, total: Vec<f64>, base_total: Option<&[f64]>) -> RowResult {
+/// A row's summaries; its test against no transfer is left to the caller.
+fn row_result(ttt: Vec<(f64, bool)>, total: Vec<f64>) -> RowResult {
     let tv: Vec<f64> = ttt.iter().map(|x| x.0).collect();
     RowResult {
         ttt_mean: mean(&tv),
@@ -286,7 +287,7 @@ fn row_result(ttt: Vec<(f64, bool)>, total: Vec<f64>, base_total: Option<&[f64]>
         total_mean: mean(&total),
         total_sd: sd(&total),
         censored: ttt.iter().filter(|x| x.1).count(),
-        vs_none: base_total.and_then(|b| paired_t_test(&total, b)),
+        vs_none: None,
         ttt,
         total,
     }
@@ -359,7 +360,7 @@ pub fn analyse(records: &Records) -> Analysis {
     let results: Vec<Vec<RowResult>> = thresholds
         .iter()
         .map(|&(_, th)| {
-            let rows: Vec<(Vec<(f64, bool)>, Vec<f64>)> = (0..nc)
+            let mut rows: Vec<RowResult> = (0..nc)
                 .map(|ci| {
                     let ttt: Vec<(f64, bool)> = trials
                         .iter()
@@ -377,16 +378,15 @@ pub fn analyse(records: &Records) -> Analysis {
                         .zip(&ttt)
                         .map(|(s, x)| s.0 + x.0)
                         .collect();
-                    (ttt, total)
+                    row_result(ttt, total)
                 })
                 .collect();
-            let base_total = rows[0].1.clone();
-            rows.into_iter()
-                .enumerate()
-                .map(|(ci, (ttt, total))| {
-                    row_result(ttt, total, (ci > 0).then_some(base_total.as_slice()))
-                })
-                .collect()
+            // Every transfer row is paired, trial by trial, with no transfer (row 0).
+            let base_total = rows[0].total.clone();
+            for r in rows.iter_mut().skip(1) {
+                r.vs_none = paired_t_test(&r.total, &base_total);
+            }
+            rows
         })
         .collect();
     let claims = results.iter().map(|r| claims(&spec, r)).collect();

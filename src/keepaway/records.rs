@@ -24,7 +24,7 @@ pub struct SourceRecord {
 pub struct RunRecord {
     /// Trial index.
     pub trial: usize,
-    /// Index into [`TableSpec::conditions`].
+    /// Index into [`TableSpec::conditions`](crate::keepaway::experiment::TableSpec::conditions).
     pub condition: usize,
     /// Episode durations, cycles of 100 ms.
     pub cycles: Vec<u32>,

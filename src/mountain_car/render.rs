@@ -1,6 +1,6 @@
-//! The output of the Mountain Car transfer experiment, built from an
-//! [`Analysis`](crate::mountain_car::analysis::Analysis): the text report (tables and
-//! verdicts), `results.json`, two CSV files and Fig. 2 and the learning curves as SVG.
+//! The output of the Mountain Car transfer experiment, built from an [`Analysis`]: the
+//! text report (tables and verdicts), `results.json`, two CSV files, and Fig. 2 and the
+//! learning curves as SVG.
 //! Every number shown was computed by the analysis; this module only formats it.
 
 use crate::mountain_car::analysis::{AgentAnalysis, Analysis, Claim, Evidence, Outcome, Verdict};
