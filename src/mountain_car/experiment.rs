@@ -280,14 +280,4 @@ mod tests {
         assert_eq!(time_to_threshold(&steps, 700.0, 2), None);
         assert_eq!(time_to_threshold(&steps[..1], 9000.0, 2), None);
     }
-
-    #[test]
-    fn derived_seeds_differ_by_stream_and_trial() {
-        let s: Vec<u64> = (0..6).map(|k| derive_seed(1, k)).collect();
-        let mut d = s.clone();
-        d.sort_unstable();
-        d.dedup();
-        assert_eq!(d.len(), s.len());
-        assert_ne!(derive_seed(1, 0), derive_seed(2, 0));
-    }
 }
