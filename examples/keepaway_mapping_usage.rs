@@ -1,5 +1,5 @@
 //! Which mappings Value-Addition chooses in a Keepaway table's MM conditions
-//! ([`td_transfer_lab::keepaway_usage`]). The runs are the table's own (same sources and
+//! ([`td_transfer_lab::keepaway::usage`]). The runs are the table's own (same sources and
 //! seeds as `keepaway_transfer` with the same `--seed` and `--max-hours`).
 //!
 //! ```text
@@ -11,8 +11,9 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use td_transfer_lab::keepaway_experiment::table_spec;
-use td_transfer_lab::keepaway_usage::{mapping_usage, report, summarise, write_outputs};
+use td_transfer_lab::keepaway::experiment::table_spec;
+use td_transfer_lab::keepaway::render::{usage_report, write_usage_outputs};
+use td_transfer_lab::keepaway::usage::{mapping_usage, summarise};
 use td_transfer_lab::report::Progress;
 use td_transfer_lab::trials::default_threads;
 
@@ -77,11 +78,11 @@ fn main() -> ExitCode {
         ))
     });
     let trials: Vec<usize> = (0..args.trials).collect();
-    let sources = td_transfer_lab::keepaway_experiment::source_checkpoints(&spec).len();
+    let sources = td_transfer_lab::keepaway::experiment::source_checkpoints(&spec).len();
     let mm = spec
         .conditions
         .iter()
-        .filter(|c| c.method == td_transfer_lab::keepaway_experiment::Method::MultipleMappings)
+        .filter(|c| c.method == td_transfer_lab::keepaway::experiment::Method::MultipleMappings)
         .count();
     eprintln!(
         "keepaway_mapping_usage: Table {}, {} trials, {mm} MM conditions, {} simulated h per run, seed {}, {} threads",
@@ -106,14 +107,21 @@ fn main() -> ExitCode {
         }
     };
     eprintln!("wall time {:.1} s", start.elapsed().as_secs_f64());
-    match summarise(&spec, &usage).and_then(|s| report(&spec, &s, args.trials)) {
+    let summaries = match summarise(&spec, &usage) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("cannot summarise: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match usage_report(&spec, &summaries, args.trials) {
         Ok(text) => print!("{text}"),
         Err(e) => {
             eprintln!("cannot summarise: {e}");
             return ExitCode::FAILURE;
         }
     }
-    if let Err(e) = write_outputs(&out, &spec, &usage, args.trials) {
+    if let Err(e) = write_usage_outputs(&out, &spec, &usage, &summaries, args.trials) {
         eprintln!("cannot write {}: {e}", out.display());
         return ExitCode::FAILURE;
     }

@@ -17,7 +17,7 @@
 //!
 //! A seed means the same run as on the std side: [`Mc3dLearner`] and [`SourceTrainer`]
 //! consume `Xoshiro256PlusPlus::seed_from_u64(seed)` exactly like
-//! `td_transfer_lab::mountain_car::learn_with` (see [`engine`]), which the crate's native
+//! `td_transfer_lab::mountain_car::run::learn_with` (see [`engine`]), which the crate's native
 //! and wasm tests check.
 //!
 //! [wasm-bindgen]: https://rustwasm.github.io/docs/wasm-bindgen/

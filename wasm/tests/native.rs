@@ -5,8 +5,8 @@
 
 use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
-use td_transfer_lab::mc_transfer::{self, Settings as LabSettings};
-use td_transfer_lab::mountain_car::{LearningRun, learn_with};
+use td_transfer_lab::mountain_car::experiment::{self as mc_transfer, Settings as LabSettings};
+use td_transfer_lab::mountain_car::run::{LearningRun, learn_with};
 use td_transfer_wasm::{Mc3dLearner, SourceTrainer, derive_seed, mapping_description};
 
 /// The shared constants of the "same numbers" check (also in tests/web.rs).
@@ -107,7 +107,7 @@ fn stepping_in_chunks_equals_whole_episodes() {
 fn seeds_and_descriptions_match_the_experiment() {
     for t in [0, 1, 42, u64::MAX] {
         for k in 0..6 {
-            assert_eq!(derive_seed(t, k), mc_transfer::derive_seed(t, k));
+            assert_eq!(derive_seed(t, k), td_transfer_lab::seeds::derive_seed(t, k));
         }
     }
     assert_eq!(mapping_description(0), "x←x ẋ←ẋ | 0→0 W→L E→R S→– N→–");

@@ -31,7 +31,10 @@ fn constants_match_the_core() {
         TDT_MC_VELOCITY_TILE_WIDTH,
         tdt_core::mountain_car::VELOCITY_TILE_WIDTH
     );
-    assert_eq!(TDT_TRACE_CAPACITY, td_transfer_lab::mountain_car::TRACE_CAP);
+    assert_eq!(
+        TDT_TRACE_CAPACITY,
+        td_transfer_lab::mountain_car::run::TRACE_CAP
+    );
 }
 
 #[test]

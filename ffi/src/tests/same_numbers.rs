@@ -1,8 +1,8 @@
 //! A run through the C functions gives the Rust run's numbers, bit for bit.
 
 use super::*;
-use td_transfer_lab::mc_transfer::{Settings, run_agent, train_source};
-use td_transfer_lab::mountain_car::{LearningRun, learn_with};
+use td_transfer_lab::mountain_car::experiment::{Settings, run_agent, train_source};
+use td_transfer_lab::mountain_car::run::{LearningRun, learn_with};
 use tdt_core::episode::NoTransfer;
 use tdt_core::mountain_car::{MountainCar2D, MountainCar3D};
 use tdt_core::transfer::{Criterion, TransferMethod};

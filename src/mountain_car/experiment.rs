@@ -8,7 +8,8 @@
 //! Seeds: trial `i` of base seed `b` has seed `t = b + i`; its source learns from
 //! [`derive_seed`]`(t, 0)` and agent `k` (in [`AGENTS`] order) from `derive_seed(t, k + 1)`.
 
-use crate::mountain_car::{LearningRun, learn_with};
+use crate::mountain_car::run::{LearningRun, learn_with};
+use crate::seeds::derive_seed;
 use td_transfer::Error;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
@@ -16,7 +17,6 @@ use td_transfer::mountain_car::{
     MountainCar2D, MountainCar3D, TABLE_1_MAPPING, clamped_mapping_pool, mapping_pool,
 };
 use td_transfer::qfunction::QMeta;
-use td_transfer::rng::splitmix64;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 
@@ -39,15 +39,6 @@ pub const THRESHOLDS: [f64; 8] = [4000.0, 3000.0, 2000.0, 1000.0, 750.0, 500.0, 
 
 /// Episodes averaged by the time-to-threshold criterion.
 pub const THRESHOLD_WINDOW: usize = 10;
-
-/// A seed for stream `stream` of a trial seeded with `trial_seed`:
-/// `splitmix64(trial_seed XOR splitmix64(stream))`, with splitmix64 applied to a copy of
-/// its argument as state.
-pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
-    let mut s = stream;
-    let mut t = trial_seed ^ splitmix64(&mut s);
-    splitmix64(&mut t)
-}
 
 /// Settings of the experiment.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,7 +144,7 @@ pub struct TrialResult {
 /// out of range.
 pub fn source_meta(source: &LearningRun) -> Result<QMeta, Error> {
     let bits = match source.memory {
-        crate::mountain_car::Memory::Hashed { bits } => bits,
+        crate::mountain_car::run::Memory::Hashed { bits } => bits,
         _ => {
             return Err(Error::InvalidParameter {
                 name: "source memory",
@@ -284,15 +275,5 @@ mod tests {
         assert_eq!(time_to_threshold(&steps, 750.0, 2), Some((6, 15500)));
         assert_eq!(time_to_threshold(&steps, 700.0, 2), None);
         assert_eq!(time_to_threshold(&steps[..1], 9000.0, 2), None);
-    }
-
-    #[test]
-    fn derived_seeds_differ_by_stream_and_trial() {
-        let s: Vec<u64> = (0..6).map(|k| derive_seed(1, k)).collect();
-        let mut d = s.clone();
-        d.sort_unstable();
-        d.dedup();
-        assert_eq!(d.len(), s.len());
-        assert_ne!(derive_seed(1, 0), derive_seed(2, 0));
     }
 }
