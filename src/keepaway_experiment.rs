@@ -39,7 +39,7 @@ use crate::keepaway::{TABLE_BITS, freeze, keeper_agents};
 use crate::mc_transfer::derive_seed;
 use crate::plot::{Plot, Series};
 use crate::report::{Json, write_csv, write_json};
-use crate::welch::student_t_two_sided_p;
+use crate::stats::paired_t_test;
 use rand_core::SeedableRng;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -248,51 +248,6 @@ pub fn moving_average(cycles: &[u32], window: usize) -> Vec<(f64, f64)> {
 pub fn curve_at(curve: &[(f64, f64)], h: f64) -> f64 {
     let i = curve.partition_point(|p| p.0 <= h);
     if i == 0 { f64::NAN } else { curve[i - 1].1 }
-}
-
-/// The result of [`paired_t_test`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PairedTest {
-    /// `mean(d) / (sd(d) / √n)` with `d = a − b`; `±∞` when all differences are equal and
-    /// non-zero, 0 when all are zero.
-    pub t: f64,
-    /// `n − 1`.
-    pub df: f64,
-    /// Two-sided p-value.
-    pub p_two_sided: f64,
-    /// `mean(a − b)`.
-    pub mean_difference: f64,
-}
-
-/// Paired (dependent-samples) t-test of `mean(a − b) = 0`, as SciPy's
-/// `scipy.stats.ttest_rel(a, b)`. `None` for fewer than 2 pairs or unequal lengths.
-pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<PairedTest> {
-    if a.len() != b.len() || a.len() < 2 {
-        return None;
-    }
-    let n = a.len() as f64;
-    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
-    let mean = d.iter().sum::<f64>() / n;
-    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    let se = (var / n).sqrt();
-    let t = if se > 0.0 {
-        mean / se
-    } else if mean == 0.0 {
-        0.0
-    } else {
-        mean.signum() * f64::INFINITY
-    };
-    let p = if t == 0.0 {
-        1.0
-    } else {
-        student_t_two_sided_p(t, n - 1.0)
-    };
-    Some(PairedTest {
-        t,
-        df: n - 1.0,
-        p_two_sided: p,
-        mean_difference: mean,
-    })
 }
 
 /// A frozen source after some training.
@@ -1262,27 +1217,6 @@ mod tests {
         assert_eq!(ma[3].1, 10.0);
         assert_eq!(curve_at(&ma, 36.0 / 3600.0), 15.0);
         assert!(curve_at(&ma, 0.0).is_nan());
-    }
-
-    #[test]
-    fn paired_t_on_hand_numbers() {
-        // d = 1, 2, 2, 3: mean 2, sd √(2/3), t = 2 / (√(2/3)/2) = √24, df 3.
-        let p = paired_t_test(&[1.0, 2.0, 3.0, 4.0], &[0.0, 0.0, 1.0, 1.0]).unwrap();
-        assert!((p.t - 24f64.sqrt()).abs() < 1e-12);
-        assert_eq!(p.df, 3.0);
-        assert_eq!(p.mean_difference, 2.0);
-        // Student t, 3 df: P(|T| > t) = 1 − (2/π)(u/(1+u²) + atan u), u = t/√3.
-        let u = p.t / 3f64.sqrt();
-        let exact = 1.0 - 2.0 / std::f64::consts::PI * (u / (1.0 + u * u) + u.atan());
-        assert!(
-            (p.p_two_sided - exact).abs() < 1e-10,
-            "{} vs {exact}",
-            p.p_two_sided
-        );
-        assert!((p.p_two_sided - 0.01625).abs() < 1e-4);
-        let z = paired_t_test(&[1.0, 2.0], &[1.0, 2.0]).unwrap();
-        assert_eq!((z.t, z.p_two_sided), (0.0, 1.0));
-        assert!(paired_t_test(&[1.0], &[2.0]).is_none());
     }
 
     #[test]

@@ -17,4 +17,3 @@ pub mod report;
 pub mod snapshot_file;
 pub mod stats;
 pub mod trials;
-pub mod welch;

@@ -10,7 +10,7 @@ use crate::mc_transfer::{
 use crate::plot::{Plot, Series};
 use crate::report::{Json, write_csv};
 use crate::stats::Summary;
-use crate::welch::welch_t_test;
+use crate::stats::welch_t_test;
 use std::fmt::Write as _;
 use std::path::Path;
 use td_transfer::mountain_car::MAPPING_KINDS;

@@ -10,8 +10,8 @@ use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::traces::{Eager, Lazy, TraceStrategy, Traces, trace_lifetime};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 use td_transfer_lab::mountain_car::{NoOffsets, run_episode};
+use td_transfer_lab::stats::welch_t_test;
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
-use td_transfer_lab::welch::welch_t_test;
 
 const CAP: usize = td_transfer_lab::mountain_car::TRACE_CAP;
 type Agent<S> = SarsaLambda<Vec<f64>, Vec<u32>, CAP, S>;

@@ -1,33 +1,48 @@
-//! Welch's unequal-variance two-sample t-test, with the special functions it needs.
+//! Student t-tests of a difference of means: Welch's test for two independent samples and
+//! the paired test for matched samples.
 //!
-//! [`welch_t_test`] compares the means of two independent samples without assuming equal
-//! variances. Its p-value comes from the Student t distribution, whose CDF is evaluated
-//! through the regularized incomplete beta function [`regularized_incomplete_beta`]
-//! (a continued fraction evaluated by the modified Lentz method) and [`ln_gamma`]
-//! (a Lanczos approximation). Everything is plain `f64` arithmetic from `std`.
+//! Both form their statistic here and take the two-sided p-value from the Student t
+//! distribution of the `statrs` crate ([`statrs::distribution::StudentsT`], whose tail is the
+//! regularized incomplete beta function `I_{df/(df+t²)}(df/2, 1/2)`), through
+//! [`student_t_two_sided_p`].
 //!
 //! # Accuracy
-//! Measured against SciPy 1.17.1 on the ten sample pairs in the tests (n = 2 to 30, p from
-//! 1 down to 3e-15): the largest relative errors are 6e-15 for t, 4e-16 for df and 1e-13
-//! for the two-sided p-value. [`regularized_incomplete_beta`] agrees with SciPy's `betainc`
-//! to 5e-14 relative (values down to 2e-14, shape parameters 0.5 to 100). For large
-//! degrees of freedom the relative error of the p-value grows to about `df · 1e-15`
-//! (measured against SciPy: 7e-13 at df = 10⁴, 2e-10 at df = 10⁶, 9e-8 at df = 10⁸),
-//! because `ln B(a, b)` is then formed from nearly cancelling `ln Γ` terms.
+//! Against SciPy 1.17.1 on the ten sample pairs in the tests (n = 2 to 30, p from 1 down to
+//! 3e-15) the largest relative errors are 6e-15 for t, 4e-16 for df and 2e-13 for the
+//! two-sided p-value; `statrs`'s regularized incomplete beta function agrees with SciPy's
+//! `betainc` to 2e-13 relative on the test's nine points.
+//!
+//! Against 50-digit mpmath 1.3.0 (`betainc(df/2, 1/2, 0, df/(df+t²), regularized=True)`),
+//! largest relative error of the p-value over t = 0.5, 1.5, 2.5, 4, 8, with the hand-written
+//! incomplete beta and Lanczos `ln Γ` that this module replaced (`src/welch.rs` up to commit
+//! 182ee7d) for comparison:
+//!
+//! | df | `statrs` 0.18.0 | hand-written |
+//! |---|---|---|
+//! | 10 | 5e-15 | 2e-14 |
+//! | 100 | 1e-12 | 5e-14 |
+//! | 10⁴ | 1e-11 | 4e-12 |
+//! | 10⁶ | 2e-9 | 2e-9 |
+//! | 10⁸ | 7e-8 | 6e-7 |
+//!
+//! The error grows with df because `ln B(df/2, 1/2)` is formed from nearly cancelling
+//! `ln Γ` terms. On the 118 p-values that the committed experiments compute (Keepaway
+//! tables 3–6, a reduced Mountain Car run; df 7 to 15, p from 0.97 down to 9e-12) the
+//! largest relative error against mpmath is 8e-14 (hand-written: 8e-15), and the two agree
+//! to 7e-14, far below the three printed digits.
 //!
 //! # References
+//! - "Student" (W. S. Gosset) (1908), "The probable error of a mean", *Biometrika* 6(1),
+//!   1–25.
 //! - B. L. Welch (1947), "The generalization of 'Student's' problem when several different
 //!   population variances are involved", *Biometrika* 34(1–2), 28–35.
 //! - F. E. Satterthwaite (1946), "An approximate distribution of estimates of variance
 //!   components", *Biometrics Bulletin* 2(6), 110–114.
-//! - C. Lanczos (1964), "A precision approximation of the gamma function",
-//!   *SIAM J. Numer. Anal. B* 1, 86–96.
-//! - W. J. Lentz (1976), *Applied Optics* 15(3), 668–671; modified by I. J. Thompson and
-//!   A. R. Barnett (1986), *J. Comput. Phys.* 64, 490–509.
-//! - M. Abramowitz and I. A. Stegun, *Handbook of Mathematical Functions*, 26.5.8
-//!   (continued fraction for the incomplete beta function) and 26.7.1 (Student t).
+//! - M. Abramowitz and I. A. Stegun, *Handbook of Mathematical Functions*, 26.7.1 (Student
+//!   t) and 26.5.27 (its relation to the incomplete beta function).
 
-use crate::stats::Summary;
+use super::Summary;
+use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// The result of [`welch_t_test`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,157 +109,88 @@ pub fn welch_t_test(a: &[f64], b: &[f64]) -> Option<WelchTest> {
     })
 }
 
-/// Two-sided tail probability `P(|T| ≥ |t|)` of the Student t distribution with `df > 0`
-/// degrees of freedom (real-valued), in `[0, 1]`.
+/// The result of [`paired_t_test`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairedTest {
+    /// `mean(d) / (sd(d) / √n)` with `d = a − b`; `±∞` when all differences are equal and
+    /// non-zero, 0 when all are zero.
+    pub t: f64,
+    /// `n − 1`.
+    pub df: f64,
+    /// Two-sided p-value.
+    pub p_two_sided: f64,
+    /// `mean(a − b)`.
+    pub mean_difference: f64,
+}
+
+/// Paired (dependent-samples) t-test of `mean(a − b) = 0`, as SciPy's
+/// `scipy.stats.ttest_rel(a, b)`: Student's one-sample test on the differences
+/// `d = a − b`, with `n − 1` degrees of freedom.
 ///
-/// Computed as `I_{df/(df+t²)}(df/2, 1/2)` without forming `1 − x`, so tiny p-values keep
-/// their relative accuracy. Returns NaN for NaN arguments or `df ≤ 0`; `0` for infinite `t`.
+/// Returns `None` for fewer than 2 pairs or when `a` and `b` have different lengths.
+///
+/// When all differences are equal the statistic is degenerate: if they are all zero the
+/// result has `t = 0` and `p_two_sided = 1` (SciPy returns NaN); otherwise `t = ±∞` (the
+/// sign of the mean difference) and `p_two_sided = 0`.
 ///
 /// # References
-/// Abramowitz and Stegun 26.7.1 and 26.5.27.
+/// "Student" (1908); Abramowitz and Stegun 26.7.1.
+pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<PairedTest> {
+    if a.len() != b.len() || a.len() < 2 {
+        return None;
+    }
+    let n = a.len() as f64;
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let mean = d.iter().sum::<f64>() / n;
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    let se = (var / n).sqrt();
+    let t = if se > 0.0 {
+        mean / se
+    } else if mean == 0.0 {
+        0.0
+    } else {
+        mean.signum() * f64::INFINITY
+    };
+    let p = if t == 0.0 {
+        1.0
+    } else {
+        student_t_two_sided_p(t, n - 1.0)
+    };
+    Some(PairedTest {
+        t,
+        df: n - 1.0,
+        p_two_sided: p,
+        mean_difference: mean,
+    })
+}
+
+/// Two-sided tail probability `P(|T| ≥ |t|)` of the Student t distribution with `df > 0`
+/// degrees of freedom (real-valued), in `[0, 1]`: twice the survival function of
+/// [`statrs::distribution::StudentsT`] at `|t|`, which is `I_{df/(df+t²)}(df/2, 1/2)`.
+///
+/// Returns NaN for NaN arguments, `df ≤ 0` or `df = ∞`; `0` for infinite `t`.
+///
+/// # References
+/// "Student" (1908); Abramowitz and Stegun 26.7.1 and 26.5.27.
 pub fn student_t_two_sided_p(t: f64, df: f64) -> f64 {
-    if t.is_nan() || df.is_nan() || df <= 0.0 {
+    if t.is_nan() || df.is_nan() || df <= 0.0 || df.is_infinite() {
         return f64::NAN;
     }
     if t.is_infinite() {
         return 0.0;
     }
-    let t2 = t * t;
-    let denom = df + t2;
-    incomplete_beta_xy(0.5 * df, 0.5, df / denom, t2 / denom)
-}
-
-/// Cumulative distribution function `P(T ≤ t)` of the Student t distribution with `df > 0`
-/// degrees of freedom, in `[0, 1]`. Returns NaN for NaN arguments or `df ≤ 0`.
-pub fn student_t_cdf(t: f64, df: f64) -> f64 {
-    let tail = 0.5 * student_t_two_sided_p(t, df);
-    if t > 0.0 { 1.0 - tail } else { tail }
-}
-
-/// Regularized incomplete beta function `I_x(a, b) = B(x; a, b) / B(a, b)` for `a > 0`,
-/// `b > 0`, `0 ≤ x ≤ 1` (argument order as SciPy's `betainc(a, b, x)`).
-///
-/// Evaluated with the continued fraction of Abramowitz and Stegun 26.5.8 by the modified
-/// Lentz method, using the symmetry `I_x(a, b) = 1 − I_{1−x}(b, a)` where that converges
-/// faster. Relative accuracy is about 1e-14 for `a, b ≤ 100` (see the module docs).
-/// Returns NaN for arguments outside the domain.
-pub fn regularized_incomplete_beta(a: f64, b: f64, x: f64) -> f64 {
-    if !(0.0..=1.0).contains(&x) {
-        return f64::NAN;
+    match StudentsT::new(0.0, 1.0, df) {
+        Ok(dist) => 2.0 * dist.sf(t.abs()),
+        // Not reached: `df` is finite and positive here.
+        Err(_) => f64::NAN,
     }
-    incomplete_beta_xy(a, b, x, 1.0 - x)
-}
-
-/// `I_x(a, b)` with `y = 1 − x` supplied by the caller (so it can be formed without
-/// cancellation).
-fn incomplete_beta_xy(a: f64, b: f64, x: f64, y: f64) -> f64 {
-    if a.is_nan() || b.is_nan() || a <= 0.0 || b <= 0.0 || x.is_nan() || y.is_nan() {
-        return f64::NAN;
-    }
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if y <= 0.0 {
-        return 1.0;
-    }
-    // x^a y^b / B(a, b), in logs to avoid overflow and underflow.
-    let ln_front = a * x.ln() + b * y.ln() - ln_beta(a, b);
-    // The continued fraction for I_x(a, b) converges quickly for x < (a+1)/(a+b+2).
-    if x < (a + 1.0) / (a + b + 2.0) {
-        ln_front.exp() * beta_continued_fraction(a, b, x) / a
-    } else {
-        1.0 - ln_front.exp() * beta_continued_fraction(b, a, y) / b
-    }
-}
-
-/// `ln B(a, b) = ln Γ(a) + ln Γ(b) − ln Γ(a + b)`.
-fn ln_beta(a: f64, b: f64) -> f64 {
-    ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b)
-}
-
-/// The continued fraction `1 / (1 + d₁ / (1 + d₂ / (1 + …)))` of Abramowitz and Stegun
-/// 26.5.8, whose product with `x^a (1−x)^b / (a B(a, b))` is `I_x(a, b)`:
-///
-/// `d_{2m} = m (b − m) x / ((a + 2m − 1)(a + 2m))`,
-/// `d_{2m+1} = −(a + m)(a + b + m) x / ((a + 2m)(a + 2m + 1))`.
-///
-/// Modified Lentz: keep `C_n = A_n / A_{n−1}` and `D_n = B_{n−1} / B_n`, replacing a zero
-/// denominator by a tiny number instead of failing.
-fn beta_continued_fraction(a: f64, b: f64, x: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    const EPS: f64 = 1e-16;
-    const MAX_TERMS: usize = 10_000;
-    let guard = |v: f64| if v.abs() < TINY { TINY } else { v };
-
-    // Lentz's first two steps (b₀ = 0, then the partial numerators 1 and d₁) leave
-    // C = 1 and f = D = 1 / (1 + d₁).
-    let d1 = -(a + b) * x / (a + 1.0);
-    let mut c = 1.0;
-    let mut d = 1.0 / guard(1.0 + d1);
-    let mut f = d;
-    for m in 1..=MAX_TERMS {
-        let m = m as f64;
-        let two_m = 2.0 * m;
-        for coeff in [
-            m * (b - m) * x / ((a + two_m - 1.0) * (a + two_m)),
-            -(a + m) * (a + b + m) * x / ((a + two_m) * (a + two_m + 1.0)),
-        ] {
-            d = 1.0 / guard(1.0 + coeff * d);
-            c = guard(1.0 + coeff / c);
-            let delta = c * d;
-            f *= delta;
-            if (delta - 1.0).abs() < EPS {
-                return f;
-            }
-        }
-    }
-    // Not reached for the parameters of a t-test; the partial value is still the best
-    // estimate available.
-    f
-}
-
-/// Natural logarithm of the gamma function, `ln Γ(x)`, for `x > 0`; NaN for `x ≤ 0` or NaN.
-///
-/// Lanczos approximation with `g = 7` and 9 coefficients (relative error of `Γ` about
-/// 1e-15 for `x ≥ 0.5`); the reflection formula `Γ(x) Γ(1−x) = π / sin(πx)` covers
-/// `0 < x < 0.5`. The absolute error of the result is about `1e-15 · max(1, |ln Γ(x)|)`.
-///
-/// # References
-/// Lanczos (1964); coefficients as tabulated for `g = 7, n = 9`.
-pub fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const COEFFS: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x.is_nan() || x <= 0.0 {
-        return f64::NAN;
-    }
-    if x < 0.5 {
-        // ln Γ(x) = ln π − ln sin(πx) − ln Γ(1 − x); sin(πx) > 0 on (0, 0.5).
-        return std::f64::consts::PI.ln()
-            - (std::f64::consts::PI * x).sin().ln()
-            - ln_gamma(1.0 - x);
-    }
-    let z = x - 1.0;
-    let mut series = COEFFS[0];
-    for (k, &coeff) in COEFFS.iter().enumerate().skip(1) {
-        series += coeff / (z + k as f64);
-    }
-    let t = z + G + 0.5;
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (z + 0.5) * t.ln() - t + series.ln()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use statrs::function::beta::{beta_reg, checked_beta_reg};
+    use statrs::function::gamma::ln_gamma;
 
     fn rel_err(got: f64, want: f64) -> f64 {
         if got == want {
@@ -266,7 +212,6 @@ mod tests {
             assert!((got - factorial.ln()).abs() < 1e-13 * factorial.ln().abs().max(1.0));
         }
         assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-14);
-        assert!(ln_gamma(0.0).is_nan() && ln_gamma(-1.5).is_nan() && ln_gamma(f64::NAN).is_nan());
     }
 
     /// (name, a, b, t, df, p) from SciPy 1.17.1 (NumPy 2.4.6):
@@ -411,7 +356,7 @@ mod tests {
     fn betainc_matches_scipy() {
         let mut worst = 0.0f64;
         for &(a, b, x, want) in SCIPY_BETAINC {
-            let got = regularized_incomplete_beta(a, b, x);
+            let got = beta_reg(a, b, x);
             let e = rel_err(got, want);
             assert!(e < 1e-12, "I_{x}({a}, {b}) = {got}, SciPy {want}");
             worst = worst.max(e);
@@ -421,34 +366,38 @@ mod tests {
 
     #[test]
     fn betainc_edges_and_domain() {
-        assert_eq!(regularized_incomplete_beta(2.0, 3.0, 0.0), 0.0);
-        assert_eq!(regularized_incomplete_beta(2.0, 3.0, 1.0), 1.0);
-        assert!(regularized_incomplete_beta(2.0, 3.0, 1.5).is_nan());
-        assert!(regularized_incomplete_beta(-1.0, 3.0, 0.5).is_nan());
-        assert!(regularized_incomplete_beta(2.0, 0.0, 0.5).is_nan());
+        assert_eq!(beta_reg(2.0, 3.0, 0.0), 0.0);
+        assert_eq!(beta_reg(2.0, 3.0, 1.0), 1.0);
+        assert!(checked_beta_reg(2.0, 3.0, 1.5).is_err());
+        assert!(checked_beta_reg(-1.0, 3.0, 0.5).is_err());
+        assert!(checked_beta_reg(2.0, 0.0, 0.5).is_err());
         // Symmetry I_x(a, b) = 1 − I_{1−x}(b, a).
         for &(a, b, x) in &[(2.5, 7.0, 0.2), (0.7, 0.3, 0.9), (30.0, 4.0, 0.85)] {
-            let lhs = regularized_incomplete_beta(a, b, x);
-            let rhs = 1.0 - regularized_incomplete_beta(b, a, 1.0 - x);
+            let lhs = beta_reg(a, b, x);
+            let rhs = 1.0 - beta_reg(b, a, 1.0 - x);
             assert!((lhs - rhs).abs() < 1e-14);
         }
     }
 
     #[test]
     fn student_t_cdf_basics() {
+        let cdf = |t: f64, df: f64| StudentsT::new(0.0, 1.0, df).unwrap().cdf(t);
         // df = 1 is the Cauchy distribution: F(t) = 1/2 + atan(t)/π.
         for &t in &[-30.0, -2.0, -0.5, 0.0, 0.3, 1.0, 4.0, 1e3] {
             let want = 0.5 + f64::atan(t) / std::f64::consts::PI;
-            assert!((student_t_cdf(t, 1.0) - want).abs() < 1e-14, "t = {t}");
+            assert!((cdf(t, 1.0) - want).abs() < 1e-14, "t = {t}");
+            let p = 2.0 * want.min(1.0 - want);
+            assert!((student_t_two_sided_p(t, 1.0) - p).abs() < 1e-14, "t = {t}");
         }
         // df = 2: F(t) = 1/2 + t / (2 √(t² + 2)).
         for &t in &[-5.0f64, -1.0, 0.25, 3.0] {
             let want = 0.5 + t / (2.0 * (t * t + 2.0).sqrt());
-            assert!((student_t_cdf(t, 2.0) - want).abs() < 1e-14, "t = {t}");
+            assert!((cdf(t, 2.0) - want).abs() < 1e-14, "t = {t}");
         }
         assert_eq!(student_t_two_sided_p(0.0, 5.0), 1.0);
         assert_eq!(student_t_two_sided_p(f64::NEG_INFINITY, 5.0), 0.0);
         assert!(student_t_two_sided_p(1.0, 0.0).is_nan());
+        assert!(student_t_two_sided_p(1.0, f64::INFINITY).is_nan());
         assert!(student_t_two_sided_p(f64::NAN, 3.0).is_nan());
     }
 
@@ -470,6 +419,9 @@ mod tests {
         assert_eq!(apart.mean_difference, -2.0);
         let apart = welch_t_test(&[3.0, 3.0], &[1.0, 1.0]).unwrap();
         assert_eq!(apart.t, f64::INFINITY);
+
+        let nan = welch_t_test(&[1.0, f64::NAN], &[1.0, 2.0]).unwrap();
+        assert!(nan.t.is_nan() && nan.df.is_nan() && nan.p_two_sided.is_nan());
     }
 
     #[test]
@@ -480,5 +432,35 @@ mod tests {
         assert_eq!(ab.t, -ba.t);
         assert_eq!(ab.df, ba.df);
         assert_eq!(ab.p_two_sided, ba.p_two_sided);
+    }
+
+    #[test]
+    fn paired_t_on_hand_numbers() {
+        // d = 1, 2, 2, 3: mean 2, sd √(2/3), t = 2 / (√(2/3)/2) = √24, df 3.
+        let p = paired_t_test(&[1.0, 2.0, 3.0, 4.0], &[0.0, 0.0, 1.0, 1.0]).unwrap();
+        assert!((p.t - 24f64.sqrt()).abs() < 1e-12);
+        assert_eq!(p.df, 3.0);
+        assert_eq!(p.mean_difference, 2.0);
+        // Student t, 3 df: P(|T| > t) = 1 − (2/π)(u/(1+u²) + atan u), u = t/√3.
+        let u = p.t / 3f64.sqrt();
+        let exact = 1.0 - 2.0 / std::f64::consts::PI * (u / (1.0 + u * u) + u.atan());
+        assert!(
+            (p.p_two_sided - exact).abs() < 1e-10,
+            "{} vs {exact}",
+            p.p_two_sided
+        );
+        assert!((p.p_two_sided - 0.01625).abs() < 1e-4);
+        let z = paired_t_test(&[1.0, 2.0], &[1.0, 2.0]).unwrap();
+        assert_eq!((z.t, z.p_two_sided), (0.0, 1.0));
+        assert!(paired_t_test(&[1.0], &[2.0]).is_none());
+    }
+
+    #[test]
+    fn paired_t_degenerate() {
+        assert!(paired_t_test(&[1.0, 2.0, 3.0], &[1.0, 2.0]).is_none());
+        let up = paired_t_test(&[2.0, 3.0, 4.0], &[1.0, 2.0, 3.0]).unwrap();
+        assert_eq!((up.t, up.df, up.p_two_sided), (f64::INFINITY, 2.0, 0.0));
+        let down = paired_t_test(&[1.0, 2.0, 3.0], &[2.0, 3.0, 4.0]).unwrap();
+        assert_eq!((down.t, down.p_two_sided), (f64::NEG_INFINITY, 0.0));
     }
 }

@@ -1,4 +1,12 @@
-//! Summary statistics over independent runs.
+//! Summary statistics over independent runs, and the t-tests that compare them.
+//!
+//! [`Summary`] gives the mean and spread of one sample; [`welch_t_test`] (two independent
+//! samples) and [`paired_t_test`] (matched pairs) test a difference of means, with the
+//! Student t distribution of the `statrs` crate (see [`t_test`]).
+
+pub mod t_test;
+
+pub use t_test::{PairedTest, WelchTest, paired_t_test, student_t_two_sided_p, welch_t_test};
 
 /// Mean, sample standard deviation and standard error of a sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
