@@ -27,7 +27,7 @@
 //!
 //! The error grows with df because `ln B(df/2, 1/2)` is formed from nearly cancelling
 //! `ln Γ` terms. On the 118 p-values that the committed experiments compute (Keepaway
-//! tables 3–6, a reduced Mountain Car run; df 7 to 15, p from 0.97 down to 9e-12) the
+//! tables 3–6, a reduced Mountain Car run; df 7.5 to 14, p from 0.97 down to 9e-12) the
 //! largest relative error against mpmath is 8e-14 (hand-written: 8e-15), and the two agree
 //! to 7e-14, far below the three printed digits.
 //!
