@@ -17,8 +17,7 @@
 //! | [`keepaway`] | Keepaway learning runs, the transfer experiments of Tables 3–6 (§5.2) and which mappings Value-Addition chooses |
 //! | [`seeds`] | the seed of each random stream within a trial |
 //! | [`trials`] | trial seeds, thread count and the parallel trial runner |
-//! | [`stats`] | means, standard deviations and standard errors over trials |
-//! | [`welch`] | Welch's t-test and the Student t distribution |
+//! | [`stats`] | means, standard deviations and standard errors over trials; Welch's and the paired t-test (Student t from `statrs`) |
 //! | [`report`] | JSON values, CSV writing and progress lines |
 //! | [`plot`] | line plots as SVG |
 //! | [`snapshot_file`] | Q-table snapshot files and atomic writes |
@@ -31,4 +30,3 @@ pub mod seeds;
 pub mod snapshot_file;
 pub mod stats;
 pub mod trials;
-pub mod welch;

@@ -8,7 +8,7 @@ use crate::mountain_car::experiment::{
 };
 use crate::mountain_car::records::RecordSettings;
 use crate::stats::Summary;
-use crate::welch::welch_t_test;
+use crate::stats::welch_t_test;
 use td_transfer::mountain_car::MAPPING_KINDS;
 
 /// The agent every other one is tested against: Value-Addition with the mean criterion.
