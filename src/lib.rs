@@ -15,7 +15,6 @@
 //! |---|---|
 //! | [`mountain_car`] | Mountain Car 2D/3D learning runs and the 2D → 3D transfer experiment (§5.1) |
 //! | [`keepaway`] | Keepaway learning runs, the transfer experiments of Tables 3–6 (§5.2) and which mappings Value-Addition chooses |
-//! | [`seeds`] | the seed of each random stream within a trial |
 //! | [`trials`] | trial seeds, thread count and the parallel trial runner |
 //! | [`stats`] | means, standard deviations and standard errors over trials; Welch's and the paired t-test (Student t from `statrs`) |
 //! | [`report`] | JSON values, CSV writing and progress lines |
@@ -26,7 +25,6 @@ pub mod keepaway;
 pub mod mountain_car;
 pub mod plot;
 pub mod report;
-pub mod seeds;
 pub mod snapshot_file;
 pub mod stats;
 pub mod trials;

@@ -64,6 +64,18 @@ pub fn splitmix64(state: &mut u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The seed of stream `stream` of a trial seeded `trial_seed`:
+/// `splitmix64(trial_seed XOR splitmix64(stream))`, each [`splitmix64`] applied to a copy of
+/// its argument as state. Every experiment derives its runs' seeds this way (in Mountain
+/// Car stream 0 is the source and stream `k + 1` the `k`-th agent; in Keepaway stream 1 is
+/// every target run and `100 + 10·K + T` the `K v T` source), so that a trial's runs never
+/// share a stream and a seed means the same runs natively, through C and in wasm.
+pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
+    let mut s = stream;
+    let mut t = trial_seed ^ splitmix64(&mut s);
+    splitmix64(&mut t)
+}
+
 impl SeedableRng for Xoshiro256PlusPlus {
     type Seed = [u8; 32];
 
@@ -141,6 +153,16 @@ pub fn uniform_below<R: Rng + ?Sized>(rng: &mut R, n: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn derived_seeds_differ_by_stream_and_trial() {
+        let mut s: [u64; 6] = core::array::from_fn(|k| derive_seed(1, k as u64));
+        s.sort_unstable();
+        assert!(s.windows(2).all(|w| w[0] != w[1]));
+        assert_ne!(derive_seed(1, 0), derive_seed(2, 0));
+        // The value the wasm tests pin.
+        assert_eq!(derive_seed(1, 0), 0x08b4_fda8_c892_b50e);
+    }
 
     #[test]
     fn matches_reference_outputs() {

@@ -529,6 +529,4 @@ mod tests {
         assert_eq!(curve_at(&ma, 36.0 / 3600.0), 15.0);
         assert!(curve_at(&ma, 0.0).is_nan());
     }
-
-
 }

@@ -20,11 +20,11 @@
 
 use crate::keepaway::records::{RunRecord, SourceRecord};
 use crate::keepaway::run::{KeeperOffsets, KeeperTransfer, TABLE_BITS, freeze, keeper_agents};
-use crate::seeds::derive_seed;
 use rand_core::SeedableRng;
 use td_transfer::keepaway::learn::{KeepawayTiles, run_episode, run_episode_with};
 use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
+use td_transfer::rng::derive_seed;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};

@@ -9,7 +9,6 @@
 //! [`derive_seed`]`(t, 0)` and agent `k` (in [`AGENTS`] order) from `derive_seed(t, k + 1)`.
 
 use crate::mountain_car::run::{LearningRun, learn_with};
-use crate::seeds::derive_seed;
 use td_transfer::Error;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
@@ -17,6 +16,7 @@ use td_transfer::mountain_car::{
     MountainCar2D, MountainCar3D, TABLE_1_MAPPING, clamped_mapping_pool, mapping_pool,
 };
 use td_transfer::qfunction::QMeta;
+use td_transfer::rng::derive_seed;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 

@@ -17,7 +17,6 @@ use td_transfer::episode::{Environment, Episodes, OffsetSource, Stepper};
 use td_transfer::mapping::{IndexStateMapping, InterTaskMapping};
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, mapping_pool};
 use td_transfer::qfunction::JointFeatures;
-use td_transfer::rng::splitmix64;
 use td_transfer::tiles::{HashedTiles, TileIndexer};
 use td_transfer::transfer::{FrozenQ, SourceQ, Transfer, TransferMethod};
 use td_transfer::{Error, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
@@ -312,13 +311,4 @@ pub fn freeze(runner: &Runner<MountainCar2D>) -> Result<SharedSource, Error> {
         runner.features.meta(),
         weights,
     )?)))
-}
-
-/// The seed of stream `stream` of a trial seeded `trial_seed`, as the std experiment
-/// derives it: `splitmix64(trial_seed XOR splitmix64(stream))` (stream 0 is the source,
-/// stream k + 1 the k-th agent of the experiment's agent list).
-pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
-    let mut s = stream;
-    let mut t = trial_seed ^ splitmix64(&mut s);
-    splitmix64(&mut t)
 }

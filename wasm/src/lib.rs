@@ -309,5 +309,5 @@ pub fn mapping_description(i: u32) -> String {
 /// stream 5 Value-Addition (mean).
 #[wasm_bindgen(js_name = deriveSeed)]
 pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
-    engine::derive_seed(trial_seed, stream)
+    td_transfer::rng::derive_seed(trial_seed, stream)
 }

@@ -107,7 +107,7 @@ fn stepping_in_chunks_equals_whole_episodes() {
 fn seeds_and_descriptions_match_the_experiment() {
     for t in [0, 1, 42, u64::MAX] {
         for k in 0..6 {
-            assert_eq!(derive_seed(t, k), td_transfer_lab::seeds::derive_seed(t, k));
+            assert_eq!(derive_seed(t, k), td_transfer::rng::derive_seed(t, k));
         }
     }
     assert_eq!(mapping_description(0), "x←x ẋ←ẋ | 0→0 W→L E→R S→– N→–");
