@@ -313,3 +313,55 @@ fn value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit() {
         tdt_mountain_car_free(env3);
     }
 }
+
+#[test]
+fn run_episode_rejects_bad_input_and_changes_nothing() {
+    let env = mountain_car(3);
+    let wrong = agent(3, 12, 1);
+    let mut steps = 77;
+    // Safety: every pointer is NULL or a live handle / valid out-parameter.
+    unsafe {
+        for (e, a, out) in [
+            (ptr::null_mut(), wrong, &mut steps as *mut u32),
+            (env, ptr::null_mut(), &mut steps),
+            (env, wrong, ptr::null_mut()),
+        ] {
+            assert_eq!(
+                tdt_mountain_car_run_episode(e, a, ptr::null_mut(), out),
+                tdt_status::NullPointer
+            );
+        }
+        // A 3-action agent on the 5-action task.
+        assert_eq!(
+            tdt_mountain_car_run_episode(env, wrong, ptr::null_mut(), &mut steps),
+            tdt_status::LengthMismatch
+        );
+    }
+    // An agent inside an episode of its own is refused and keeps its episode.
+    let busy = agent(5, 12, 1);
+    let features = vec![0u32; 5 * 14];
+    let mut action = 0;
+    // Safety: live handle, valid arrays and out-parameter.
+    ok(unsafe {
+        tdt_agent_start_episode(
+            busy,
+            features.as_ptr(),
+            features.len(),
+            ptr::null(),
+            0,
+            &mut action,
+        )
+    });
+    // Safety: live handles and a valid out-parameter.
+    let s = unsafe { tdt_mountain_car_run_episode(env, busy, ptr::null_mut(), &mut steps) };
+    assert_eq!(s, tdt_status::EpisodeState);
+    assert_eq!(steps, 77, "out-parameter written on error");
+    // Safety: live handle; the episode is still running, so it can end.
+    ok(unsafe { tdt_agent_end_episode(busy, -1.0) });
+    // Safety: handles from the constructors, freed once.
+    unsafe {
+        tdt_agent_free(wrong);
+        tdt_agent_free(busy);
+        tdt_mountain_car_free(env);
+    }
+}
