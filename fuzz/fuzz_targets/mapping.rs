@@ -25,8 +25,8 @@ use td_transfer::keepaway::{MAX_KEEPERS, MAX_TAKERS};
 use td_transfer::mapping::{
     ActionMapping, ClampedStateMapping, IndexStateMapping, InterTaskMapping, StateMapping,
 };
-use td_transfer::sarsa::MAX_ACTIONS;
 use td_transfer::qfunction::MAX_INPUTS;
+use td_transfer::sarsa::MAX_ACTIONS;
 use td_transfer::transfer::MAX_MAPPINGS;
 use td_transfer_fuzz::Input;
 

@@ -15,7 +15,9 @@ use libfuzzer_sys::fuzz_target;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
-use td_transfer::snapshot::{SnapshotError, decode_meta, decode_weights, encode, encoded_len};
+use td_transfer::snapshot::{
+    SnapshotError, check_meta, decode_meta, decode_weights, encode, encoded_len,
+};
 use td_transfer_fuzz::Input;
 use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q};
 
@@ -119,7 +121,7 @@ fn check_round_trip(input: &mut Input<'_>) {
     };
     let mut buf = vec![0xA5u8; buf_len];
     let result = encode(&meta, &weights, &mut buf);
-    let valid = meta.validate();
+    let valid = check_meta(&meta);
     match result {
         Ok(written) => {
             assert_eq!(valid, Ok(()));
