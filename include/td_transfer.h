@@ -1136,9 +1136,9 @@ enum tdt_status tdt_mountain_car_reset_to(struct tdt_mountain_car *env,
  * `*out_steps`. The task is reset first. The features are the paper's tile coder of the
  * task: the agent's `tiles_per_action` joint tilings of the state divided by
  * `TDT_MC_POSITION_TILE_WIDTH` / `TDT_MC_VELOCITY_TILE_WIDTH`, hashed into the agent's
- * `2^table_bits` weights. `transfer` is NULL for none; its offsets are computed at every
- * decision before the features, and `TDT_METHOD_RANDOM_MAPPING` draws from the agent's
- * generator. A seed therefore gives the Rust run's episode, bit for bit.
+ * `2^table_bits` weights. `transfer` is NULL for none; its offsets join the agent's at
+ * every decision, and `TDT_METHOD_RANDOM_MAPPING` draws from the agent's generator. A
+ * seed therefore gives the Rust run's episode, bit for bit.
  *
  * Errors: `TDT_STATUS_NULL_POINTER` (`env`, `agent`, `out_steps`),
  * `TDT_STATUS_LENGTH_MISMATCH` (the agent's or the transfer's actions or state do not fit

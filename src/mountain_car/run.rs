@@ -166,8 +166,8 @@ impl Task for MountainCar3D {
 }
 
 /// Runs one episode through the core's stepper ([`td_transfer::episode`]) and returns
-/// its length in steps. `offsets` is consulted at every decision, before the features,
-/// and its values join the agent's. Any trace strategy (the lazy default or the eager
+/// its length in steps. `offsets` is consulted at every decision, in the order the
+/// stepper specifies, and its values join the agent's. Any trace strategy (the lazy default or the eager
 /// reference) learns the same way.
 ///
 /// # Errors

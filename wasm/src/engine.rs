@@ -3,9 +3,8 @@
 //!
 //! [`Runner`] advances one environment step per call through the core's episode stepper
 //! ([`td_transfer::episode`]), the same one `td_transfer_lab::mountain_car::run::learn_with`
-//! runs, so the random stream is consumed in the order specified there: the generator is
-//! `Xoshiro256PlusPlus::seed_from_u64(seed)`, and at every decision the transfer offsets
-//! come first and the tile features second.
+//! runs, so the random stream is consumed in the order specified there; the generator is
+//! `Xoshiro256PlusPlus::seed_from_u64(seed)`.
 
 use alloc::boxed::Box;
 use alloc::rc::Rc;

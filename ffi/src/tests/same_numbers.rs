@@ -11,9 +11,9 @@ fn ok(s: tdt_status) {
     assert_eq!(s, tdt_status::Ok, "{}", last_error());
 }
 
-/// One episode driven only through the C functions, in the order of the Rust
-/// experiments' `run_episode`: at every decision the offsets first (they may draw from
-/// the agent's generator), then the features.
+/// One episode driven only through the C functions, in the order the core's episode
+/// stepper specifies (`td_transfer::episode`), as a C host without
+/// `tdt_mountain_car_run_episode` would write it.
 ///
 /// # Safety
 /// Live handles; `transfer` may be NULL.
