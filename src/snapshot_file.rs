@@ -7,12 +7,11 @@
 
 use std::ffi::OsString;
 use std::fmt;
-use std::fs::{self, File, OpenOptions};
+use std::fs::{self, File};
 use std::io::{self, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
 
-use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
+use td_transfer::qfunction::QMeta;
 use td_transfer::snapshot::{self, SnapshotError, decode_meta, decode_weights, encoded_len};
 
 /// Why a snapshot file could not be saved or loaded.
@@ -56,26 +55,24 @@ impl From<SnapshotError> for SnapshotFileError {
     }
 }
 
-/// Distinguishes the temporary files of concurrent writers within one process.
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// How often [`write_atomic`] tries another temporary name when one already exists.
-const TEMP_ATTEMPTS: u32 = 16;
-
 /// Replaces the file at `path` with `bytes` atomically: the bytes go to a new temporary
-/// file `.{file_name}.tmp-{pid}-{counter}` in the same directory, which is flushed to
-/// disk (`fsync`) and then renamed over `path`. Other processes see the old contents or
-/// the new ones, never a mixture, and a crash leaves `path` as it was.
+/// file `.{file_name}.tmp-XXXXXX` (six random letters and digits) in the same directory,
+/// which is flushed to disk (`fsync`) and then renamed over `path`. Other processes see
+/// the old contents or the new ones, never a mixture, and a crash leaves `path` as it
+/// was. The temporary file comes from [`tempfile::Builder`]: created with `O_EXCL`, so an
+/// existing file or a planted symbolic link under its name is never opened, and on Unix
+/// with mode `0o666` less the umask, so the saved file has the permissions of any other
+/// file the process creates (tempfile's own default is `0o600`).
 ///
 /// On Unix the directory is synced after the rename as well, so the new name itself
 /// survives a crash.
 ///
 /// # Leftovers
 /// A process that dies mid-save (killed, out of power) leaves its temporary file behind:
-/// `.{file_name}.tmp-{pid}-{counter}`, a prefix of the new bytes. It is never mistaken for
-/// the snapshot, and the next successful save of the same `path` removes every such file
-/// whose process `pid` no longer runs (on Linux, where `/proc` tells; elsewhere they stay
-/// until removed by hand). Temporary files of live writers are left alone.
+/// `.{file_name}.tmp-XXXXXX`, a prefix of the new bytes. It is never mistaken for the
+/// snapshot and never collides with a later save's temporary file (a fresh random name
+/// each time), but nothing removes it: a save cannot tell a dead writer's temporary file
+/// from a live one's. Remove `.{file_name}.tmp-*` by hand when no save of `path` runs.
 ///
 /// # Errors
 /// The [`io::Error`] of whichever step failed; [`io::ErrorKind::InvalidInput`] if `path`
@@ -135,56 +132,28 @@ pub fn write_atomic_with_fault(
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let (tmp_path, file) = create_temp(dir, file_name)?;
-    let written = write_and_sync(file, bytes, fault).and_then(|()| {
-        match fault {
-            Some(SaveFault::RenameError) => return Err(injected("rename")),
-            Some(SaveFault::CrashBeforeRename) => std::process::abort(),
-            _ => {}
-        }
-        fs::rename(&tmp_path, path)
-    });
-    if let Err(e) = written {
-        // The original error matters more than a failed clean-up.
-        let _ = fs::remove_file(&tmp_path);
-        return Err(e);
+    let mut prefix = OsString::from(".");
+    prefix.push(file_name);
+    prefix.push(".tmp-");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix);
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    // Every early return drops `tmp`, which removes the temporary file.
+    let mut tmp = builder.tempfile_in(dir)?;
+    write_and_sync(tmp.as_file_mut(), bytes, fault)?;
+    match fault {
+        Some(SaveFault::RenameError) => return Err(injected("rename")),
+        Some(SaveFault::CrashBeforeRename) => std::process::abort(),
+        _ => {}
     }
-    remove_stale_temps(dir, file_name);
-    sync_dir(dir)
+    tmp.persist(path).map_err(|e| e.error)?;
+    #[cfg(unix)]
+    File::open(dir)?.sync_all()?;
+    Ok(())
 }
 
-/// Creates a fresh temporary file next to the target, never reusing an existing one.
-/// `create_new` (`O_EXCL`) also refuses a symbolic link planted under the chosen name.
-fn create_temp(dir: &Path, file_name: &std::ffi::OsStr) -> io::Result<(PathBuf, File)> {
-    let pid = std::process::id();
-    let mut last_err = None;
-    for _ in 0..TEMP_ATTEMPTS {
-        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-        let mut name = temp_prefix(file_name);
-        name.push(format!("{pid}-{n}"));
-        let tmp_path = dir.join(name);
-        match OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp_path)
-        {
-            Ok(file) => return Ok((tmp_path, file)),
-            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last_err = Some(e),
-            Err(e) => return Err(e),
-        }
-    }
-    Err(last_err.unwrap_or_else(|| io::Error::from(io::ErrorKind::AlreadyExists)))
-}
-
-/// `.{file_name}.tmp-`: what every temporary file of `file_name` starts with.
-fn temp_prefix(file_name: &std::ffi::OsStr) -> OsString {
-    let mut name = OsString::from(".");
-    name.push(file_name);
-    name.push(".tmp-");
-    name
-}
-
-fn write_and_sync(mut file: File, bytes: &[u8], fault: Option<SaveFault>) -> io::Result<()> {
+fn write_and_sync(file: &mut File, bytes: &[u8], fault: Option<SaveFault>) -> io::Result<()> {
     match fault {
         Some(SaveFault::WriteError { after }) => {
             file.write_all(&bytes[..after.min(bytes.len())])?;
@@ -202,54 +171,6 @@ fn write_and_sync(mut file: File, bytes: &[u8], fault: Option<SaveFault>) -> io:
         return Err(injected("sync"));
     }
     file.sync_all()
-}
-
-/// Removes the temporary files of `file_name` in `dir` left by processes that died
-/// mid-save. Best effort: errors are ignored, and nothing is removed where process
-/// liveness cannot be told.
-fn remove_stale_temps(dir: &Path, file_name: &std::ffi::OsStr) {
-    let Some(prefix) = temp_prefix(file_name).into_string().ok() else {
-        return;
-    };
-    let Ok(entries) = fs::read_dir(dir) else {
-        return;
-    };
-    let me = std::process::id();
-    for entry in entries.flatten() {
-        let name = entry.file_name();
-        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
-            continue;
-        };
-        let Some((pid, counter)) = rest.split_once('-') else {
-            continue;
-        };
-        let (Ok(pid), true) = (
-            pid.parse::<u32>(),
-            !counter.is_empty() && counter.bytes().all(|b| b.is_ascii_digit()),
-        ) else {
-            continue;
-        };
-        if pid != me && process_is_gone(pid) {
-            let _ = fs::remove_file(entry.path());
-        }
-    }
-}
-
-/// Whether process `pid` is known not to run: only answered where `/proc` lists
-/// processes (Linux); elsewhere `false`, so nothing is removed.
-fn process_is_gone(pid: u32) -> bool {
-    let proc_root = Path::new("/proc");
-    proc_root.join("self").exists() && !proc_root.join(pid.to_string()).exists()
-}
-
-#[cfg(unix)]
-fn sync_dir(dir: &Path) -> io::Result<()> {
-    File::open(dir)?.sync_all()
-}
-
-#[cfg(not(unix))]
-fn sync_dir(_dir: &Path) -> io::Result<()> {
-    Ok(())
 }
 
 /// Saves a Q-function of shape `meta` with `weights` (`meta.num_weights()` of them) to
@@ -282,28 +203,4 @@ pub fn load_q(path: &Path) -> Result<(QMeta, Vec<f64>), SnapshotFileError> {
     let mut weights = vec![0.0; meta.num_weights()];
     let meta = decode_weights(&bytes, &mut weights)?;
     Ok((meta, weights))
-}
-
-/// The shape of a Mountain Car Q-function over joint tilings: `num_actions` actions,
-/// `num_tilings` tilings of all `tile_widths.len()` state variables together, `2^hash_bits`
-/// hashed weights. Callers pass the widths of
-/// [`td_transfer::mountain_car::POSITION_TILE_WIDTH`] and
-/// [`td_transfer::mountain_car::VELOCITY_TILE_WIDTH`] in observation order, for example
-/// `[POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH]` for Mountain Car 2D.
-///
-/// Nothing is checked here ([`QMeta::validate`] and [`save_q`] do that); more than
-/// [`MAX_INPUTS`] widths give a meta whose `num_inputs` fails validation.
-pub fn mc_meta(num_actions: u32, num_tilings: u32, hash_bits: u32, tile_widths: &[f64]) -> QMeta {
-    let mut widths = [0.0; MAX_INPUTS];
-    for (dst, src) in widths.iter_mut().zip(tile_widths) {
-        *dst = *src;
-    }
-    QMeta {
-        num_actions,
-        num_tilings,
-        layout: TileLayout::Joint,
-        hash_bits,
-        num_inputs: u32::try_from(tile_widths.len()).unwrap_or(u32::MAX),
-        tile_widths: widths,
-    }
 }

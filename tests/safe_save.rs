@@ -6,15 +6,18 @@
 //! process (this test binary run again) that calls `abort()` in the middle of writing the
 //! temporary file or just before the rename. After each, the old snapshot must be
 //! byte-identical and still load, and no temporary file may remain, except the one a
-//! crash leaves behind, which the next successful save removes.
+//! crash leaves behind (documented: nothing removes it), which later saves neither read
+//! nor touch.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use td_transfer::qfunction::QMeta;
+use td_transfer::mountain_car::MountainCar2D;
+use td_transfer::qfunction::{QMeta, TileLayout};
+use td_transfer::tiles::HashedTiles;
 use td_transfer_lab::snapshot_file::{
-    SaveFault, load_q, mc_meta, save_q, write_atomic, write_atomic_with_fault,
+    SaveFault, load_q, save_q, write_atomic, write_atomic_with_fault,
 };
 
 /// Set in the child process: `crash:<after>` or `crash-before-rename`, and the target.
@@ -40,8 +43,22 @@ fn names_in(dir: &Path) -> Vec<String> {
 }
 
 fn meta() -> QMeta {
-    // 3 actions, 4 tilings, 2^6 weights of a 2-D state: a 36 + 16 + 512 byte snapshot.
-    mc_meta(3, 4, 6, &[0.17, 0.014])
+    // Mountain Car 2D's 3 actions, 4 tilings, 2^6 weights: a 36 + 16 + 512 byte snapshot.
+    MountainCar2D::features(4, HashedTiles::new(6).unwrap())
+        .unwrap()
+        .meta()
+}
+
+/// The fields of a shape a snapshot records (a decoded `QMeta` has zeros beyond the used
+/// tile widths, the tile coder's has ones).
+fn shape(m: &QMeta) -> (u32, u32, TileLayout, u32, &[f64]) {
+    (
+        m.num_actions,
+        m.num_tilings,
+        m.layout,
+        m.hash_bits,
+        m.used_tile_widths(),
+    )
 }
 
 /// Distinct weight tables for the old and the new snapshot.
@@ -75,7 +92,7 @@ fn with_old_snapshot(test: &str) -> (PathBuf, Vec<u8>, Vec<u8>) {
 fn assert_old_intact(path: &Path, old: &[u8]) {
     assert_eq!(fs::read(path).unwrap(), old, "the old snapshot changed");
     let (m, w) = load_q(path).expect("the old snapshot still loads");
-    assert_eq!(m, meta());
+    assert_eq!(shape(&m), shape(&meta()));
     assert_eq!(w, weights(1.0));
 }
 
@@ -169,29 +186,42 @@ fn leftovers(dir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
+/// Whether `name` is a temporary file of `q.tdtq`: `.q.tdtq.tmp-` and six random letters
+/// and digits.
+fn is_temporary_name(name: &str) -> bool {
+    name.strip_prefix(".q.tdtq.tmp-")
+        .is_some_and(|r| r.len() == 6 && r.bytes().all(|b| b.is_ascii_alphanumeric()))
+}
+
 #[test]
-fn a_crash_mid_write_keeps_the_old_file_and_the_next_save_cleans_up() {
-    const TEST: &str = "a_crash_mid_write_keeps_the_old_file_and_the_next_save_cleans_up";
+fn a_crash_mid_write_keeps_the_old_file_and_later_saves_work() {
+    const TEST: &str = "a_crash_mid_write_keeps_the_old_file_and_later_saves_work";
     if run_child_if_asked() {
         return;
     }
     let (path, old, new) = with_old_snapshot("crash_mid_write");
     let dir = path.parent().unwrap();
+    let mut seen: Vec<PathBuf> = Vec::new();
     for after in [0, 1, 100, new.len() - 1] {
         crash_in_child(TEST, &path, &format!("crash:{after}"));
         assert_old_intact(&path, &old);
-        // The documented leftover: one temporary file holding a prefix of the new bytes.
+        // The documented leftover: one more temporary file, holding a prefix of the new
+        // bytes, under a name no earlier crash used.
         let left = leftovers(dir);
-        assert_eq!(left.len(), 1, "{left:?}");
-        let name = left[0].file_name().unwrap().to_str().unwrap();
-        assert!(name.starts_with(".q.tdtq.tmp-"), "{name}");
-        assert_eq!(fs::read(&left[0]).unwrap(), &new[..after]);
+        assert_eq!(left.len(), seen.len() + 1, "{left:?}");
+        let fresh: Vec<&PathBuf> = left.iter().filter(|p| !seen.contains(p)).collect();
+        assert_eq!(fresh.len(), 1, "{left:?}");
+        let name = fresh[0].file_name().unwrap().to_str().unwrap();
+        assert!(is_temporary_name(name), "{name}");
+        assert_eq!(fs::read(fresh[0]).unwrap(), &new[..after]);
         // A half-written temporary file is never a valid snapshot.
-        assert!(load_q(&left[0]).is_err());
-        // The next successful save replaces the file and removes the dead writer's file.
+        assert!(load_q(fresh[0]).is_err());
+        // The next save replaces the file whole and leaves the dead writers' files as
+        // they were.
         save_q(&path, &meta(), &weights(1.0)).unwrap();
-        assert_eq!(names_in(dir), ["q.tdtq"], "after {after}");
         assert_old_intact(&path, &old);
+        assert_eq!(leftovers(dir), left, "after {after}");
+        seen = left;
     }
 }
 
@@ -212,33 +242,37 @@ fn a_crash_just_before_the_rename_keeps_the_old_file() {
         new,
         "the complete, synced new bytes"
     );
+    assert!(is_temporary_name(
+        left[0].file_name().unwrap().to_str().unwrap()
+    ));
     write_atomic(&path, &new).unwrap();
-    assert_eq!(names_in(dir), ["q.tdtq"]);
+    assert_eq!(leftovers(dir), left, "the leftover stays");
     assert_eq!(fs::read(&path).unwrap(), new);
 }
 
-#[cfg(target_os = "linux")]
 #[test]
-fn only_temporaries_of_dead_writers_of_the_same_file_are_removed() {
-    let dir = scratch("stale_cleanup");
+fn a_save_touches_no_other_file_in_the_directory() {
+    let dir = scratch("other_files");
     let path = dir.join("q.tdtq");
-    // 4294967 is above Linux's largest pid (2^22), so no process has it; pid 1 always runs.
-    let dead = ".q.tdtq.tmp-4294967-3";
-    let live = ".q.tdtq.tmp-1-0";
-    let mine = format!(".q.tdtq.tmp-{}-999999", std::process::id());
-    let other_file = ".r.tdtq.tmp-4294967-0";
-    let not_ours = ".q.tdtq.tmp-4294967-x";
-    for name in [dead, live, mine.as_str(), other_file, not_ours] {
-        fs::write(dir.join(name), b"partial").unwrap();
+    // Leftovers of crashed writers (this scheme's and the former `-{pid}-{counter}` one),
+    // another file's temporary, unrelated files.
+    let others = [
+        ".q.tdtq.tmp-aB3dE9",
+        ".q.tdtq.tmp-4294967-3",
+        ".r.tdtq.tmp-Zz0000",
+        "notes.txt",
+        "q.tdtq.bak",
+    ];
+    for name in others {
+        fs::write(dir.join(name), name).unwrap();
     }
     save_q(&path, &meta(), &weights(1.0)).unwrap();
-    let mut expect = vec![
-        live.to_string(),
-        mine.clone(),
-        not_ours.to_string(),
-        other_file.to_string(),
-        "q.tdtq".to_string(),
-    ];
+    save_q(&path, &meta(), &weights(2.0)).unwrap();
+    let mut expect: Vec<String> = others.iter().map(|n| n.to_string()).collect();
+    expect.push("q.tdtq".to_string());
     expect.sort();
     assert_eq!(names_in(&dir), expect);
+    for name in others {
+        assert_eq!(fs::read(dir.join(name)).unwrap(), name.as_bytes());
+    }
 }

@@ -9,12 +9,12 @@ use std::path::{Path, PathBuf};
 use rand_core::SeedableRng;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH};
-use td_transfer::qfunction::TileLayout;
+use td_transfer::qfunction::{QMeta, TileLayout};
 use td_transfer::snapshot::SnapshotError;
 use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 use td_transfer_lab::mountain_car::run::{HeapSarsa, TRACE_CAP, heap_agent, run_episode};
-use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q, mc_meta, save_q, write_atomic};
+use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q, save_q, write_atomic};
 
 const TILINGS: u32 = 14;
 const BITS: u32 = 12;
@@ -58,12 +58,26 @@ fn trained_agent() -> HeapSarsa {
     agent
 }
 
-fn meta_2d() -> td_transfer::qfunction::QMeta {
-    mc_meta(
-        MountainCar2D::ACTIONS as u32,
-        TILINGS,
-        BITS,
-        &[POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH],
+/// The shape of a Mountain Car 2D Q-function over `2^hash_bits` weights.
+fn mc2d_meta(hash_bits: u32) -> QMeta {
+    MountainCar2D::features(TILINGS, HashedTiles::new(hash_bits).unwrap())
+        .unwrap()
+        .meta()
+}
+
+fn meta_2d() -> QMeta {
+    mc2d_meta(BITS)
+}
+
+/// The fields of a shape a snapshot records (a decoded `QMeta` has zeros beyond the used
+/// tile widths, the tile coder's has ones).
+fn shape(m: &QMeta) -> (u32, u32, TileLayout, u32, &[f64]) {
+    (
+        m.num_actions,
+        m.num_tilings,
+        m.layout,
+        m.hash_bits,
+        m.used_tile_widths(),
     )
 }
 
@@ -75,7 +89,7 @@ fn saved_snapshot(dir: &Path) -> (PathBuf, Vec<f64>) {
 }
 
 #[test]
-fn mc_meta_describes_a_joint_mountain_car_coder() {
+fn the_saved_shape_is_the_joint_mountain_car_coder() {
     let meta = meta_2d();
     assert_eq!(meta.num_actions, 3);
     assert_eq!(meta.num_tilings, TILINGS);
@@ -88,14 +102,6 @@ fn mc_meta_describes_a_joint_mountain_car_coder() {
     );
     assert_eq!(meta.tiles_per_action(), TILINGS as usize);
     assert_eq!(meta.validate(), Ok(()));
-    // Too many widths never panics; validation rejects the result.
-    let meta = mc_meta(3, 14, 12, &[1.0; 40]);
-    assert_eq!(
-        td_transfer::snapshot::check_meta(&meta),
-        Err(SnapshotError::InvalidShape {
-            field: "num_inputs"
-        })
-    );
 }
 
 #[test]
@@ -107,7 +113,7 @@ fn trained_weights_round_trip_bit_identically() {
         "the agent learned nothing"
     );
     let (meta, loaded) = load_q(&path).unwrap();
-    assert_eq!(meta, meta_2d());
+    assert_eq!(shape(&meta), shape(&meta_2d()));
     assert_eq!(loaded.len(), weights.len());
     assert!(
         loaded
@@ -225,7 +231,7 @@ fn errors_display_and_expose_their_source() {
 fn save_rejects_bad_input_without_touching_the_file() {
     let dir = scratch("bad_input");
     let path = dir.join("q.tdtq");
-    let meta = mc_meta(3, 14, 4, &[POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH]);
+    let meta = mc2d_meta(4);
     let mut weights = vec![0.5; 16];
 
     let mut bad = meta;
@@ -267,6 +273,21 @@ fn write_atomic_replaces_a_file_and_leaves_no_temporary() {
     }
     assert_eq!(fs::read(&path).unwrap(), [19u8; 100]);
     assert_eq!(names_in(&dir), ["data.bin"]);
+}
+
+/// The saved file has the permissions of any file the process creates (`0o666` less the
+/// umask), not tempfile's owner-only `0o600`.
+#[cfg(unix)]
+#[test]
+fn write_atomic_gives_the_file_the_usual_permissions() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("atomic_mode");
+    let plain = dir.join("plain.bin");
+    fs::write(&plain, b"x").unwrap();
+    let saved = dir.join("saved.bin");
+    write_atomic(&saved, b"x").unwrap();
+    let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&saved), mode(&plain));
 }
 
 #[test]
