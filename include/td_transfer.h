@@ -1131,6 +1131,32 @@ enum tdt_status tdt_mountain_car_reset_to(struct tdt_mountain_car *env,
                                           size_t state_len);
 
 /**
+ * Runs one whole episode of `env` with `agent`, through the same episode stepper as the
+ * Rust experiments (`td_transfer::episode`), and stores its length in steps in
+ * `*out_steps`. The task is reset first. The features are the paper's tile coder of the
+ * task: the agent's `tiles_per_action` joint tilings of the state divided by
+ * `TDT_MC_POSITION_TILE_WIDTH` / `TDT_MC_VELOCITY_TILE_WIDTH`, hashed into the agent's
+ * `2^table_bits` weights. `transfer` is NULL for none; its offsets are computed at every
+ * decision before the features, and `TDT_METHOD_RANDOM_MAPPING` draws from the agent's
+ * generator. A seed therefore gives the Rust run's episode, bit for bit.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER` (`env`, `agent`, `out_steps`),
+ * `TDT_STATUS_LENGTH_MISMATCH` (the agent's or the transfer's actions or state do not fit
+ * the task), `TDT_STATUS_EPISODE_STATE` (the agent is in an episode: end or abort it
+ * first), `TDT_STATUS_NON_FINITE` (a diverged learner). An error before the first step
+ * changes nothing; an error later abandons the agent's episode (its earlier updates
+ * stay), and `*out_steps` is written only on success.
+ *
+ * # Safety
+ * `env`, `agent` must be NULL or live handles; `transfer` NULL or a live handle;
+ * `out_steps` NULL or valid for one write.
+ */
+enum tdt_status tdt_mountain_car_run_episode(struct tdt_mountain_car *env,
+                                             struct tdt_agent *agent,
+                                             struct tdt_transfer *transfer,
+                                             uint32_t *out_steps);
+
+/**
  * Applies `action` for one step, writes the state reached into `out_state` and the
  * reward and episode end into `*out_transition`.
  *
