@@ -125,7 +125,11 @@ pub enum TileLayout {
 
 /// Everything needed to rebuild a trained linear Q-function's features, besides its
 /// weights: the tile coder and the action count.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Two shapes are equal when they describe the same Q-function: every field, and the tile
+/// widths in use ([`QMeta::used_tile_widths`]); entries past `num_inputs` are ignored
+/// (a decoded snapshot holds 0 there, [`JointFeatures::meta`] 1).
+#[derive(Debug, Clone, Copy)]
 pub struct QMeta {
     /// Number of actions, `1..=MAX_ACTIONS`.
     pub num_actions: u32,
@@ -141,6 +145,17 @@ pub struct QMeta {
     /// `num_inputs` are used): a state variable `x_i` enters the tile coder as
     /// `x_i / tile_widths[i]`.
     pub tile_widths: [f64; MAX_INPUTS],
+}
+
+impl PartialEq for QMeta {
+    fn eq(&self, other: &Self) -> bool {
+        self.num_actions == other.num_actions
+            && self.num_tilings == other.num_tilings
+            && self.layout == other.layout
+            && self.hash_bits == other.hash_bits
+            && self.num_inputs == other.num_inputs
+            && self.used_tile_widths() == other.used_tile_widths()
+    }
 }
 
 impl QMeta {
@@ -335,5 +350,25 @@ impl<I: TileIndexer> Features<[f64]> for JointFeatures<I> {
             self.num_actions,
             out,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_equal_whatever_the_unused_widths_hold() {
+        let a = JointFeatures::new(14, 3, &[0.2, 0.01], HashedTiles::new(10).unwrap())
+            .unwrap()
+            .meta();
+        let mut b = a;
+        b.tile_widths[2..].fill(0.0);
+        assert_eq!(a, b);
+        b.tile_widths[1] = 0.02;
+        assert_ne!(a, b);
+        let mut c = a;
+        c.num_inputs = 3;
+        assert_ne!(a, c);
     }
 }
