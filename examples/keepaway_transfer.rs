@@ -5,7 +5,7 @@
 //! ```text
 //! cargo run --release --example keepaway_transfer -- [--table 3|4|5|6] [--trials N]
 //!     [--seed S] [--max-hours H] [--threads N] [--out DIR]
-//!     [--shard I/N]        run only trials with index % N == I, write DIR/records-I-of-N.txt
+//!     [--shard I/N]        run only trials with index % N == I, write DIR/records-I-of-N.jsonl
 //!     [--merge FILE...]    analyse record files written by shards
 //! ```
 //! Defaults: Table 3, 10 trials, seed 1, 20 simulated hours per target run, all cores,
@@ -152,8 +152,8 @@ fn main() -> ExitCode {
             runs,
         };
         let name = match args.shard {
-            Some((i, n)) => format!("records-{i}-of-{n}.txt"),
-            None => "records.txt".to_string(),
+            Some((i, n)) => format!("records-{i}-of-{n}.jsonl"),
+            None => "records.jsonl".to_string(),
         };
         if let Err(e) = std::fs::create_dir_all(&out).and_then(|()| {
             td_transfer_lab::snapshot_file::write_atomic(
@@ -175,7 +175,7 @@ fn main() -> ExitCode {
         for f in &args.merge {
             match std::fs::read_to_string(f)
                 .map_err(|e| e.to_string())
-                .and_then(|t| records_from_str(&t))
+                .and_then(|t| records_from_str(&t).map_err(|e| e.to_string()))
             {
                 Ok(p) => parts.push(p),
                 Err(e) => {

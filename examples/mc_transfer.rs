@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release --example mc_transfer -- [--full] [--trials N] [--episodes N]
 //!     [--source-episodes N] [--seed S] [--threads N] [--out DIR]
-//!     [--shard I/N]                 run only trials with index % N == I, write DIR/records-I-of-N.txt
+//!     [--shard I/N]                 run only trials with index % N == I, write DIR/records-I-of-N.jsonl
 //!     [--merge FILE...]             analyse record files written by shards
 //!     [--clamp-source-states]       clamp mapped source states to MC2D's bounds (an
 //!                                   investigation, not the paper's method)
@@ -150,8 +150,8 @@ fn main() -> ExitCode {
             }
         }
         let name = match args.shard {
-            Some((i, n)) => format!("records-{i}-of-{n}.txt"),
-            None => "records.txt".to_string(),
+            Some((i, n)) => format!("records-{i}-of-{n}.jsonl"),
+            None => "records.jsonl".to_string(),
         };
         if let Err(e) = std::fs::create_dir_all(&args.out).and_then(|()| {
             td_transfer_lab::snapshot_file::write_atomic(
@@ -173,7 +173,7 @@ fn main() -> ExitCode {
         for f in &args.merge {
             let parsed = std::fs::read_to_string(f)
                 .map_err(|e| e.to_string())
-                .and_then(|t| records_from_str(&t));
+                .and_then(|t| records_from_str(&t).map_err(|e| e.to_string()));
             match parsed {
                 Ok(p) => parts.push(p),
                 Err(e) => {

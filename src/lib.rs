@@ -19,10 +19,12 @@
 //! | [`trials`] | trial seeds, thread count and the parallel trial runner |
 //! | [`stats`] | means, standard deviations and standard errors over trials |
 //! | [`welch`] | Welch's t-test and the Student t distribution |
-//! | [`report`] | JSON values, CSV writing and progress lines |
+//! | [`formats`] | JSON Lines record files, `results.json` printing and CSV tables (serde, csv) |
+//! | [`report`] | progress lines |
 //! | [`plot`] | line plots as SVG |
 //! | [`snapshot_file`] | Q-table snapshot files and atomic writes |
 
+pub mod formats;
 pub mod keepaway;
 pub mod mountain_car;
 pub mod plot;

@@ -1,6 +1,7 @@
-//! Record files of the Mountain Car transfer experiment: round trip, shard merge and
-//! malformed input.
+//! Record files of the Mountain Car transfer experiment: round trip, shard merge,
+//! malformed input and floats that JSON cannot spell.
 
+use td_transfer_lab::formats::RecordsError;
 use td_transfer_lab::mountain_car::experiment::{AgentRun, TrialResult, Usage};
 use td_transfer_lab::mountain_car::records::{
     RecordSettings, merge, records_from_str, records_to_string,
@@ -69,31 +70,58 @@ fn shards_merge_in_trial_order_and_conflicts_are_refused() {
 #[test]
 fn malformed_records_are_reported_with_their_line() {
     let good = records_to_string(&settings(), &[trial(0)]);
-    assert!(records_from_str("").is_err());
-    assert!(records_from_str(&good.replacen("records v1", "records v9", 1)).is_err());
-    let bad_steps = good.replace("4999,1234", "4999,x");
-    let e = records_from_str(&bad_steps).unwrap_err();
-    assert!(e.contains("line 4"), "{e}");
-    let orphan = good.replace("source 0", "source 5");
+    let err = |t: &str| records_from_str(t).unwrap_err().to_string();
+    assert!(matches!(records_from_str(""), Err(RecordsError::Empty)));
     assert!(
-        records_from_str(&orphan)
-            .unwrap_err()
-            .contains("before its source line")
+        err("# td-transfer mc_transfer records v1\nsettings 3 2 42 0\n").contains("line 1: not a")
     );
-    let short_usage = good.replace(" 10 3,", " 10 ");
-    assert!(records_from_str(&short_usage).is_err());
-    let unknown = good.replace("end 1", "bogus 1 2\nend 1");
+    assert!(matches!(
+        records_from_str(&good.replacen("\"version\":2", "\"version\":9", 1)),
+        Err(RecordsError::Version { found: 9, .. })
+    ));
+    let e = err(&good.replace("4999,1234", "4999,\"x\""));
+    assert!(e.starts_with("line 3: "), "{e}");
+    let orphan = good.replace(
+        "\"kind\":\"source\",\"trial\":0",
+        "\"kind\":\"source\",\"trial\":5",
+    );
+    let e = err(&orphan);
     assert!(
-        records_from_str(&unknown)
-            .unwrap_err()
-            .contains("unknown record")
+        e.starts_with("line 3: agent line for trial 0 before its source line"),
+        "{e}"
     );
-    let cut_at_a_line = good.replace("end 1\n", "");
+    let short_usage = good.replace("\"chosen\":[3,", "\"chosen\":[");
+    assert!(err(&short_usage).starts_with("line 3: "));
+    let unknown = good.replace("\"kind\":\"agent\"", "\"kind\":\"bogus\"");
+    assert!(err(&unknown).contains("unknown variant `bogus`"));
+    let last = good.trim_end().rfind('\n').unwrap() + 1;
+    assert!(err(&good[..last]).contains("truncated"));
+    assert!(err(&good[..good.len() - 3]).contains("truncated"));
+    assert!(err(&good.replace("\"lines\":2", "\"lines\":3")).contains("truncated"));
+    assert!(err(&good.replace("\"lines\":2", "\"lines\":1")).starts_with("line 3: more lines"));
+}
+
+#[test]
+fn odd_floats_survive_the_file() {
+    let mut t = trial(0);
+    t.agents[0].usage.state_sum[1] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -5e-324];
+    let text = records_to_string(&settings(), std::slice::from_ref(&t));
     assert!(
-        records_from_str(&cut_at_a_line)
-            .unwrap_err()
-            .contains("truncated")
+        text.contains("[\"NaN\",\"inf\",\"-inf\",-5e-324]"),
+        "{text}"
     );
-    assert!(records_from_str(&good.replace("end 1", "end 2")).is_err());
-    assert!(records_from_str(&format!("{good}source 9 1\n")).is_err());
+    assert!(
+        text.contains("[0.30000000000000004,-1.2,0.07,5e-324]"),
+        "{text}"
+    );
+    assert!(text.contains("[-0.1,0.2,0.001,-0.0]"), "{text}");
+    let (_, back) = records_from_str(&text).unwrap();
+    let got = back[0].agents[0].usage.state_sum;
+    let want = t.agents[0].usage.state_sum;
+    for (g, w) in got.iter().flatten().zip(want.iter().flatten()) {
+        assert!(
+            g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan()),
+            "{g} vs {w}"
+        );
+    }
 }

@@ -4,12 +4,13 @@
 //! [`UsageSummary`]s. Every number shown was computed by
 //! [`crate::keepaway::analysis`] or [`crate::keepaway::usage`]; this module only formats.
 
+use crate::formats::{to_json_pretty, write_csv};
 use crate::keepaway::analysis::{Analysis, Claim, ClaimKind, ClaimTest, Outcome};
 use crate::keepaway::experiment::{TableSpec, WINDOW};
 use crate::keepaway::records::Records;
 use crate::keepaway::usage::{RunUsage, UsageSummary};
 use crate::plot::{Plot, Series};
-use crate::report::{Json, write_csv, write_json};
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 use td_transfer::Error;
@@ -169,6 +170,42 @@ pub fn claim_line(spec: &TableSpec, claim: &Claim) -> String {
     }
 }
 
+/// `results.json`'s document.
+#[derive(Debug, Serialize)]
+struct ResultsJson<'a> {
+    table: u8,
+    target: String,
+    /// Written as the `f64` nearest the seed, as the first results files were.
+    seed: f64,
+    max_hours: f64,
+    window: usize,
+    calibration_hour: f64,
+    thresholds: Vec<ThresholdJson<'a>>,
+    trials: Vec<TrialJson<'a>>,
+}
+
+#[derive(Debug, Serialize)]
+struct ThresholdJson<'a> {
+    kind: &'a str,
+    seconds: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct TrialJson<'a> {
+    trial: usize,
+    condition: String,
+    method: &'static str,
+    source_episodes: usize,
+    source_hours: f64,
+    source_performance_s: f64,
+    threshold_kind: &'a str,
+    threshold_s: f64,
+    time_to_threshold_h: f64,
+    censored: bool,
+    total_h: f64,
+    target_episodes: usize,
+}
+
 /// Writes `trials.csv`, `results.json`, `learning_curves.svg` and `report.txt` to `dir`;
 /// `rec` are the records `a` was computed from.
 ///
@@ -205,20 +242,20 @@ pub fn write_outputs(dir: &Path, a: &Analysis, rec: &Records) -> std::io::Result
                     format!("{:.4}", r.total[k]),
                     episodes.to_string(),
                 ]);
-                jtrials.push(Json::obj([
-                    ("trial", Json::from(trial)),
-                    ("condition", Json::from(c.label())),
-                    ("method", Json::from(c.method.name())),
-                    ("source_episodes", Json::from(c.source_episodes)),
-                    ("source_hours", Json::Num(src.0)),
-                    ("source_performance_s", Json::Num(src.1)),
-                    ("threshold_kind", Json::from(tname.as_str())),
-                    ("threshold_s", Json::Num(*th)),
-                    ("time_to_threshold_h", Json::Num(r.ttt[k].0)),
-                    ("censored", Json::Bool(r.ttt[k].1)),
-                    ("total_h", Json::Num(r.total[k])),
-                    ("target_episodes", Json::from(episodes)),
-                ]));
+                jtrials.push(TrialJson {
+                    trial,
+                    condition: c.label(),
+                    method: c.method.name(),
+                    source_episodes: c.source_episodes,
+                    source_hours: src.0,
+                    source_performance_s: src.1,
+                    threshold_kind: tname,
+                    threshold_s: *th,
+                    time_to_threshold_h: r.ttt[k].0,
+                    censored: r.ttt[k].1,
+                    total_h: r.total[k],
+                    target_episodes: episodes,
+                });
             }
         }
     }
@@ -242,30 +279,26 @@ pub fn write_outputs(dir: &Path, a: &Analysis, rec: &Records) -> std::io::Result
         ],
         &rows,
     )?;
-    let json = Json::obj([
-        ("table", Json::from(usize::from(spec.table))),
-        (
-            "target",
-            Json::from(format!("{}v{}", spec.target.0, spec.target.1)),
-        ),
-        ("seed", Json::Num(rec.seed as f64)),
-        ("max_hours", Json::Num(rec.max_hours)),
-        ("window", Json::from(WINDOW)),
-        ("calibration_hour", Json::Num(a.calibration_hour)),
-        (
-            "thresholds",
-            Json::Arr(
-                a.thresholds
-                    .iter()
-                    .map(|(n, v)| {
-                        Json::obj([("kind", Json::from(n.as_str())), ("seconds", Json::Num(*v))])
-                    })
-                    .collect(),
-            ),
-        ),
-        ("trials", Json::Arr(jtrials)),
-    ]);
-    write_json(&dir.join("results.json"), &json)?;
+    let json = ResultsJson {
+        table: spec.table,
+        target: format!("{}v{}", spec.target.0, spec.target.1),
+        seed: rec.seed as f64,
+        max_hours: rec.max_hours,
+        window: WINDOW,
+        calibration_hour: a.calibration_hour,
+        thresholds: a
+            .thresholds
+            .iter()
+            .map(|(kind, seconds)| ThresholdJson {
+                kind,
+                seconds: *seconds,
+            })
+            .collect(),
+        trials: jtrials,
+    };
+    let mut text = to_json_pretty(&json)?;
+    text.push('\n');
+    std::fs::write(dir.join("results.json"), text)?;
     let mut plot = Plot::new(
         format!(
             "Table {}: {}v{} learning curves (mean of {} trials)",

@@ -1,15 +1,62 @@
-//! The record file of the Mountain Car transfer experiment: a line-based format that
+//! The record file of the Mountain Car transfer experiment: versioned JSON Lines that
 //! shards write and a merge reads back, so that trials run on several machines can be
 //! analysed together.
+//!
+//! # Format (version 2)
+//!
+//! UTF-8 JSON Lines ([`crate::formats`]): a header object on line 1, then one object per
+//! line, every line ended by `\n`. Floats are JSON numbers in the shortest form that reads
+//! back to the same `f64`; a non-finite one is the string `"NaN"`, `"inf"` or `"-inf"`.
+//!
+//! The header, e.g.
+//! `{"format":"td-transfer/mc_transfer-records","version":2,"lines":18,"source_episodes":1600,"target_episodes":300,"base_seed":1,"clamp_source_states":false}`:
+//!
+//! | field | type | meaning |
+//! |---|---|---|
+//! | `format` | string | always [`FORMAT`] |
+//! | `version` | integer | [`VERSION`] |
+//! | `lines` | integer | record lines after the header (a shorter file is truncated) |
+//! | `source_episodes` | integer | MC2D source training episodes per trial |
+//! | `target_episodes` | integer | MC3D target episodes per agent |
+//! | `base_seed` | integer | base seed (0 to 2⁶⁴ − 1) |
+//! | `clamp_source_states` | boolean | mapped source states clamped to MC2D's bounds |
+//!
+//! A `source` line per trial, before that trial's `agent` lines, e.g.
+//! `{"kind":"source","trial":0,"steps":[1347,1106,601]}`:
+//!
+//! | field | type | meaning |
+//! |---|---|---|
+//! | `trial` | integer | trial index |
+//! | `steps` | integers | steps of every source episode |
+//!
+//! An `agent` line per agent run, e.g.
+//! `{"kind":"agent","agent":"no-transfer","trial":0,"seed":168607,"steps":[5000,4213],"decisions":0,"chosen":[0,0,0,0,0,0,0],"state_sum":[[0.0,0.0,0.0,0.0],…]}`:
+//!
+//! | field | type | meaning |
+//! |---|---|---|
+//! | `agent` | string | the method's name |
+//! | `trial` | integer | trial index |
+//! | `seed` | integer | the seed the agent learned from (0 to 2⁶⁴ − 1) |
+//! | `steps` | integers | steps of every target episode |
+//! | `decisions` | integer | mapping decisions recorded |
+//! | `chosen` | 7 integers | decisions that chose each mapping of the pool |
+//! | `state_sum` | 7 × 4 floats | per mapping, the sum of the MC3D states `[x, y, ẋ, ẏ]` (m, m, m/step, m/step) where it was chosen |
+//!
+//! Version 1 was a space-separated text format (`# td-transfer mc_transfer records v1`);
+//! `examples/convert_records.rs` converts it.
 
+use crate::formats::{Real, RecordsError, read_json_lines, write_json_lines};
 use crate::mountain_car::experiment::{AgentRun, POOL_SIZE, TrialResult, Usage};
-use std::fmt::Write as _;
+use serde::{Deserialize, Serialize};
 
-/// The first line of a record file.
-pub const RECORDS_HEADER: &str = "# td-transfer mc_transfer records v1";
+/// The `"format"` of the header line.
+pub const FORMAT: &str = "td-transfer/mc_transfer-records";
+
+/// The format version this build writes and reads.
+pub const VERSION: u32 = 2;
 
 /// The settings a record file was made with; shards merge only when these agree.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RecordSettings {
     /// Source training episodes.
     pub source_episodes: usize,
@@ -21,131 +68,89 @@ pub struct RecordSettings {
     pub clamp_source_states: bool,
 }
 
-fn join<T: ToString>(values: impl IntoIterator<Item = T>) -> String {
-    values
-        .into_iter()
-        .map(|v| v.to_string())
-        .collect::<Vec<_>>()
-        .join(",")
+/// A record line.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum Line {
+    Source {
+        trial: usize,
+        steps: Vec<u32>,
+    },
+    Agent {
+        agent: String,
+        trial: usize,
+        seed: u64,
+        steps: Vec<u32>,
+        decisions: u64,
+        chosen: [u64; POOL_SIZE],
+        state_sum: [[Real; 4]; POOL_SIZE],
+    },
 }
 
-/// Writes `trials` as a record file: a `settings` line, one `source` line per trial and
-/// one `agent` line per agent run (steps, then usage counts and state sums), and an
-/// `end <trials>` line that tells a complete file from a truncated one.
+/// Writes `trials` as a record file (format version 2, see the module docs): the header
+/// with `settings`, then per trial a `source` line and one `agent` line per agent run.
 pub fn records_to_string(settings: &RecordSettings, trials: &[TrialResult]) -> String {
-    let mut out = String::new();
-    let _ = writeln!(out, "{RECORDS_HEADER}");
-    let _ = writeln!(
-        out,
-        "settings {} {} {} {}",
-        settings.source_episodes,
-        settings.target_episodes,
-        settings.base_seed,
-        u8::from(settings.clamp_source_states)
-    );
+    let mut lines = Vec::new();
     for t in trials {
-        let _ = writeln!(out, "source {} {}", t.trial, join(&t.source_steps));
+        lines.push(Line::Source {
+            trial: t.trial,
+            steps: t.source_steps.clone(),
+        });
         for a in &t.agents {
-            let sums = a.usage.state_sum.iter().flatten();
-            let _ = writeln!(
-                out,
-                "agent {} {} {} {} {} {} {}",
-                a.agent,
-                a.trial,
-                a.seed,
-                join(&a.steps),
-                a.usage.decisions,
-                join(a.usage.chosen),
-                join(sums)
-            );
+            lines.push(Line::Agent {
+                agent: a.agent.clone(),
+                trial: a.trial,
+                seed: a.seed,
+                steps: a.steps.clone(),
+                decisions: a.usage.decisions,
+                chosen: a.usage.chosen,
+                state_sum: a.usage.state_sum.map(|s| s.map(Real)),
+            });
         }
     }
-    let _ = writeln!(out, "end {}", trials.len());
-    out
-}
-
-fn parse_list<T: std::str::FromStr>(field: Option<&str>, what: &str) -> Result<Vec<T>, String> {
-    let field = field.ok_or(format!("missing {what}"))?;
-    field
-        .split(',')
-        .map(|v| v.parse().map_err(|_| format!("bad {what} value {v:?}")))
-        .collect()
-}
-
-fn parse_one<T: std::str::FromStr>(field: Option<&str>, what: &str) -> Result<T, String> {
-    let field = field.ok_or(format!("missing {what}"))?;
-    field.parse().map_err(|_| format!("bad {what} {field:?}"))
+    write_json_lines(FORMAT, VERSION, settings, &lines)
 }
 
 /// Parses a record file back into its settings and trials.
 ///
 /// # Errors
-/// A message naming the line for a missing header, an unknown record, a malformed field,
-/// an agent line without its trial's source line, or a missing or wrong `end` line.
-pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>), String> {
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h == RECORDS_HEADER => {}
-        _ => {
-            return Err(format!(
-                "not a record file (first line must be {RECORDS_HEADER:?})"
-            ));
-        }
-    }
-    let mut settings = None;
+/// A [`RecordsError`] for a file that is empty, of another format or version, truncated,
+/// or has a line that does not parse (an unknown `kind`, a missing or extra field, a
+/// usage of the wrong size); [`RecordsError::Invalid`] for an `agent` line without an
+/// earlier `source` line of its trial.
+pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>), RecordsError> {
+    let (settings, lines): (RecordSettings, Vec<(usize, Line)>) =
+        read_json_lines(text, FORMAT, VERSION)?;
     let mut trials: Vec<TrialResult> = Vec::new();
-    let mut complete = false;
     for (n, line) in lines {
-        if complete {
-            return Err(format!("line {}: data after the end line", n + 1));
-        }
-        let at = |e: String| format!("line {}: {e}", n + 1);
-        let mut f = line.split_whitespace();
-        match f.next() {
-            None => {}
-            Some("settings") => {
-                settings = Some(RecordSettings {
-                    source_episodes: parse_one(f.next(), "source episodes").map_err(at)?,
-                    target_episodes: parse_one(f.next(), "target episodes").map_err(at)?,
-                    base_seed: parse_one(f.next(), "seed").map_err(at)?,
-                    clamp_source_states: parse_one::<u8>(f.next(), "clamp flag").map_err(at)? == 1,
-                });
-            }
-            Some("source") => {
-                let trial = parse_one(f.next(), "trial").map_err(at)?;
-                let source_steps = parse_list(f.next(), "source steps").map_err(at)?;
-                trials.push(TrialResult {
-                    trial,
-                    source_steps,
-                    agents: Vec::new(),
-                });
-            }
-            Some("agent") => {
-                let agent: String = parse_one(f.next(), "agent").map_err(at)?;
-                let trial: usize = parse_one(f.next(), "trial").map_err(at)?;
-                let seed = parse_one(f.next(), "seed").map_err(at)?;
-                let steps = parse_list(f.next(), "steps").map_err(at)?;
-                let decisions = parse_one(f.next(), "decisions").map_err(at)?;
-                let chosen: Vec<u64> = parse_list(f.next(), "usage counts").map_err(at)?;
-                let sums: Vec<f64> = parse_list(f.next(), "usage state sums").map_err(at)?;
-                if chosen.len() != POOL_SIZE || sums.len() != 4 * POOL_SIZE {
-                    return Err(at("usage has the wrong number of values".into()));
-                }
-                let mut usage = Usage::empty();
-                usage.decisions = decisions;
-                usage.chosen.copy_from_slice(&chosen);
-                for (i, s) in usage.state_sum.iter_mut().enumerate() {
-                    s.copy_from_slice(&sums[4 * i..4 * i + 4]);
-                }
+        match line {
+            Line::Source { trial, steps } => trials.push(TrialResult {
+                trial,
+                source_steps: steps,
+                agents: Vec::new(),
+            }),
+            Line::Agent {
+                agent,
+                trial,
+                seed,
+                steps,
+                decisions,
+                chosen,
+                state_sum,
+            } => {
                 let t = trials
                     .iter_mut()
                     .rev()
                     .find(|t| t.trial == trial)
-                    .ok_or_else(|| {
-                        at(format!(
-                            "agent line for trial {trial} before its source line"
-                        ))
+                    .ok_or_else(|| RecordsError::Invalid {
+                        line: n,
+                        message: format!("agent line for trial {trial} before its source line"),
                     })?;
+                let usage = Usage {
+                    decisions,
+                    chosen,
+                    state_sum: state_sum.map(|s| s.map(|x| x.0)),
+                };
                 t.agents.push(AgentRun {
                     agent,
                     trial,
@@ -154,46 +159,36 @@ pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>)
                     usage,
                 });
             }
-            Some("end") => {
-                let count: usize = parse_one(f.next(), "trial count").map_err(at)?;
-                if count != trials.len() {
-                    return Err(at(format!(
-                        "end line counts {count} trials, the file has {}",
-                        trials.len()
-                    )));
-                }
-                complete = true;
-            }
-            Some(other) => return Err(at(format!("unknown record {other:?}"))),
         }
     }
-    if !complete {
-        return Err("the file ends without its end line (truncated?)".into());
-    }
-    let settings = settings.ok_or("no settings line")?;
     Ok((settings, trials))
 }
 
-/// Combines shards: the settings must agree and each trial must appear once.
+/// Combines shards: the settings must agree and each trial must appear once; the trials
+/// come out in trial order.
 ///
 /// # Errors
-/// A message on disagreeing settings or a repeated trial.
+/// [`RecordsError::Merge`] for no shards, disagreeing settings or a repeated trial.
 pub fn merge(
     parts: Vec<(RecordSettings, Vec<TrialResult>)>,
-) -> Result<(RecordSettings, Vec<TrialResult>), String> {
+) -> Result<(RecordSettings, Vec<TrialResult>), RecordsError> {
     let mut iter = parts.into_iter();
-    let (settings, mut trials) = iter.next().ok_or("nothing to merge")?;
+    let (settings, mut trials) = iter
+        .next()
+        .ok_or_else(|| RecordsError::Merge("nothing to merge".into()))?;
     for (s, t) in iter {
         if s != settings {
-            return Err(format!(
+            return Err(RecordsError::Merge(format!(
                 "shards disagree on settings: {settings:?} vs {s:?}"
-            ));
+            )));
         }
         trials.extend(t);
     }
     trials.sort_by_key(|t| t.trial);
     if trials.windows(2).any(|w| w[0].trial == w[1].trial) {
-        return Err("a trial appears in more than one shard".into());
+        return Err(RecordsError::Merge(
+            "a trial appears in more than one shard".into(),
+        ));
     }
     Ok((settings, trials))
 }

@@ -3,10 +3,11 @@
 //! learning curves as SVG.
 //! Every number shown was computed by the analysis; this module only formats it.
 
+use crate::formats::{Ordered, to_json_pretty, write_csv};
 use crate::mountain_car::analysis::{AgentAnalysis, Analysis, Claim, Evidence, Outcome, Verdict};
 use crate::mountain_car::experiment::{THRESHOLD_WINDOW, THRESHOLDS, TrialResult};
 use crate::plot::{Plot, Series};
-use crate::report::{Json, write_csv};
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -197,9 +198,61 @@ pub fn report(a: &Analysis) -> String {
     text
 }
 
+/// `results.json`'s document; [`to_json_pretty`] prints it.
+#[derive(Debug, Serialize)]
+pub struct ResultsJson<'a> {
+    settings: SettingsJson,
+    verdicts: Vec<VerdictJson>,
+    table2: Ordered<&'static str, Vec<MappingJson>>,
+    runs: Vec<RunJson<'a>>,
+}
+
+#[derive(Debug, Serialize)]
+struct SettingsJson {
+    source_episodes: usize,
+    target_episodes: usize,
+    /// A string: JSON readers that hold numbers as `f64` would round a 64-bit seed.
+    base_seed: String,
+    trials: usize,
+    clamp_source_states: bool,
+    thresholds: &'static [f64],
+}
+
+#[derive(Debug, Serialize)]
+struct VerdictJson {
+    claim: &'static str,
+    verdict: &'static str,
+    evidence: String,
+}
+
+#[derive(Debug, Serialize)]
+struct MappingJson {
+    mapping: usize,
+    kind: &'static str,
+    share: f64,
+    mean_state: Option<[f64; 4]>,
+}
+
+#[derive(Debug, Serialize)]
+struct RunJson<'a> {
+    agent: &'a str,
+    trial: usize,
+    seed: String,
+    time_to_threshold: Vec<ReachJson>,
+    steps: &'a [u32],
+}
+
+#[derive(Debug, Serialize)]
+struct ReachJson {
+    threshold: f64,
+    episodes: usize,
+    steps: u64,
+    censored: bool,
+}
+
 /// `results.json`: the settings, the verdicts, Table 2 and every run of `trials` (the
 /// trials `a` was computed from) with its time to each threshold and its steps.
-pub fn results_json(a: &Analysis, trials: &[TrialResult]) -> Json {
+pub fn results_json<'a>(a: &Analysis, trials: &'a [TrialResult]) -> ResultsJson<'a> {
     let settings = &a.settings;
     let table2 = a
         .table2
@@ -209,101 +262,58 @@ pub fn results_json(a: &Analysis, trials: &[TrialResult]) -> Json {
                 .mappings
                 .iter()
                 .enumerate()
-                .map(|(i, m)| {
-                    Json::Obj(vec![
-                        ("mapping".into(), Json::Num(i as f64)),
-                        ("kind".into(), Json::Str(m.kind.into())),
-                        ("share".into(), Json::Num(m.share)),
-                        (
-                            "mean_state".into(),
-                            m.mean_state.map_or(Json::Null, |m| {
-                                Json::Arr(m.iter().map(|&v| Json::Num(v)).collect())
-                            }),
-                        ),
-                    ])
+                .map(|(i, m)| MappingJson {
+                    mapping: i,
+                    kind: m.kind,
+                    share: m.share,
+                    mean_state: m.mean_state,
                 })
                 .collect();
-            (t.agent.to_string(), Json::Arr(rows))
+            (t.agent, rows)
         })
         .collect();
     let runs = trials
         .iter()
         .flat_map(|t| t.agents.iter())
         .zip(&a.run_reaches)
-        .map(|(r, reaches)| {
-            Json::Obj(vec![
-                ("agent".into(), Json::Str(r.agent.clone())),
-                ("trial".into(), Json::Num(r.trial as f64)),
-                ("seed".into(), Json::Str(r.seed.to_string())),
-                (
-                    "time_to_threshold".into(),
-                    Json::Arr(
-                        THRESHOLDS
-                            .iter()
-                            .zip(reaches)
-                            .map(|(&t, x)| {
-                                Json::Obj(vec![
-                                    ("threshold".into(), Json::Num(t)),
-                                    ("episodes".into(), Json::Num(x.episodes as f64)),
-                                    ("steps".into(), Json::Num(x.steps as f64)),
-                                    ("censored".into(), Json::Bool(x.censored)),
-                                ])
-                            })
-                            .collect(),
-                    ),
-                ),
-                (
-                    "steps".into(),
-                    Json::Arr(r.steps.iter().map(|&s| Json::Num(f64::from(s))).collect()),
-                ),
-            ])
+        .map(|(r, reaches)| RunJson {
+            agent: &r.agent,
+            trial: r.trial,
+            seed: r.seed.to_string(),
+            time_to_threshold: THRESHOLDS
+                .iter()
+                .zip(reaches)
+                .map(|(&threshold, x)| ReachJson {
+                    threshold,
+                    episodes: x.episodes,
+                    steps: x.steps,
+                    censored: x.censored,
+                })
+                .collect(),
+            steps: &r.steps,
         })
         .collect();
-    Json::Obj(vec![
-        (
-            "settings".into(),
-            Json::Obj(vec![
-                (
-                    "source_episodes".into(),
-                    Json::Num(settings.source_episodes as f64),
-                ),
-                (
-                    "target_episodes".into(),
-                    Json::Num(settings.target_episodes as f64),
-                ),
-                (
-                    "base_seed".into(),
-                    Json::Str(settings.base_seed.to_string()),
-                ),
-                ("trials".into(), Json::Num(a.trials as f64)),
-                (
-                    "clamp_source_states".into(),
-                    Json::Bool(settings.clamp_source_states),
-                ),
-                (
-                    "thresholds".into(),
-                    Json::Arr(THRESHOLDS.iter().map(|&t| Json::Num(t)).collect()),
-                ),
-            ]),
-        ),
-        (
-            "verdicts".into(),
-            Json::Arr(
-                a.verdicts
-                    .iter()
-                    .map(|v| {
-                        Json::Obj(vec![
-                            ("claim".into(), Json::Str(claim_text(v.claim).into())),
-                            ("verdict".into(), Json::Str(outcome_text(v.outcome).into())),
-                            ("evidence".into(), Json::Str(evidence_text(v))),
-                        ])
-                    })
-                    .collect(),
-            ),
-        ),
-        ("table2".into(), Json::Obj(table2)),
-        ("runs".into(), Json::Arr(runs)),
-    ])
+    ResultsJson {
+        settings: SettingsJson {
+            source_episodes: settings.source_episodes,
+            target_episodes: settings.target_episodes,
+            base_seed: settings.base_seed.to_string(),
+            trials: a.trials,
+            clamp_source_states: settings.clamp_source_states,
+            thresholds: &THRESHOLDS,
+        },
+        verdicts: a
+            .verdicts
+            .iter()
+            .map(|v| VerdictJson {
+                claim: claim_text(v.claim),
+                verdict: outcome_text(v.outcome),
+                evidence: evidence_text(v),
+            })
+            .collect(),
+        table2: Ordered(table2),
+        runs,
+    }
 }
 
 /// Fig. 2: mean time to threshold (thousands of steps, over trials that reached it)
@@ -364,7 +374,7 @@ pub fn write_outputs(
     std::fs::write(dir.join("report.txt"), report(analysis))?;
     std::fs::write(
         dir.join("results.json"),
-        results_json(analysis, trials).to_string_pretty(),
+        to_json_pretty(&results_json(analysis, trials))?,
     )?;
     let mut rows = Vec::new();
     let mut curve_rows = Vec::new();
