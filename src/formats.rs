@@ -75,7 +75,7 @@ pub enum RecordsError {
         /// The 1-based number of the first extra line.
         line: usize,
     },
-    /// Shards that cannot be combined.
+    /// Shards that cannot be combined: what is wrong with them.
     Merge(String),
 }
 
@@ -99,7 +99,7 @@ impl fmt::Display for RecordsError {
             Self::Trailing { line } => {
                 write!(f, "line {line}: more lines than the header announces")
             }
-            Self::Merge(message) => write!(f, "cannot merge: {message}"),
+            Self::Merge(message) => f.write_str(message),
         }
     }
 }
@@ -237,11 +237,14 @@ pub fn read_json_lines<H: DeserializeOwned, L: DeserializeOwned>(
     let first = lines.next().ok_or(RecordsError::Empty)?;
     let tag: FormatTag = serde_json::from_str(first).map_err(|e| RecordsError::NotThisFormat {
         expected: format,
-        found: if first.starts_with('{') {
+        found: if e.is_eof() {
+            "the header line is cut short (truncated?)".into()
+        } else if first.starts_with('{') {
             e.to_string()
         } else {
             format!(
-                "it starts with {:?}",
+                "it starts with {:?} (examples/convert_records.rs converts version 1 \
+                 text record files)",
                 first.chars().take(40).collect::<String>()
             )
         },
@@ -514,6 +517,7 @@ mod tests {
         }
         let e = err(&format!("{text}{{\"kind\":\"point\",\"x\":1}}\n"));
         assert!(e.starts_with("line 4: more lines"), "{e}");
+        assert!(err(&text[..20]).contains("cut short"));
     }
 
     #[derive(Serialize)]
