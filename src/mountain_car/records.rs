@@ -40,7 +40,7 @@
 //! | `steps` | integers | steps of every target episode |
 //! | `decisions` | integer | mapping decisions recorded |
 //! | `chosen` | 7 integers | decisions that chose each mapping of the pool |
-//! | `state_sum` | 7 × 4 floats | per mapping, the sum of the MC3D states `[x, y, ẋ, ẏ]` (m, m, m/step, m/step) where it was chosen |
+//! | `state_sum` | 7 × 4 floats | per mapping, the sum of the MC3D states `[x, y, ẋ, ẏ]` (the task's position and velocity units) where it was chosen |
 //!
 //! Version 1 was a space-separated text format (`# td-transfer mc_transfer records v1`);
 //! `examples/convert_records.rs` converts it.
@@ -83,7 +83,8 @@ enum Line {
         steps: Vec<u32>,
         decisions: u64,
         chosen: [u64; POOL_SIZE],
-        state_sum: [[Real; 4]; POOL_SIZE],
+        /// Boxed: the other variant is small.
+        state_sum: Box<[[Real; 4]; POOL_SIZE]>,
     },
 }
 
@@ -104,7 +105,7 @@ pub fn records_to_string(settings: &RecordSettings, trials: &[TrialResult]) -> S
                 steps: a.steps.clone(),
                 decisions: a.usage.decisions,
                 chosen: a.usage.chosen,
-                state_sum: a.usage.state_sum.map(|s| s.map(Real)),
+                state_sum: Box::new(a.usage.state_sum.map(|s| s.map(Real))),
             });
         }
     }
