@@ -17,10 +17,12 @@
 //! | [`keepaway`] | Keepaway learning runs, the transfer experiments of Tables 3–6 (§5.2) and which mappings Value-Addition chooses |
 //! | [`trials`] | trial seeds, thread count and the parallel trial runner |
 //! | [`stats`] | means, standard deviations and standard errors over trials; Welch's and the paired t-test (Student t from `statrs`) |
-//! | [`report`] | JSON values, CSV writing and progress lines |
+//! | [`formats`] | JSON Lines record files, `results.json` printing and CSV tables (serde, csv) |
+//! | [`report`] | progress lines |
 //! | [`plot`] | line plots as SVG |
 //! | [`snapshot_file`] | Q-table snapshot files and atomic writes |
 
+pub mod formats;
 pub mod keepaway;
 pub mod mountain_car;
 pub mod plot;
