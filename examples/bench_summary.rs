@@ -6,14 +6,19 @@
 //! cargo run --release --example bench_summary            # the table, then the experiment
 //! cargo run --release --example bench_summary -- NAME N  # N calls of one workload only
 //! ```
+//! (`--help` describes the arguments.)
 //! After the table it times the README's main job, the default Mountain Car experiment
 //! (`mc_transfer`'s 8 trials × 600 target episodes, trials on every core), without its
 //! report.
 //! The second form is for instruction counts (`valgrind --tool=callgrind`), which are
 //! stable on a loaded machine where wall times are not.
 
+use clap::builder::RangedU64ValueParser;
+use clap::error::ErrorKind;
+use clap::{CommandFactory, Parser};
 use rand_core::SeedableRng;
 use std::hint::black_box;
+use std::process::ExitCode;
 use std::time::Instant;
 use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::episode::NoTransfer;
@@ -323,20 +328,40 @@ fn calibrate(f: &mut dyn FnMut()) -> usize {
     }
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+/// One-run summary of the core's hot paths: every workload of benches/core.rs timed as
+/// the median of repeated batches (ns per call) with the ratio against its baseline, then
+/// the default Mountain Car experiment's wall time.
+///
+/// With NAME and N it only makes N calls of workload NAME (for instruction counts, e.g.
+/// under valgrind --tool=callgrind), and prints nothing.
+#[derive(Debug, Parser)]
+#[command(about, long_about)]
+struct Args {
+    /// A workload of the table, e.g. sarsa/mc3d_step_2^20
+    #[arg(value_name = "NAME", requires = "calls")]
+    workload: Option<String>,
+    /// Calls of NAME to make
+    #[arg(value_name = "N", value_parser = RangedU64ValueParser::<usize>::new())]
+    calls: Option<usize>,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
     let work = workloads();
-    if let [name, n] = &args[..] {
-        let n: usize = n.parse().expect("a call count");
-        let (_, _, make) = work
-            .into_iter()
-            .find(|(w, _, _)| w == name)
-            .unwrap_or_else(|| panic!("no workload {name}"));
+    if let (Some(name), Some(n)) = (&args.workload, args.calls) {
+        let Some((_, _, make)) = work.into_iter().find(|(w, _, _)| w == name) else {
+            Args::command()
+                .error(
+                    ErrorKind::InvalidValue,
+                    format!("no workload {name}; run without arguments to list them"),
+                )
+                .exit()
+        };
         let mut f = make();
         for _ in 0..n {
             f();
         }
-        return;
+        return ExitCode::SUCCESS;
     }
     let mut medians: Vec<(&str, f64)> = Vec::new();
     println!("| workload | median ns/call | baseline | ratio |");
@@ -361,13 +386,14 @@ fn main() {
     let settings = Settings::paper(1600, 600);
     let threads = default_threads();
     let start = Instant::now();
-    let trials = run_parallel(8, threads, |k| run_trial(&settings, 1, k), |_, _| {});
+    let trials = run_parallel(8, threads, |k| run_trial(&settings, 1, k), || {});
     let wall = start.elapsed().as_secs_f64();
-    assert!(
-        trials.iter().all(Result::is_ok),
-        "a Mountain Car trial failed"
-    );
+    if let Some(Err(e)) = trials.iter().find(|t| t.is_err()) {
+        eprintln!("a Mountain Car trial failed: {e}");
+        return ExitCode::FAILURE;
+    }
     println!(
         "\nexperiment/mc_transfer_default (8 trials x 600 episodes, {threads} threads): {wall:.1} s wall"
     );
+    ExitCode::SUCCESS
 }

@@ -2,21 +2,48 @@
 //! always-hold and hand-coded keepers on 3v2 (20 × 20 and 25 × 25 m) and on the larger
 //! tasks, a learning curve beside the public references, and a reduced 4v3 transfer run.
 //!
-//! `cargo run --release --example keepaway_calibrate -- [episodes] [learning_episodes]`
+//! `cargo run --release --example keepaway_calibrate -- [EPISODES] [LEARNING_EPISODES]`
+//! (`--help` describes them).
 
+use clap::Parser;
+use clap::builder::RangedU64ValueParser;
+use std::process::ExitCode;
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
 use td_transfer::transfer::{Criterion, TransferMethod};
 use td_transfer_lab::keepaway::run::{
     DurationStats, freeze, learning_curve, learning_run, measure_policy, train, transfer_run,
 };
 
-fn main() -> Result<(), td_transfer::Error> {
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
-    let episodes = args.first().copied().unwrap_or(1000);
-    let learn_eps = args.get(1).copied().unwrap_or(3000);
+/// Calibration of the keepaway simulator: mean episode durations of the random,
+/// always-hold and hand-coded keepers, a 3v2 learning curve beside the public references,
+/// and a reduced 4v3 transfer run. Prints Markdown tables.
+#[derive(Debug, Parser)]
+#[command(about, long_about)]
+struct Args {
+    /// Episodes per keeper policy and task, at least 1
+    #[arg(value_name = "EPISODES", default_value_t = 1000,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
+    episodes: usize,
+    /// Episodes of the 3v2 learning run, at least 1 (the 4v3 source trains
+    /// min(this, 1600) episodes)
+    #[arg(value_name = "LEARNING_EPISODES", default_value_t = 3000,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
+    learning_episodes: usize,
+}
+
+fn main() -> ExitCode {
+    match calibrate(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("a run failed: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Prints every table.
+fn calibrate(args: Args) -> Result<(), td_transfer::Error> {
+    let (episodes, learn_eps) = (args.episodes, args.learning_episodes);
     println!("3v2 keepaway, {episodes} episodes per policy (seed 1)\n");
     println!("| region | policy | mean s | sd s | ball out | reference (3v2, 20x20, rcssserver) |");
     println!("|---|---|---|---|---|---|");

@@ -3,128 +3,118 @@
 //! seeds as `keepaway_transfer` with the same `--seed` and `--max-hours`).
 //!
 //! ```text
-//! cargo run --release --example keepaway_mapping_usage -- [--table 3|4|5|6] [--trials N]
-//!     [--seed S] [--max-hours H] [--threads N] [--out DIR]
+//! cargo run --release --example keepaway_mapping_usage -- [OPTIONS]   # --help lists them
 //! ```
 //! Defaults: Table 6, 10 trials, seed 1, 20 simulated hours per run, all cores, output
 //! (`report.txt`, `usage.csv`, `na_share.svg`) in `target/keepaway_mapping_usage/table-T/`.
 
+use clap::Parser;
+use clap::builder::RangedU64ValueParser;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use td_transfer_lab::keepaway::experiment::table_spec;
+use td_transfer_lab::keepaway::experiment::{Method, TableSpec, source_checkpoints, table_spec};
 use td_transfer_lab::keepaway::render::{usage_report, write_usage_outputs};
 use td_transfer_lab::keepaway::usage::{mapping_usage, summarise};
-use td_transfer_lab::report::Progress;
+use td_transfer_lab::progress;
 use td_transfer_lab::trials::default_threads;
 
-const USAGE: &str = "usage: keepaway_mapping_usage [--table 3|4|5|6] [--trials N] [--seed S] \
-[--max-hours H] [--threads N] [--out DIR]";
-
+/// Which mappings Value-Addition chooses in a Keepaway table's multiple-mapping (MM)
+/// conditions, with the same sources and seeds as keepaway_transfer.
+///
+/// Writes report.txt, usage.csv and na_share.svg to --out and prints the report. Progress
+/// goes to stderr when it is a terminal.
+#[derive(Debug, Parser)]
+#[command(about, long_about)]
 struct Args {
-    table: u8,
+    /// The paper's table to run: 3, 4, 5 or 6
+    #[arg(long, value_name = "T", default_value = "6", value_parser = table)]
+    table: TableSpec,
+    /// Independent trials, at least 1
+    #[arg(long, value_name = "N", default_value_t = 10,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     trials: usize,
+    /// Base seed: trial i is seeded with S + i
+    #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
+    /// Simulated hours per target run, more than 0
+    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = hours)]
     max_hours: f64,
+    /// Worker threads, at least 1 [default: the available parallelism]
+    #[arg(long, value_name = "N", default_value_t = default_threads(), hide_default_value = true,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     threads: usize,
+    /// Output directory [default: target/keepaway_mapping_usage/table-T]
+    #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
 
-fn parse() -> Result<Args, String> {
-    let mut a = Args {
-        table: 6,
-        trials: 10,
-        seed: 1,
-        max_hours: 20.0,
-        threads: default_threads(),
-        out: None,
-    };
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or(format!("{flag} needs a value"));
-        let bad = |e: &dyn std::fmt::Display| format!("{flag}: {e}");
-        match flag.as_str() {
-            "--table" => a.table = value()?.parse().map_err(|e| bad(&e))?,
-            "--trials" => a.trials = value()?.parse().map_err(|e| bad(&e))?,
-            "--seed" => a.seed = value()?.parse().map_err(|e| bad(&e))?,
-            "--max-hours" => a.max_hours = value()?.parse().map_err(|e| bad(&e))?,
-            "--threads" => a.threads = value()?.parse().map_err(|e| bad(&e))?,
-            "--out" => a.out = Some(value()?.into()),
-            "-h" | "--help" => return Err(USAGE.into()),
-            other => return Err(format!("unknown argument {other}\n{USAGE}")),
-        }
+/// `--table`: a table that [`table_spec`] knows.
+fn table(s: &str) -> Result<TableSpec, String> {
+    s.parse()
+        .ok()
+        .and_then(table_spec)
+        .ok_or_else(|| "the tables are 3, 4, 5 and 6".into())
+}
+
+/// `--max-hours`: a number of hours above 0.
+fn hours(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(h) if h > 0.0 => Ok(h),
+        Ok(_) => Err("must be more than 0".into()),
+        Err(e) => Err(e.to_string()),
     }
-    if table_spec(a.table).is_none() {
-        return Err("--table must be 3, 4, 5 or 6".into());
-    }
-    if a.trials == 0 || a.max_hours.is_nan() || a.max_hours <= 0.0 {
-        return Err("need --trials >= 1 and --max-hours > 0".into());
-    }
-    Ok(a)
 }
 
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{e}");
-            return ExitCode::from(2);
+            ExitCode::FAILURE
         }
-    };
-    let spec = table_spec(args.table).expect("checked");
+    }
+}
+
+/// Runs the table's sources and MM conditions and writes the usage outputs; the error is
+/// the message to print.
+fn run(args: Args) -> Result<(), String> {
+    let spec = &args.table;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "target/keepaway_mapping_usage/table-{}",
-            args.table
+            spec.table
         ))
     });
     let trials: Vec<usize> = (0..args.trials).collect();
-    let sources = td_transfer_lab::keepaway::experiment::source_checkpoints(&spec).len();
+    let sources = source_checkpoints(spec).len();
     let mm = spec
         .conditions
         .iter()
-        .filter(|c| c.method == td_transfer_lab::keepaway::experiment::Method::MultipleMappings)
+        .filter(|c| c.method == Method::MultipleMappings)
         .count();
     eprintln!(
         "keepaway_mapping_usage: Table {}, {} trials, {mm} MM conditions, {} simulated h per run, seed {}, {} threads",
-        args.table, args.trials, args.max_hours, args.seed, args.threads
+        spec.table, args.trials, args.max_hours, args.seed, args.threads
     );
-    let progress = Progress::new("source and target runs", args.trials * (sources + mm));
+    let bar = progress::bar("source and target runs", args.trials * (sources + mm));
     let start = std::time::Instant::now();
     let usage = mapping_usage(
-        &spec,
+        spec,
         args.seed,
         &trials,
         args.max_hours,
         args.threads,
-        &|| progress.tick(),
+        &|| bar.inc(1),
     );
-    progress.finish();
-    let usage = match usage {
-        Ok(u) => u,
-        Err(e) => {
-            eprintln!("a run failed: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
+    bar.finish();
+    let usage = usage.map_err(|e| format!("a run failed: {e}"))?;
     eprintln!("wall time {:.1} s", start.elapsed().as_secs_f64());
-    let summaries = match summarise(&spec, &usage) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("cannot summarise: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match usage_report(&spec, &summaries, args.trials) {
-        Ok(text) => print!("{text}"),
-        Err(e) => {
-            eprintln!("cannot summarise: {e}");
-            return ExitCode::FAILURE;
-        }
-    }
-    if let Err(e) = write_usage_outputs(&out, &spec, &usage, &summaries, args.trials) {
-        eprintln!("cannot write {}: {e}", out.display());
-        return ExitCode::FAILURE;
-    }
+    let summaries = summarise(spec, &usage).map_err(|e| format!("cannot summarise: {e}"))?;
+    let text = usage_report(spec, &summaries, args.trials)
+        .map_err(|e| format!("cannot summarise: {e}"))?;
+    print!("{text}");
+    write_usage_outputs(&out, spec, &usage, &summaries, args.trials)
+        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     eprintln!("outputs: {}", out.display());
-    ExitCode::SUCCESS
+    Ok(())
 }

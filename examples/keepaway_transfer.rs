@@ -3,117 +3,107 @@
 //! see [`td_transfer_lab::keepaway::analysis`]) and the verdicts on the claims.
 //!
 //! ```text
-//! cargo run --release --example keepaway_transfer -- [--table 3|4|5|6] [--trials N]
-//!     [--seed S] [--max-hours H] [--threads N] [--out DIR]
-//!     [--shard I/N]        run only trials with index % N == I, write DIR/records-I-of-N.txt
-//!     [--merge FILE...]    analyse record files written by shards
+//! cargo run --release --example keepaway_transfer -- [OPTIONS]   # --help lists the options
 //! ```
 //! Defaults: Table 3, 10 trials, seed 1, 20 simulated hours per target run, all cores,
-//! output in `target/keepaway_transfer/table-T/`.
+//! output in `target/keepaway_transfer/table-T/`. `--shard I/N` runs a share of the
+//! trials and `--merge` analyses the shards' record files together.
 
+use clap::Parser;
+use clap::builder::RangedU64ValueParser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use td_transfer_lab::keepaway::analysis::analyse;
-use td_transfer_lab::keepaway::experiment::{run_trials, table_spec};
+use td_transfer_lab::keepaway::experiment::{
+    TableSpec, run_trials, source_checkpoints, table_spec,
+};
 use td_transfer_lab::keepaway::records::{Records, merge, records_from_str, records_to_string};
 use td_transfer_lab::keepaway::render::{report, write_outputs};
-use td_transfer_lab::report::Progress;
-use td_transfer_lab::trials::default_threads;
+use td_transfer_lab::progress;
+use td_transfer_lab::trials::{Shard, default_threads};
 
+/// The paper's Keepaway transfer experiments (§5.2, Tables 3–6): time-to-threshold and
+/// total time, paired t-tests, the paper's and a calibrated threshold, and the verdicts.
+///
+/// Writes records.txt, report.txt, results.json, trials.csv and learning_curves.svg to
+/// --out, and prints the report. Progress goes to stderr when it is a terminal.
+#[derive(Debug, Parser)]
+#[command(about, long_about)]
 struct Args {
-    table: u8,
+    /// The paper's table to run: 3, 4, 5 or 6
+    #[arg(long, value_name = "T", default_value = "3", value_parser = table)]
+    table: TableSpec,
+    /// Independent trials, at least 2
+    #[arg(long, value_name = "N", default_value_t = 10,
+          value_parser = RangedU64ValueParser::<usize>::new().range(2..))]
     trials: usize,
+    /// Base seed: trial i is seeded with S + i
+    #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
+    /// Simulated hours per target run, more than 0
+    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = hours)]
     max_hours: f64,
+    /// Worker threads, at least 1 [default: the available parallelism]
+    #[arg(long, value_name = "N", default_value_t = default_threads(), hide_default_value = true,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     threads: usize,
+    /// Output directory [default: target/keepaway_transfer/table-T]
+    #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    shard: Option<(usize, usize)>,
+    /// Run only the trials with index % N == I (0 <= I < N) and write
+    /// DIR/records-I-of-N.txt
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+    /// Analyse record files written by shards instead of running trials (the table is
+    /// the records')
+    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with = "shard")]
     merge: Vec<PathBuf>,
 }
 
-const USAGE: &str = "usage: keepaway_transfer [--table 3|4|5|6] [--trials N] [--seed S] \
-[--max-hours H] [--threads N] [--out DIR] [--shard I/N] [--merge FILE...]";
+/// `--table`: a table that [`table_spec`] knows.
+fn table(s: &str) -> Result<TableSpec, String> {
+    s.parse()
+        .ok()
+        .and_then(table_spec)
+        .ok_or_else(|| "the tables are 3, 4, 5 and 6".into())
+}
 
-fn parse() -> Result<Args, String> {
-    let mut a = Args {
-        table: 3,
-        trials: 10,
-        seed: 1,
-        max_hours: 20.0,
-        threads: default_threads(),
-        out: None,
-        shard: None,
-        merge: Vec::new(),
-    };
-    let mut it = std::env::args().skip(1).peekable();
-    fn val<T: std::str::FromStr>(v: Option<String>, flag: &str) -> Result<T, String>
-    where
-        T::Err: std::fmt::Display,
-    {
-        v.ok_or(format!("{flag} needs a value"))?
-            .parse()
-            .map_err(|e| format!("{flag}: {e}"))
+/// `--max-hours`: a number of hours above 0.
+fn hours(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(h) if h > 0.0 => Ok(h),
+        Ok(_) => Err("must be more than 0".into()),
+        Err(e) => Err(e.to_string()),
     }
-    while let Some(flag) = it.next() {
-        match flag.as_str() {
-            "--table" => a.table = val(it.next(), "--table")?,
-            "--trials" => a.trials = val(it.next(), "--trials")?,
-            "--seed" => a.seed = val(it.next(), "--seed")?,
-            "--max-hours" => a.max_hours = val(it.next(), "--max-hours")?,
-            "--threads" => a.threads = val(it.next(), "--threads")?,
-            "--out" => a.out = Some(it.next().ok_or("--out needs a value")?.into()),
-            "--shard" => {
-                let v = it.next().ok_or("--shard needs I/N")?;
-                let (i, n) = v.split_once('/').ok_or("--shard takes I/N, e.g. 0/4")?;
-                let (i, n): (usize, usize) = (
-                    val(Some(i.into()), "--shard")?,
-                    val(Some(n.into()), "--shard")?,
-                );
-                if n == 0 || i >= n {
-                    return Err("--shard I/N needs 0 <= I < N".into());
-                }
-                a.shard = Some((i, n));
-            }
-            "--merge" => {
-                while let Some(f) = it.next_if(|f| !f.starts_with("--")) {
-                    a.merge.push(f.into());
-                }
-                if a.merge.is_empty() {
-                    return Err("--merge needs at least one record file".into());
-                }
-            }
-            "-h" | "--help" => return Err(USAGE.into()),
-            other => return Err(format!("unknown argument {other}\n{USAGE}")),
-        }
-    }
-    if table_spec(a.table).is_none() {
-        return Err("--table must be 3, 4, 5 or 6".into());
-    }
-    if a.trials < 2 || a.max_hours.is_nan() || a.max_hours <= 0.0 {
-        return Err("need --trials >= 2 and --max-hours > 0".into());
-    }
-    Ok(a)
+}
+
+/// The default output directory of table `table`.
+fn default_out(table: u8) -> PathBuf {
+    PathBuf::from(format!("target/keepaway_transfer/table-{table}"))
 }
 
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{e}");
-            return ExitCode::from(2);
+            ExitCode::FAILURE
         }
-    };
+    }
+}
+
+/// Runs (or merges) the trials, then analyses and writes the outputs; the error is the
+/// message to print.
+fn run(args: Args) -> Result<(), String> {
+    let spec = &args.table;
     let records = if args.merge.is_empty() {
-        let spec = table_spec(args.table).expect("checked");
         let mine: Vec<usize> = (0..args.trials)
-            .filter(|i| args.shard.is_none_or(|(s, n)| i % n == s))
+            .filter(|&i| args.shard.is_none_or(|s| s.contains(i)))
             .collect();
-        let out = args.out.clone().unwrap_or_else(|| {
-            PathBuf::from(format!("target/keepaway_transfer/table-{}", args.table))
-        });
+        let out = args.out.clone().unwrap_or_else(|| default_out(spec.table));
         eprintln!(
             "keepaway_transfer: Table {}, {} of {} trials, {} conditions, {} simulated h per target run, seed {}, {} threads",
-            args.table,
+            spec.table,
             mine.len(),
             args.trials,
             spec.conditions.len(),
@@ -121,96 +111,70 @@ fn main() -> ExitCode {
             args.seed,
             args.threads
         );
-        let jobs = mine.len()
-            * (spec.conditions.len()
-                + td_transfer_lab::keepaway::experiment::source_checkpoints(&spec).len());
-        let progress = Progress::new("source and target runs", jobs);
+        let jobs = mine.len() * (spec.conditions.len() + source_checkpoints(spec).len());
+        let bar = progress::bar("source and target runs", jobs);
         let start = std::time::Instant::now();
         let result = run_trials(
-            &spec,
+            spec,
             args.seed,
             &mine,
             args.max_hours,
             args.threads,
-            &|| progress.tick(),
+            &|| bar.inc(1),
         );
-        progress.finish();
-        let (sources, runs) = match result {
-            Ok(r) => r,
-            Err(e) => {
-                eprintln!("a run failed: {e}");
-                return ExitCode::FAILURE;
-            }
-        };
+        bar.finish();
+        let (sources, runs) = result.map_err(|e| format!("a run failed: {e}"))?;
         eprintln!("wall time {:.1} s", start.elapsed().as_secs_f64());
         let records = Records {
-            table: args.table,
+            table: spec.table,
             seed: args.seed,
             trials: args.trials,
             max_hours: args.max_hours,
             sources,
             runs,
         };
-        let name = match args.shard {
-            Some((i, n)) => format!("records-{i}-of-{n}.txt"),
-            None => "records.txt".to_string(),
-        };
-        if let Err(e) = std::fs::create_dir_all(&out).and_then(|()| {
-            td_transfer_lab::snapshot_file::write_atomic(
-                &out.join(&name),
-                records_to_string(&records).as_bytes(),
-            )
-        }) {
-            eprintln!("cannot write {}: {e}", out.join(&name).display());
-            return ExitCode::FAILURE;
-        }
-        eprintln!("records: {}", out.join(&name).display());
+        let path = out.join(args.shard.map_or("records.txt".into(), Shard::records_file));
+        std::fs::create_dir_all(&out)
+            .and_then(|()| {
+                td_transfer_lab::snapshot_file::write_atomic(
+                    &path,
+                    records_to_string(&records).as_bytes(),
+                )
+            })
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        eprintln!("records: {}", path.display());
         if args.shard.is_some() {
             eprintln!("shard done; combine the shards with --merge");
-            return ExitCode::SUCCESS;
+            return Ok(());
         }
         records
     } else {
-        let mut parts = Vec::new();
-        for f in &args.merge {
-            match std::fs::read_to_string(f)
-                .map_err(|e| e.to_string())
-                .and_then(|t| records_from_str(&t))
-            {
-                Ok(p) => parts.push(p),
-                Err(e) => {
-                    eprintln!("{}: {e}", f.display());
-                    return ExitCode::FAILURE;
-                }
-            }
-        }
-        match merge(parts) {
-            Ok(m) => m,
-            Err(e) => {
-                eprintln!("cannot merge: {e}");
-                return ExitCode::FAILURE;
-            }
-        }
+        let parts = args
+            .merge
+            .iter()
+            .map(|f| {
+                std::fs::read_to_string(f)
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| records_from_str(&t))
+                    .map_err(|e| format!("{}: {e}", f.display()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        merge(parts).map_err(|e| format!("cannot merge: {e}"))?
     };
     let analysis = analyse(&records);
     if analysis.trials.len() < 2 {
-        eprintln!(
+        return Err(format!(
             "need at least 2 complete trials, have {}",
             analysis.trials.len()
-        );
-        return ExitCode::FAILURE;
+        ));
     }
     print!("{}", report(&analysis, &records));
-    let out = args.out.unwrap_or_else(|| {
-        PathBuf::from(format!("target/keepaway_transfer/table-{}", records.table))
-    });
-    if let Err(e) = write_outputs(&out, &analysis, &records) {
-        eprintln!("cannot write outputs to {}: {e}", out.display());
-        return ExitCode::FAILURE;
-    }
+    let out = args.out.unwrap_or_else(|| default_out(records.table));
+    write_outputs(&out, &analysis, &records)
+        .map_err(|e| format!("cannot write outputs to {}: {e}", out.display()))?;
     println!(
         "\nwrote report.txt, results.json, trials.csv and learning_curves.svg to {}",
         out.display()
     );
-    ExitCode::SUCCESS
+    Ok(())
 }

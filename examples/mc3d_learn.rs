@@ -1,104 +1,94 @@
 //! Learns Mountain Car without transfer and prints the learning curve.
 //!
 //! ```text
-//! cargo run --release --example mc3d_learn -- [--task mc3d|mc2d|sutton2000]
-//!     [--runs 10] [--episodes 500] [--seed 1] [--threads N]
+//! cargo run --release --example mc3d_learn -- [OPTIONS]   # --help lists the options
 //! ```
 //! `mc3d` is the paper's target task without transfer (§5.1), `mc2d` its source task, and
 //! `sutton2000` the settings of Sutton's 2000 Mountain Car code. Runs go in parallel;
 //! progress goes to stderr and the curve to stdout.
 
+use clap::builder::RangedU64ValueParser;
+use clap::{Parser, ValueEnum};
 use std::process::ExitCode;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
 use td_transfer_lab::mountain_car::run::{LearningRun, RunResult, learn};
-use td_transfer_lab::report::Progress;
+use td_transfer_lab::progress;
 use td_transfer_lab::stats::{Summary, per_episode, window};
 use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
 
+/// Learns Mountain Car without transfer and prints the learning curve: mean steps to the
+/// goal per episode and per window of episodes, with standard errors over the runs.
+///
+/// Runs go in parallel; progress goes to stderr when it is a terminal, the curve to
+/// stdout.
+#[derive(Debug, Parser)]
+#[command(about, long_about)]
 struct Args {
-    task: String,
+    /// The task and its settings
+    #[arg(long, value_enum, default_value_t = Task::Mc3d)]
+    task: Task,
+    /// Independent runs, at least 1
+    #[arg(long, value_name = "N", default_value_t = 10,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     runs: usize,
+    /// Episodes per run, at least 1
+    #[arg(long, value_name = "N", default_value_t = 500,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     episodes: usize,
+    /// Base seed: run i is seeded with S + i
+    #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
+    /// Worker threads, at least 1 [default: the available parallelism]
+    #[arg(long, value_name = "N", default_value_t = default_threads(), hide_default_value = true,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     threads: usize,
 }
 
-fn parse() -> Result<Args, String> {
-    let mut args = Args {
-        task: "mc3d".into(),
-        runs: 10,
-        episodes: 500,
-        seed: 1,
-        threads: default_threads(),
-    };
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or(format!("{flag} needs a value"));
-        match flag.as_str() {
-            "--task" => args.task = value()?,
-            "--runs" => args.runs = value()?.parse().map_err(|e| format!("--runs: {e}"))?,
-            "--episodes" => {
-                args.episodes = value()?.parse().map_err(|e| format!("--episodes: {e}"))?
-            }
-            "--seed" => args.seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?,
-            "--threads" => {
-                args.threads = value()?.parse().map_err(|e| format!("--threads: {e}"))?
-            }
-            "-h" | "--help" => {
-                return Err(
-                    "usage: mc3d_learn [--task mc3d|mc2d|sutton2000] [--runs N] \
-                            [--episodes N] [--seed S] [--threads N]"
-                        .into(),
-                );
-            }
-            other => return Err(format!("unknown argument {other} (try --help)")),
-        }
-    }
-    if args.runs == 0 || args.episodes == 0 {
-        return Err("--runs and --episodes must be at least 1".into());
-    }
-    Ok(args)
+/// `--task`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Task {
+    /// The paper's target task without transfer (§5.1)
+    Mc3d,
+    /// The paper's source task
+    Mc2d,
+    /// The settings of Sutton's 2000 Mountain Car code
+    Sutton2000,
 }
 
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(2);
-        }
-    };
-    let (settings, run): (LearningRun, fn(&LearningRun, u64) -> _) = match args.task.as_str() {
-        "mc3d" => (
+    let args = Args::parse();
+    let (settings, run): (LearningRun, fn(&LearningRun, u64) -> _) = match args.task {
+        Task::Mc3d => (
             LearningRun::paper_mc3d(args.episodes),
             learn::<MountainCar3D>,
         ),
-        "mc2d" => (
+        Task::Mc2d => (
             LearningRun::paper_mc2d(args.episodes),
             learn::<MountainCar2D>,
         ),
-        "sutton2000" => (
+        Task::Sutton2000 => (
             LearningRun::sutton_2000(args.episodes),
             learn::<MountainCar2D>,
         ),
-        other => {
-            eprintln!("unknown task {other}: use mc3d, mc2d or sutton2000");
-            return ExitCode::from(2);
-        }
     };
+    let task = args.task.to_possible_value().expect("no task is skipped");
     eprintln!(
         "{}: {} runs x {} episodes, seed {}, {} threads",
-        args.task, args.runs, args.episodes, args.seed, args.threads
+        task.get_name(),
+        args.runs,
+        args.episodes,
+        args.seed,
+        args.threads
     );
     let started = std::time::Instant::now();
-    let progress = Progress::new("runs", args.runs);
+    let bar = progress::bar("runs", args.runs);
     let results: Vec<Result<RunResult, _>> = run_parallel(
         args.runs,
         args.threads,
         |i| run(&settings, trial_seed(args.seed, i)),
-        |_, _| progress.tick(),
+        || bar.inc(1),
     );
-    progress.finish();
+    bar.finish();
     let mut curves = Vec::new();
     for r in results {
         match r {

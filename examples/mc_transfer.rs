@@ -2,17 +2,15 @@
 //! threshold (Fig. 2), Welch t-tests, Table 2 and a verdict on each claim.
 //!
 //! ```text
-//! cargo run --release --example mc_transfer -- [--full] [--trials N] [--episodes N]
-//!     [--source-episodes N] [--seed S] [--threads N] [--out DIR]
-//!     [--shard I/N]                 run only trials with index % N == I, write DIR/records-I-of-N.txt
-//!     [--merge FILE...]             analyse record files written by shards
-//!     [--clamp-source-states]       clamp mapped source states to MC2D's bounds (an
-//!                                   investigation, not the paper's method)
+//! cargo run --release --example mc_transfer -- [OPTIONS]   # --help lists the options
 //! ```
 //! The default (8 trials, 600 target episodes) takes a few minutes on 2 cores; `--full`
 //! is the paper's scale (15 trials) with 1000 target episodes. Output goes to
-//! `target/mc_transfer/` unless `--out` says otherwise.
+//! `target/mc_transfer/` unless `--out` says otherwise. `--shard I/N` runs a share of the
+//! trials and `--merge` analyses the shards' record files together.
 
+use clap::Parser;
+use clap::builder::RangedU64ValueParser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use td_transfer_lab::mountain_car::analysis::analyse;
@@ -21,188 +19,145 @@ use td_transfer_lab::mountain_car::records::{
     RecordSettings, merge, records_from_str, records_to_string,
 };
 use td_transfer_lab::mountain_car::render::{report, write_outputs};
-use td_transfer_lab::report::Progress;
-use td_transfer_lab::trials::{default_threads, run_parallel};
+use td_transfer_lab::progress;
+use td_transfer_lab::trials::{Shard, default_threads, run_parallel};
 
+/// The paper's Mountain Car 2D → 3D transfer experiment (§5.1): five agents, time to
+/// threshold, Welch t-tests, Table 2 and a verdict on each claim.
+///
+/// Writes records.txt, report.txt, results.json, time_to_threshold.csv, curves.csv and two
+/// SVG plots to --out, and prints the report. Progress goes to stderr when it is a
+/// terminal.
+#[derive(Debug, Parser)]
+#[command(about, long_about)]
 struct Args {
-    trials: usize,
-    episodes: usize,
+    /// The paper's scale: 15 trials of 1000 target episodes (an explicit --trials or
+    /// --episodes wins)
+    #[arg(long)]
+    full: bool,
+    /// Independent trials, at least 2 [default: 8, or 15 with --full]
+    #[arg(long, value_name = "N", value_parser = RangedU64ValueParser::<usize>::new().range(2..))]
+    trials: Option<usize>,
+    /// Target (MC3D) episodes per agent and trial, at least 10 [default: 600, or 1000 with
+    /// --full]
+    #[arg(long, value_name = "N", value_parser = RangedU64ValueParser::<usize>::new().range(10..))]
+    episodes: Option<usize>,
+    /// Source (MC2D) training episodes per trial, at least 1
+    #[arg(long, value_name = "N", default_value_t = 1600,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     source_episodes: usize,
+    /// Base seed: trial i is seeded with S + i
+    #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
+    /// Worker threads, at least 1 [default: the available parallelism]
+    #[arg(long, value_name = "N", default_value_t = default_threads(), hide_default_value = true,
+          value_parser = RangedU64ValueParser::<usize>::new().range(1..))]
     threads: usize,
+    /// Output directory
+    #[arg(long, value_name = "DIR", default_value = "target/mc_transfer")]
     out: PathBuf,
-    shard: Option<(usize, usize)>,
+    /// Run only the trials with index % N == I (0 <= I < N) and write
+    /// DIR/records-I-of-N.txt
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+    /// Analyse record files written by shards instead of running trials
+    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with = "shard")]
     merge: Vec<PathBuf>,
+    /// Clamp mapped source states to MC2D's bounds (an investigation, not the paper's
+    /// method)
+    #[arg(long = "clamp-source-states")]
     clamp: bool,
 }
 
-const USAGE: &str = "usage: mc_transfer [--full] [--trials N] [--episodes N] [--source-episodes N] \
-[--seed S] [--threads N] [--out DIR] [--shard I/N] [--merge FILE...] [--clamp-source-states]";
-
-fn parse() -> Result<Args, String> {
-    let mut a = Args {
-        trials: 8,
-        episodes: 600,
-        source_episodes: 1600,
-        seed: 1,
-        threads: default_threads(),
-        out: PathBuf::from("target/mc_transfer"),
-        shard: None,
-        merge: Vec::new(),
-        clamp: false,
-    };
-    let mut it = std::env::args().skip(1).peekable();
-    let num = |v: Option<String>, flag: &str| -> Result<u64, String> {
-        v.ok_or(format!("{flag} needs a value"))?
-            .parse()
-            .map_err(|e| format!("{flag}: {e}"))
-    };
-    while let Some(flag) = it.next() {
-        match flag.as_str() {
-            "--full" => {
-                a.trials = 15;
-                a.episodes = 1000;
-            }
-            "--clamp-source-states" => a.clamp = true,
-            "--trials" => a.trials = num(it.next(), "--trials")? as usize,
-            "--episodes" => a.episodes = num(it.next(), "--episodes")? as usize,
-            "--source-episodes" => {
-                a.source_episodes = num(it.next(), "--source-episodes")? as usize
-            }
-            "--seed" => a.seed = num(it.next(), "--seed")?,
-            "--threads" => a.threads = num(it.next(), "--threads")? as usize,
-            "--out" => a.out = it.next().ok_or("--out needs a value")?.into(),
-            "--shard" => {
-                let v = it.next().ok_or("--shard needs I/N")?;
-                let (i, n) = v.split_once('/').ok_or("--shard takes I/N, e.g. 0/4")?;
-                let (i, n): (usize, usize) = (
-                    i.parse().map_err(|e| format!("--shard: {e}"))?,
-                    n.parse().map_err(|e| format!("--shard: {e}"))?,
-                );
-                if n == 0 || i >= n {
-                    return Err("--shard I/N needs 0 <= I < N".into());
-                }
-                a.shard = Some((i, n));
-            }
-            "--merge" => {
-                while let Some(f) = it.next_if(|f| !f.starts_with("--")) {
-                    a.merge.push(f.into());
-                }
-                if a.merge.is_empty() {
-                    return Err("--merge needs at least one record file".into());
-                }
-            }
-            "-h" | "--help" => return Err(USAGE.into()),
-            other => return Err(format!("unknown argument {other}\n{USAGE}")),
-        }
-    }
-    if a.trials < 2 || a.episodes < 10 || a.source_episodes == 0 {
-        return Err("need --trials >= 2, --episodes >= 10 and --source-episodes >= 1".into());
-    }
-    Ok(a)
-}
-
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{e}");
-            return ExitCode::from(2);
+            ExitCode::FAILURE
         }
-    };
+    }
+}
+
+/// Runs (or merges) the trials, then analyses and writes the outputs; the error is the
+/// message to print.
+fn run(args: Args) -> Result<(), String> {
     let (settings, trials) = if args.merge.is_empty() {
+        let n_trials = args.trials.unwrap_or(if args.full { 15 } else { 8 });
+        let episodes = args.episodes.unwrap_or(if args.full { 1000 } else { 600 });
         let record = RecordSettings {
             source_episodes: args.source_episodes,
-            target_episodes: args.episodes,
+            target_episodes: episodes,
             base_seed: args.seed,
             clamp_source_states: args.clamp,
         };
-        let mut settings = Settings::paper(args.source_episodes, args.episodes);
+        let mut settings = Settings::paper(args.source_episodes, episodes);
         settings.clamp_source_states = args.clamp;
-        let mine: Vec<usize> = (0..args.trials)
-            .filter(|i| args.shard.is_none_or(|(s, n)| i % n == s))
+        let mine: Vec<usize> = (0..n_trials)
+            .filter(|&i| args.shard.is_none_or(|s| s.contains(i)))
             .collect();
         eprintln!(
-            "mc_transfer: {} of {} trials, source {} episodes, target {} episodes, seed {}, {} threads",
+            "mc_transfer: {} of {n_trials} trials, source {} episodes, target {episodes} episodes, seed {}, {} threads",
             mine.len(),
-            args.trials,
             args.source_episodes,
-            args.episodes,
             args.seed,
             args.threads
         );
-        let progress = Progress::new("trials", mine.len());
+        let bar = progress::bar("trials", mine.len());
         let results = run_parallel(
             mine.len(),
             args.threads,
             |k| run_trial(&settings, args.seed, mine[k]),
-            |_, _| progress.tick(),
+            || bar.inc(1),
         );
-        progress.finish();
-        let mut trials = Vec::new();
-        for r in results {
-            match r {
-                Ok(t) => trials.push(t),
-                Err(e) => {
-                    eprintln!("a trial failed: {e}");
-                    return ExitCode::FAILURE;
-                }
-            }
-        }
-        let name = match args.shard {
-            Some((i, n)) => format!("records-{i}-of-{n}.txt"),
-            None => "records.txt".to_string(),
-        };
-        if let Err(e) = std::fs::create_dir_all(&args.out).and_then(|()| {
-            td_transfer_lab::snapshot_file::write_atomic(
-                &args.out.join(&name),
-                records_to_string(&record, &trials).as_bytes(),
-            )
-        }) {
-            eprintln!("cannot write {}: {e}", args.out.join(&name).display());
-            return ExitCode::FAILURE;
-        }
-        eprintln!("records: {}", args.out.join(&name).display());
+        bar.finish();
+        let trials = results
+            .into_iter()
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("a trial failed: {e}"))?;
+        let path = args
+            .out
+            .join(args.shard.map_or("records.txt".into(), Shard::records_file));
+        std::fs::create_dir_all(&args.out)
+            .and_then(|()| {
+                td_transfer_lab::snapshot_file::write_atomic(
+                    &path,
+                    records_to_string(&record, &trials).as_bytes(),
+                )
+            })
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        eprintln!("records: {}", path.display());
         if args.shard.is_some() {
             eprintln!("shard done; combine the shards with --merge");
-            return ExitCode::SUCCESS;
+            return Ok(());
         }
         (record, trials)
     } else {
-        let mut parts = Vec::new();
-        for f in &args.merge {
-            let parsed = std::fs::read_to_string(f)
-                .map_err(|e| e.to_string())
-                .and_then(|t| records_from_str(&t));
-            match parsed {
-                Ok(p) => parts.push(p),
-                Err(e) => {
-                    eprintln!("{}: {e}", f.display());
-                    return ExitCode::FAILURE;
-                }
-            }
-        }
-        match merge(parts) {
-            Ok(m) => m,
-            Err(e) => {
-                eprintln!("cannot merge: {e}");
-                return ExitCode::FAILURE;
-            }
-        }
+        let parts = args
+            .merge
+            .iter()
+            .map(|f| {
+                std::fs::read_to_string(f)
+                    .map_err(|e| e.to_string())
+                    .and_then(|t| records_from_str(&t))
+                    .map_err(|e| format!("{}: {e}", f.display()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        merge(parts).map_err(|e| format!("cannot merge: {e}"))?
     };
     if trials.len() < 2 {
-        eprintln!("need at least 2 trials to analyse, have {}", trials.len());
-        return ExitCode::FAILURE;
+        return Err(format!(
+            "need at least 2 trials to analyse, have {}",
+            trials.len()
+        ));
     }
     let analysis = analyse(settings, &trials);
     print!("{}", report(&analysis));
-    if let Err(e) = write_outputs(&args.out, &analysis, &trials) {
-        eprintln!("cannot write outputs to {}: {e}", args.out.display());
-        return ExitCode::FAILURE;
-    }
+    write_outputs(&args.out, &analysis, &trials)
+        .map_err(|e| format!("cannot write outputs to {}: {e}", args.out.display()))?;
     println!(
         "\nwrote report.txt, results.json, time_to_threshold.csv, curves.csv and two SVG plots to {}",
         args.out.display()
     );
-    ExitCode::SUCCESS
+    Ok(())
 }

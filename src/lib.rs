@@ -16,16 +16,18 @@
 //! | [`mountain_car`] | Mountain Car 2D/3D learning runs and the 2D → 3D transfer experiment (§5.1) |
 //! | [`keepaway`] | Keepaway learning runs, the transfer experiments of Tables 3–6 (§5.2) and which mappings Value-Addition chooses |
 //! | [`seeds`] | the seed of each random stream within a trial |
-//! | [`trials`] | trial seeds, thread count and the parallel trial runner |
+//! | [`trials`] | trial seeds, thread count, the parallel trial runner (rayon) and shards |
 //! | [`stats`] | means, standard deviations and standard errors over trials |
 //! | [`welch`] | Welch's t-test and the Student t distribution |
-//! | [`report`] | JSON values, CSV writing and progress lines |
+//! | [`report`] | JSON values and CSV writing |
+//! | [`progress`] | progress bars on stderr (indicatif) |
 //! | [`plot`] | line plots as SVG |
 //! | [`snapshot_file`] | Q-table snapshot files and atomic writes |
 
 pub mod keepaway;
 pub mod mountain_car;
 pub mod plot;
+pub mod progress;
 pub mod report;
 pub mod seeds;
 pub mod snapshot_file;

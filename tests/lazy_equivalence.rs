@@ -288,7 +288,7 @@ fn mc3d_learning_curves_are_indistinguishable() {
                 mc3d_curve::<Lazy>(seed, EPISODES)
             }
         },
-        |_, _| {},
+        || {},
     );
     let mean = |c: &Vec<f64>| c.iter().sum::<f64>() / c.len() as f64;
     let eager: Vec<f64> = runs.iter().step_by(2).map(mean).collect();

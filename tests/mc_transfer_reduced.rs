@@ -29,7 +29,7 @@ fn reduced_experiment_keeps_the_measured_order() {
         4,
         default_threads(),
         |i| run_trial(&settings, 1, i).expect("trial failed"),
-        |_, _| {},
+        || {},
     );
     let mean_score = |name: &str| {
         let scores: Vec<f64> = trials

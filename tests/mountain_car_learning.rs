@@ -16,7 +16,7 @@ fn curves<T: td_transfer_lab::mountain_car::run::Task>(
         runs,
         default_threads(),
         |i| learn::<T>(settings, trial_seed(seed, i)).expect("run failed"),
-        |_, _| {},
+        || {},
     )
     .into_iter()
     .map(|r| r.steps.iter().map(|&s| f64::from(s)).collect())

@@ -389,7 +389,7 @@ pub fn train_sources(
                 derive_seed(ts, 100 + 10 * task.0 as u64 + task.1 as u64),
             )
         },
-        |_, _| on_done(),
+        on_done,
     );
     let mut out = TrainedSources {
         records: Vec::new(),
@@ -444,7 +444,7 @@ pub fn run_trials(
             let src = sources.source(tr, c);
             target_run(spec.target, src, c.method, max_hours, target_seed(seed, tr))
         },
-        |_, _| on_done(),
+        on_done,
     );
     let mut out = Vec::new();
     for (j, r) in results.into_iter().enumerate() {

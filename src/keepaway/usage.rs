@@ -141,7 +141,7 @@ pub fn mapping_usage(
                 cycles,
             })
         },
-        |_, _| on_done(),
+        on_done,
     );
     results.into_iter().collect()
 }
