@@ -13,9 +13,9 @@
 //! The second form is for instruction counts (`valgrind --tool=callgrind`), which are
 //! stable on a loaded machine where wall times are not.
 
+use clap::Parser;
 use clap::builder::RangedU64ValueParser;
 use clap::error::ErrorKind;
-use clap::{CommandFactory, Parser};
 use rand_core::SeedableRng;
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -331,11 +331,11 @@ fn calibrate(f: &mut dyn FnMut()) -> usize {
 /// One-run summary of the core's hot paths: every workload of benches/core.rs timed as
 /// the median of repeated batches (ns per call) with the ratio against its baseline, then
 /// the default Mountain Car experiment's wall time.
-///
-/// With NAME and N it only makes N calls of workload NAME (for instruction counts, e.g.
-/// under valgrind --tool=callgrind), and prints nothing.
 #[derive(Debug, Parser)]
-#[command(about, long_about)]
+#[command(
+    long_about = None,
+    after_help = "With NAME and N it only makes N calls of workload NAME (for instruction counts, e.g. under valgrind --tool=callgrind), and prints nothing."
+)]
 struct Args {
     /// A workload of the table, e.g. sarsa/mc3d_step_2^20
     #[arg(value_name = "NAME", requires = "calls")]
@@ -350,12 +350,11 @@ fn main() -> ExitCode {
     let work = workloads();
     if let (Some(name), Some(n)) = (&args.workload, args.calls) {
         let Some((_, _, make)) = work.into_iter().find(|(w, _, _)| w == name) else {
-            Args::command()
-                .error(
-                    ErrorKind::InvalidValue,
-                    format!("no workload {name}; run without arguments to list them"),
-                )
-                .exit()
+            clap::Error::raw(
+                ErrorKind::InvalidValue,
+                format!("no workload {name}; run without arguments to list them\n"),
+            )
+            .exit()
         };
         let mut f = make();
         for _ in 0..n {

@@ -18,7 +18,7 @@ use td_transfer_lab::keepaway::run::{
 /// always-hold and hand-coded keepers, a 3v2 learning curve beside the public references,
 /// and a reduced 4v3 transfer run. Prints Markdown tables.
 #[derive(Debug, Parser)]
-#[command(about, long_about)]
+#[command(long_about = None)]
 struct Args {
     /// Episodes per keeper policy and task, at least 1
     #[arg(value_name = "EPISODES", default_value_t = 1000,

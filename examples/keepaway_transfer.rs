@@ -24,11 +24,11 @@ use td_transfer_lab::trials::{Shard, default_threads};
 
 /// The paper's Keepaway transfer experiments (§5.2, Tables 3–6): time-to-threshold and
 /// total time, paired t-tests, the paper's and a calibrated threshold, and the verdicts.
-///
-/// Writes records.txt, report.txt, results.json, trials.csv and learning_curves.svg to
-/// --out, and prints the report. Progress goes to stderr when it is a terminal.
 #[derive(Debug, Parser)]
-#[command(about, long_about)]
+#[command(
+    long_about = None,
+    after_help = "Writes records.txt, report.txt, results.json, trials.csv and learning_curves.svg to --out, and prints the report. Progress goes to stderr when it is a terminal."
+)]
 struct Args {
     /// The paper's table to run: 3, 4, 5 or 6
     #[arg(long, value_name = "T", default_value = "3", value_parser = table)]
@@ -41,7 +41,7 @@ struct Args {
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
     /// Simulated hours per target run, more than 0
-    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = hours)]
+    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = hours, allow_negative_numbers = true)]
     max_hours: f64,
     /// Worker threads, at least 1 [default: the available parallelism]
     #[arg(long, value_name = "N", default_value_t = default_threads(), hide_default_value = true,

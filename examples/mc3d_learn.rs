@@ -18,11 +18,11 @@ use td_transfer_lab::trials::{default_threads, run_parallel, trial_seed};
 
 /// Learns Mountain Car without transfer and prints the learning curve: mean steps to the
 /// goal per episode and per window of episodes, with standard errors over the runs.
-///
-/// Runs go in parallel; progress goes to stderr when it is a terminal, the curve to
-/// stdout.
 #[derive(Debug, Parser)]
-#[command(about, long_about)]
+#[command(
+    long_about = None,
+    after_help = "Runs go in parallel; progress goes to stderr when it is a terminal, the curve to stdout."
+)]
 struct Args {
     /// The task and its settings
     #[arg(long, value_enum, default_value_t = Task::Mc3d)]

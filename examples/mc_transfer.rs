@@ -24,12 +24,11 @@ use td_transfer_lab::trials::{Shard, default_threads, run_parallel};
 
 /// The paper's Mountain Car 2D → 3D transfer experiment (§5.1): five agents, time to
 /// threshold, Welch t-tests, Table 2 and a verdict on each claim.
-///
-/// Writes records.txt, report.txt, results.json, time_to_threshold.csv, curves.csv and two
-/// SVG plots to --out, and prints the report. Progress goes to stderr when it is a
-/// terminal.
 #[derive(Debug, Parser)]
-#[command(about, long_about)]
+#[command(
+    long_about = None,
+    after_help = "Writes records.txt, report.txt, results.json, time_to_threshold.csv, curves.csv and two SVG plots to --out, and prints the report. Progress goes to stderr when it is a terminal."
+)]
 struct Args {
     /// The paper's scale: 15 trials of 1000 target episodes (an explicit --trials or
     /// --episodes wins)
