@@ -15,10 +15,10 @@
 //! |---|---|
 //! | [`mountain_car`] | Mountain Car 2D/3D learning runs and the 2D → 3D transfer experiment (§5.1) |
 //! | [`keepaway`] | Keepaway learning runs, the transfer experiments of Tables 3–6 (§5.2) and which mappings Value-Addition chooses |
-//! | [`trials`] | trial seeds, thread count and the parallel trial runner |
+//! | [`trials`] | trial seeds, thread count, the parallel trial runner (rayon) and shards |
 //! | [`stats`] | means, standard deviations and standard errors over trials; Welch's and the paired t-test (Student t from `statrs`) |
 //! | [`formats`] | JSON Lines record files, `results.json` printing and CSV tables (serde, csv) |
-//! | [`report`] | progress lines |
+//! | [`progress`] | progress bars on stderr (indicatif) |
 //! | [`plot`] | line plots as SVG |
 //! | [`snapshot_file`] | Q-table snapshot files and atomic writes |
 
@@ -26,7 +26,7 @@ pub mod formats;
 pub mod keepaway;
 pub mod mountain_car;
 pub mod plot;
-pub mod report;
+pub mod progress;
 pub mod snapshot_file;
 pub mod stats;
 pub mod trials;

@@ -54,7 +54,10 @@ fn mc3d_run<O: OffsetSource<[f64]>>(offsets: &mut O, episodes: usize, by_step: b
             );
         }
     }
-    assert_eq!(run.total_steps(), out.iter().map(|&n| u64::from(n)).sum::<u64>());
+    assert_eq!(
+        run.total_steps(),
+        out.iter().map(|&n| u64::from(n)).sum::<u64>()
+    );
     out
 }
 
