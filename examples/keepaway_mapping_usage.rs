@@ -12,7 +12,9 @@ use clap::Parser;
 use clap::builder::RangedU64ValueParser;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use td_transfer_lab::keepaway::experiment::{Method, TableSpec, source_checkpoints, table_spec};
+use td_transfer_lab::keepaway::experiment::{
+    Method, TableSpec, parse_hours, parse_table, source_checkpoints,
+};
 use td_transfer_lab::keepaway::render::{usage_report, write_usage_outputs};
 use td_transfer_lab::keepaway::usage::{mapping_usage, summarise};
 use td_transfer_lab::progress;
@@ -27,7 +29,7 @@ use td_transfer_lab::trials::default_threads;
 )]
 struct Args {
     /// The paper's table to run: 3, 4, 5 or 6
-    #[arg(long, value_name = "T", default_value = "6", value_parser = table)]
+    #[arg(long, value_name = "T", default_value = "6", value_parser = parse_table)]
     table: TableSpec,
     /// Independent trials, at least 1
     #[arg(long, value_name = "N", default_value_t = 10,
@@ -37,7 +39,7 @@ struct Args {
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
     /// Simulated hours per target run, more than 0
-    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = hours, allow_negative_numbers = true)]
+    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = parse_hours, allow_negative_numbers = true)]
     max_hours: f64,
     /// Worker threads, at least 1 [default: the available parallelism]
     #[arg(long, value_name = "N", default_value_t = default_threads(), hide_default_value = true,
@@ -46,23 +48,6 @@ struct Args {
     /// Output directory [default: target/keepaway_mapping_usage/table-T]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-}
-
-/// `--table`: a table that [`table_spec`] knows.
-fn table(s: &str) -> Result<TableSpec, String> {
-    s.parse()
-        .ok()
-        .and_then(table_spec)
-        .ok_or_else(|| "the tables are 3, 4, 5 and 6".into())
-}
-
-/// `--max-hours`: a number of hours above 0.
-fn hours(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(h) if h > 0.0 => Ok(h),
-        Ok(_) => Err("must be more than 0".into()),
-        Err(e) => Err(e.to_string()),
-    }
 }
 
 fn main() -> ExitCode {

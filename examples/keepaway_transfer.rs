@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use td_transfer_lab::keepaway::analysis::analyse;
 use td_transfer_lab::keepaway::experiment::{
-    TableSpec, run_trials, source_checkpoints, table_spec,
+    TableSpec, parse_hours, parse_table, run_trials, source_checkpoints,
 };
 use td_transfer_lab::keepaway::records::{Records, merge, records_from_str, records_to_string};
 use td_transfer_lab::keepaway::render::{report, write_outputs};
@@ -31,7 +31,7 @@ use td_transfer_lab::trials::{Shard, default_threads};
 )]
 struct Args {
     /// The paper's table to run: 3, 4, 5 or 6
-    #[arg(long, value_name = "T", default_value = "3", value_parser = table)]
+    #[arg(long, value_name = "T", default_value = "3", value_parser = parse_table)]
     table: TableSpec,
     /// Independent trials, at least 2
     #[arg(long, value_name = "N", default_value_t = 10,
@@ -41,7 +41,7 @@ struct Args {
     #[arg(long, value_name = "S", default_value_t = 1)]
     seed: u64,
     /// Simulated hours per target run, more than 0
-    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = hours, allow_negative_numbers = true)]
+    #[arg(long, value_name = "H", default_value_t = 20.0, value_parser = parse_hours, allow_negative_numbers = true)]
     max_hours: f64,
     /// Worker threads, at least 1 [default: the available parallelism]
     #[arg(long, value_name = "N", default_value_t = default_threads(), hide_default_value = true,
@@ -58,23 +58,6 @@ struct Args {
     /// the records')
     #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with = "shard")]
     merge: Vec<PathBuf>,
-}
-
-/// `--table`: a table that [`table_spec`] knows.
-fn table(s: &str) -> Result<TableSpec, String> {
-    s.parse()
-        .ok()
-        .and_then(table_spec)
-        .ok_or_else(|| "the tables are 3, 4, 5 and 6".into())
-}
-
-/// `--max-hours`: a number of hours above 0.
-fn hours(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(h) if h > 0.0 => Ok(h),
-        Ok(_) => Err("must be more than 0".into()),
-        Err(e) => Err(e.to_string()),
-    }
 }
 
 /// The default output directory of table `table`.

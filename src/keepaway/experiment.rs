@@ -184,6 +184,29 @@ pub fn table_spec(table: u8) -> Option<TableSpec> {
     })
 }
 
+/// [`table_spec`] of a command-line argument (`"3"` … `"6"`).
+///
+/// # Errors
+/// A message naming the tables for anything else.
+pub fn parse_table(s: &str) -> Result<TableSpec, String> {
+    s.parse()
+        .ok()
+        .and_then(table_spec)
+        .ok_or_else(|| "the tables are 3, 4, 5 and 6".into())
+}
+
+/// A run length in simulated hours from a command-line argument: a number above 0.
+///
+/// # Errors
+/// A message for a number that is not above 0 (NaN included) or not a number.
+pub fn parse_hours(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(h) if h > 0.0 => Ok(h),
+        Ok(_) => Err("must be more than 0".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 type Frozen = Vec<FrozenQ<Vec<f64>>>;
 
 /// Frozen source keepers and their task `(Ks, Ts)`.
