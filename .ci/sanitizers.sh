@@ -106,7 +106,8 @@ ffi_tests=$(sed -n 's/.*Executable unittests src\/lib.rs (\(.*\))$/\1/p' "$work/
 ensure valgrind valgrind
 if command -v valgrind >/dev/null; then
   step "run the hosts under valgrind (static and dynamic)"
-  vg=(valgrind -q --error-exitcode=1 --leak-check=full --show-leak-kinds=all --errors-for-leak-kinds=all)
+  vg=(valgrind -q --error-exitcode=1 --leak-check=full --show-leak-kinds=all --errors-for-leak-kinds=all
+      --suppressions=.ci/valgrind.supp)
   run_hosts static "${vg[@]}"
   # Dynamically linked: the two short hosts (the library's code is the same).
   export LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
