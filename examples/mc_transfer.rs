@@ -13,6 +13,7 @@ use clap::Parser;
 use clap::builder::RangedU64ValueParser;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use td_transfer_lab::formats::read_record_files;
 use td_transfer_lab::mountain_car::analysis::analyse;
 use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
 use td_transfer_lab::mountain_car::records::{
@@ -133,16 +134,7 @@ fn run(args: Args) -> Result<(), String> {
         }
         (record, trials)
     } else {
-        let parts = args
-            .merge
-            .iter()
-            .map(|f| {
-                std::fs::read_to_string(f)
-                    .map_err(|e| e.to_string())
-                    .and_then(|t| records_from_str(&t).map_err(|e| e.to_string()))
-                    .map_err(|e| format!("{}: {e}", f.display()))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let parts = read_record_files(&args.merge, records_from_str)?;
         merge(parts).map_err(|e| format!("cannot merge: {e}"))?
     };
     if trials.len() < 2 {

@@ -221,6 +221,25 @@ fn to_line<T: Serialize>(value: &T) -> String {
     line
 }
 
+/// Reads and parses every record file in `paths` (the shards a `--merge` names), in order.
+///
+/// # Errors
+/// The first file that cannot be read or parsed, as `"PATH: reason"`.
+pub fn read_record_files<T>(
+    paths: &[std::path::PathBuf],
+    parse: impl Fn(&str) -> Result<T, RecordsError>,
+) -> Result<Vec<T>, String> {
+    paths
+        .iter()
+        .map(|f| {
+            std::fs::read_to_string(f)
+                .map_err(|e| e.to_string())
+                .and_then(|t| parse(&t).map_err(|e| e.to_string()))
+                .map_err(|e| format!("{}: {e}", f.display()))
+        })
+        .collect()
+}
+
 /// Reads a record file written by [`write_json_lines`]: checks the header's `"format"`
 /// and `"version"`, parses the header as `H` and every further line as `L` (with its
 /// 1-based line number), and checks the line count.

@@ -329,73 +329,38 @@ impl Episodes {
         T: OffsetSource<[f64]> + ?Sized,
         R: Rng + ?Sized,
     {
-        let result = self.try_step(env, agent, stepper, features, offsets, rng);
+        let mut step = || {
+            let action = match self.action {
+                Some(a) => a,
+                None => {
+                    let first = env.reset(rng)?;
+                    self.steps_in_episode = 0;
+                    stepper.start(agent, first.as_ref(), features, offsets, rng)?
+                }
+            };
+            self.action = Some(action);
+            let t = env.step(action, rng)?;
+            self.steps_in_episode += 1;
+            self.total_steps += 1;
+            if t.terminated {
+                agent.end_episode(t.reward)?;
+            } else if t.truncated {
+                let x = t.observation.as_ref();
+                stepper.truncate(agent, t.reward, 1, x, features, offsets, rng)?;
+            } else {
+                let x = t.observation.as_ref();
+                let next = stepper.step(agent, t.reward, 1, x, features, offsets, rng)?;
+                self.action = Some(next);
+                return Ok(None);
+            }
+            self.action = None;
+            Ok(Some(self.steps_in_episode))
+        };
+        let result = step();
         if result.is_err() && self.action.take().is_some() {
             agent.abort_episode();
         }
         result
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn try_step<E, W, P, const CAP: usize, S, B, O, F, T, R>(
-        &mut self,
-        env: &mut E,
-        agent: &mut SarsaLambda<W, P, CAP, S>,
-        stepper: &mut Stepper<B, O>,
-        features: &mut F,
-        offsets: &mut T,
-        rng: &mut R,
-    ) -> Result<Option<u32>, Error>
-    where
-        E: Environment + ?Sized,
-        W: AsRef<[f64]> + AsMut<[f64]>,
-        P: AsRef<[u32]> + AsMut<[u32]>,
-        S: TraceStrategy,
-        B: AsRef<[u32]> + AsMut<[u32]>,
-        O: AsRef<[f64]> + AsMut<[f64]>,
-        F: Features<[f64]> + ?Sized,
-        T: OffsetSource<[f64]> + ?Sized,
-        R: Rng + ?Sized,
-    {
-        let action = match self.action {
-            Some(a) => a,
-            None => {
-                let first = env.reset(rng)?;
-                self.steps_in_episode = 0;
-                stepper.start(agent, first.as_ref(), features, offsets, rng)?
-            }
-        };
-        self.action = Some(action);
-        let t = env.step(action, rng)?;
-        self.steps_in_episode += 1;
-        self.total_steps += 1;
-        if t.terminated {
-            agent.end_episode(t.reward)?;
-        } else if t.truncated {
-            stepper.truncate(
-                agent,
-                t.reward,
-                1,
-                t.observation.as_ref(),
-                features,
-                offsets,
-                rng,
-            )?;
-        } else {
-            let next = stepper.step(
-                agent,
-                t.reward,
-                1,
-                t.observation.as_ref(),
-                features,
-                offsets,
-                rng,
-            )?;
-            self.action = Some(next);
-            return Ok(None);
-        }
-        self.action = None;
-        Ok(Some(self.steps_in_episode))
     }
 
     /// Runs until the running (or next) episode ends and returns its length in steps.
