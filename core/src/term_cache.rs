@@ -7,29 +7,42 @@
 //! ones. Values are compared bit for bit, and a term is a pure function of its pair, so a
 //! value served from the cache is the one the naive loop computes.
 
+//!
+//! The capacity is a const generic `E` (the most distinct pairs), so that a transfer
+//! that never meets a separable source (Mountain Car) carries no cache at all (`E = 0`):
+//! `2E` hash slots and room for `4E` term values (pairs × source actions). Pairs beyond
+//! either are computed each time they occur, which costs time but changes no value.
+
 use crate::error::Error;
 
-/// Hash slots (a power of two, at least twice [`ENTRIES`] so that probes stay short).
-const SLOTS: usize = 4096;
-/// The most distinct pairs cached per decision.
-const ENTRIES: usize = 2048;
-/// Room for the cached terms, in values (pairs × source actions). Pairs beyond it are
-/// computed each time they occur, which costs time but changes no value.
-const VALUES: usize = 8192;
+/// The desktop capacity of the cache in distinct pairs (Keepaway 6v5 from 3v2 meets at
+/// most 100 × 13 = 1300 of 3 actions each): 4096 slots, 8192 values, 90,128 bytes.
+pub const TERM_CACHE_ENTRIES: usize = 2048;
 
-/// Distinct (variable, value) pairs and their terms, cleared at every decision.
+/// The largest accepted capacity: entry indices + 1 must fit the `u16` slots.
+pub(crate) const MAX_TERM_CACHE_ENTRIES: usize = 16384;
+
+/// Whether `E` is a usable capacity: 0 (no cache) or a power of two up to
+/// [`MAX_TERM_CACHE_ENTRIES`].
+pub(crate) const fn valid_entries(e: usize) -> bool {
+    e == 0 || (e.is_power_of_two() && e <= MAX_TERM_CACHE_ENTRIES)
+}
+
+/// Distinct (variable, value) pairs and their terms, cleared at every decision: at most
+/// `E` pairs (0 or a power of two, see [`valid_entries`]), `2E` hash slots, `4E` values.
 #[derive(Clone)]
-pub(crate) struct TermCache {
-    /// Entry index + 1 per slot; 0 is empty.
-    slots: [u16; SLOTS],
-    keys: [u64; ENTRIES],
-    vars: [u8; ENTRIES],
-    terms: [f64; VALUES],
+pub(crate) struct TermCache<const E: usize> {
+    /// Entry index + 1 per slot, two slots per row; 0 is empty.
+    slots: [[u16; 2]; E],
+    keys: [u64; E],
+    vars: [u8; E],
+    /// The terms, four values per row.
+    terms: [[f64; 4]; E],
     entries: usize,
     stride: usize,
 }
 
-impl core::fmt::Debug for TermCache {
+impl<const E: usize> core::fmt::Debug for TermCache<E> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("TermCache")
             .field("entries", &self.entries)
@@ -38,13 +51,18 @@ impl core::fmt::Debug for TermCache {
     }
 }
 
-impl TermCache {
+impl<const E: usize> TermCache<E> {
+    /// Hash slots: a power of two (or 0), twice the entries so that probes stay short.
+    const SLOTS: usize = 2 * E;
+    /// Room for the cached terms, in values.
+    const VALUES: usize = 4 * E;
+
     pub(crate) const fn new() -> Self {
         Self {
-            slots: [0; SLOTS],
-            keys: [0; ENTRIES],
-            vars: [0; ENTRIES],
-            terms: [0.0; VALUES],
+            slots: [[0; 2]; E],
+            keys: [0; E],
+            vars: [0; E],
+            terms: [[0.0; 4]; E],
             entries: 0,
             stride: 1,
         }
@@ -53,7 +71,7 @@ impl TermCache {
     /// Empties the cache for a decision whose terms have `actions` values each.
     pub(crate) fn clear(&mut self, actions: usize) {
         if self.entries > 0 {
-            self.slots.fill(0);
+            self.slots.as_flattened_mut().fill(0);
         }
         self.entries = 0;
         self.stride = actions.max(1);
@@ -73,10 +91,20 @@ impl TermCache {
         scratch: &mut [f64],
         compute: impl FnOnce(&mut [f64]) -> Result<(), Error>,
     ) -> Result<(), Error> {
+        let n = self.stride;
+        if E == 0 {
+            let term = &mut scratch[..n];
+            compute(term)?;
+            for (a, t) in acc.iter_mut().zip(term.iter()) {
+                *a += t;
+            }
+            return Ok(());
+        }
         let bits = x.to_bits();
-        let mut slot = slot_of(var, bits);
+        let slots = self.slots.as_flattened_mut();
+        let mut slot = slot_of(var, bits, Self::SLOTS);
         let found = loop {
-            match self.slots[slot] {
+            match slots[slot] {
                 0 => break None,
                 e => {
                     let e = usize::from(e - 1);
@@ -85,23 +113,23 @@ impl TermCache {
                     }
                 }
             }
-            slot = (slot + 1) & (SLOTS - 1);
+            slot = (slot + 1) & (Self::SLOTS - 1);
         };
-        let n = self.stride;
+        let terms = self.terms.as_flattened_mut();
         let term = match found {
-            Some(e) => &self.terms[e * n..(e + 1) * n],
-            None if self.entries < ENTRIES
-                && (self.entries + 1) * n <= VALUES
+            Some(e) => &terms[e * n..(e + 1) * n],
+            None if self.entries < E
+                && (self.entries + 1) * n <= Self::VALUES
                 && var <= usize::from(u8::MAX) =>
             {
                 let e = self.entries;
-                let term = &mut self.terms[e * n..(e + 1) * n];
+                let term = &mut terms[e * n..(e + 1) * n];
                 compute(term)?;
                 self.entries += 1;
                 self.keys[e] = bits;
                 self.vars[e] = var as u8;
-                // `e < ENTRIES < u16::MAX`.
-                self.slots[slot] = (e + 1) as u16;
+                // `e < E ≤ MAX_TERM_CACHE_ENTRIES < u16::MAX`.
+                slots[slot] = (e + 1) as u16;
                 &*term
             }
             None => {
@@ -122,13 +150,14 @@ impl TermCache {
     }
 }
 
-/// The first slot to probe for `(var, bits)`: a multiply-xorshift mix of both.
-fn slot_of(var: usize, bits: u64) -> usize {
+/// The first slot to probe for `(var, bits)` among `slots` (a power of two): a
+/// multiply-xorshift mix of both.
+fn slot_of(var: usize, bits: u64, slots: usize) -> usize {
     let mut h = bits ^ (var as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     h ^= h >> 33;
     h = h.wrapping_mul(0xFF51_AFD7_ED55_8CCD);
     h ^= h >> 33;
-    (h as usize) & (SLOTS - 1)
+    (h as usize) & (slots - 1)
 }
 
 #[cfg(test)]
@@ -137,7 +166,7 @@ mod tests {
 
     #[test]
     fn computes_each_pair_once_and_sums_in_call_order() {
-        let mut cache = TermCache::new();
+        let mut cache = TermCache::<TERM_CACHE_ENTRIES>::new();
         cache.clear(2);
         let mut calls = 0;
         let mut acc = [0.0; 2];
@@ -162,11 +191,13 @@ mod tests {
 
     #[test]
     fn a_full_cache_still_gives_every_term() {
-        let mut cache = TermCache::new();
+        let mut cache = TermCache::<TERM_CACHE_ENTRIES>::new();
         cache.clear(16);
         let mut acc = [0.0; 16];
         let mut scratch = [0.0; 16];
-        let pairs = VALUES / 16 + 10;
+        let values = TermCache::<TERM_CACHE_ENTRIES>::VALUES;
+        assert_eq!(values, 8192);
+        let pairs = values / 16 + 10;
         for i in 0..pairs {
             cache
                 .add_term(0, i as f64, &mut acc, &mut scratch, |t| {
@@ -175,11 +206,30 @@ mod tests {
                 })
                 .unwrap();
         }
-        assert_eq!(cache.entries(), VALUES / 16);
+        assert_eq!(cache.entries(), values / 16);
         assert!(acc.iter().all(|&a| a == pairs as f64));
         let err = cache.add_term(0, -1.0, &mut acc, &mut scratch, |_| {
             Err(Error::NonFinite { what: "test" })
         });
         assert!(err.is_err());
+    }
+
+    #[test]
+    fn no_cache_computes_every_time() {
+        let mut cache = TermCache::<0>::new();
+        cache.clear(2);
+        let (mut acc, mut scratch, mut calls) = ([0.0; 2], [0.0; 2], 0);
+        for _ in 0..3 {
+            cache
+                .add_term(0, 1.0, &mut acc, &mut scratch, |t| {
+                    calls += 1;
+                    t.fill(0.5);
+                    Ok(())
+                })
+                .unwrap();
+        }
+        assert_eq!((calls, cache.entries(), acc), (3, 0, [1.5, 1.5]));
+        assert_eq!(core::mem::size_of::<TermCache<0>>(), 16);
+        assert!(valid_entries(0) && valid_entries(1024) && !valid_entries(3));
     }
 }

@@ -16,7 +16,8 @@ use crate::mapping::{InterTaskMapping, StateMapping};
 use crate::qfunction::{LinearQ, MAX_INPUTS, QMeta, TileLayout};
 use crate::rng::uniform_below;
 use crate::sarsa::MAX_ACTIONS;
-use crate::term_cache::TermCache;
+pub use crate::term_cache::TERM_CACHE_ENTRIES;
+use crate::term_cache::{TermCache, valid_entries};
 use crate::tiles::{HashedTiles, JointTiling, fast};
 use core::marker::PhantomData;
 use rand_core::Rng;
@@ -25,7 +26,8 @@ use rand_core::Rng;
 /// 32 × 23 = 736).
 pub const MAX_SOURCE_TILES: usize = 1024;
 
-/// The most mappings a pool may hold (Keepaway 6v5 from 3v2 has 100).
+/// The most mappings a pool may hold (Keepaway 6v5 from 3v2 has 100), and the desktop
+/// capacity `M` of [`Transfer`] and [`MappingUsage`].
 pub const MAX_MAPPINGS: usize = 128;
 
 /// The most tiles of all actions together that [`FrozenQ`] evaluates in one pass for a
@@ -295,20 +297,24 @@ impl TransferMethod {
 }
 
 /// How often each mapping was chosen and the mean target state where it was (Table 2).
+///
+/// Room for `M` mappings (default [`MAX_MAPPINGS`]) of target states of up to `D`
+/// variables (default [`MAX_INPUTS`]): `8·M·(D + 1) + 32` bytes, 33,816 for the defaults
+/// and 288 for Mountain Car's 7 mappings of 4 variables.
 #[derive(Debug, Clone, PartialEq)]
-pub struct MappingUsage {
-    chosen: [u64; MAX_MAPPINGS],
-    state_sum: [[f64; MAX_INPUTS]; MAX_MAPPINGS],
+pub struct MappingUsage<const M: usize = MAX_MAPPINGS, const D: usize = MAX_INPUTS> {
+    chosen: [u64; M],
+    state_sum: [[f64; D]; M],
     decisions: u64,
     mappings: usize,
     target_len: usize,
 }
 
-impl MappingUsage {
+impl<const M: usize, const D: usize> MappingUsage<M, D> {
     fn new(mappings: usize, target_len: usize) -> Self {
         Self {
-            chosen: [0; MAX_MAPPINGS],
-            state_sum: [[0.0; MAX_INPUTS]; MAX_MAPPINGS],
+            chosen: [0; M],
+            state_sum: [[0.0; D]; M],
             decisions: 0,
             mappings,
             target_len,
@@ -372,16 +378,47 @@ impl MappingUsage {
 /// `Q` is the source ([`FrozenQ`], or a reference to one); `P` the pool, any
 /// `AsRef<[InterTaskMapping<S>]>` (an array, a slice reference, a `Vec`).
 /// `S` is the pool's state-mapping type.
+///
+/// The capacities are const generics, so that a value holds what its use needs:
+/// - `M`, the most mappings in the pool (default [`MAX_MAPPINGS`]);
+/// - `D`, the most target state variables (default [`MAX_INPUTS`]);
+/// - `E`, the distinct (variable, value) source terms Value-Addition caches per
+///   decision over a separable source (default [`TERM_CACHE_ENTRIES`]): 0 (no cache;
+///   the only sensible value for a non-separable source such as Mountain Car's joint
+///   tiling) or a power of two up to 16384. A smaller cache only costs time: the values
+///   are the same bit for bit.
+///
+/// [`Transfer::new`] builds the desktop defaults (126,504 bytes plus `Q` and `P`);
+/// [`Transfer::with_capacity`] any other, e.g. [`MountainCarTransfer`] (about 400 bytes).
+/// `docs/memory.md` tabulates the sizes.
 #[derive(Debug, Clone)]
-pub struct Transfer<Q, P, S> {
+pub struct Transfer<
+    Q,
+    P,
+    S,
+    const M: usize = MAX_MAPPINGS,
+    const D: usize = MAX_INPUTS,
+    const E: usize = TERM_CACHE_ENTRIES,
+> {
     method: TransferMethod,
     source: Q,
     pool: P,
-    usage: MappingUsage,
+    usage: MappingUsage<M, D>,
     target_actions: usize,
-    terms: TermCache,
+    terms: TermCache<E>,
     mapping: PhantomData<fn() -> S>,
 }
+
+/// Mountain Car 3D from 2D: the 7 mappings of the paper's pool
+/// ([`crate::mountain_car::mapping_pool`]) over a 4-variable target state, no term cache
+/// (the source's joint tiling is not separable). Build with [`Transfer::with_capacity`].
+pub type MountainCarTransfer<Q, P> = Transfer<Q, P, crate::mapping::IndexStateMapping, 7, 4, 0>;
+
+/// Keepaway transfer with room for `M` mappings, target states of `D` variables and a
+/// term cache of `E` entries (see [`Transfer`] and `docs/memory.md` for the sizes of
+/// the paper's pools). Build with [`Transfer::with_capacity`].
+pub type KeepawayTransfer<Q, P, const M: usize, const D: usize, const E: usize> =
+    Transfer<Q, P, crate::keepaway::mapping::KeepawayMapping, M, D, E>;
 
 impl<Q, P, S> Transfer<Q, P, S>
 where
@@ -389,14 +426,34 @@ where
     P: AsRef<[InterTaskMapping<S>]>,
     S: StateMapping,
 {
-    /// Binds `method` to `source` and `pool`.
+    /// Binds `method` to `source` and `pool`, with the desktop capacities
+    /// ([`MAX_MAPPINGS`] mappings, [`MAX_INPUTS`] target variables,
+    /// [`TERM_CACHE_ENTRIES`] cached terms).
+    ///
+    /// # Errors
+    /// As [`Transfer::with_capacity`].
+    pub fn new(method: TransferMethod, source: Q, pool: P) -> Result<Self, Error> {
+        Self::with_capacity(method, source, pool)
+    }
+}
+
+impl<Q, P, S, const M: usize, const D: usize, const E: usize> Transfer<Q, P, S, M, D, E>
+where
+    Q: SourceQ,
+    P: AsRef<[InterTaskMapping<S>]>,
+    S: StateMapping,
+{
+    /// Binds `method` to `source` and `pool`, with the capacities of the type (`M`, `D`,
+    /// `E`, see [`Transfer`]).
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] if the pool is empty or holds more than
-    /// [`MAX_MAPPINGS`] mappings, if the mappings disagree on the target task's state
-    /// length or action count, if one does not fit the source's inputs or actions, or if
-    /// Q-value reuse names a mapping outside the pool.
-    pub fn new(method: TransferMethod, source: Q, pool: P) -> Result<Self, Error> {
+    /// `M` (at most [`MAX_MAPPINGS`]) mappings, if the mappings disagree on the target
+    /// task's state length or action count, if the target state has more than `D`
+    /// variables, if one does not fit the source's inputs or actions, if Q-value reuse
+    /// names a mapping outside the pool, or if `E` is neither 0 nor a power of two up to
+    /// 16384.
+    pub fn with_capacity(method: TransferMethod, source: Q, pool: P) -> Result<Self, Error> {
         let maps = pool.as_ref();
         let bad = |expected| {
             Err(Error::InvalidParameter {
@@ -410,8 +467,17 @@ where
         if maps.len() > MAX_MAPPINGS {
             return bad("at most MAX_MAPPINGS mappings");
         }
+        if maps.len() > M {
+            return bad("at most the transfer's capacity M of mappings");
+        }
+        if !valid_entries(E) {
+            return bad("a term cache capacity E of 0 or a power of two up to 16384");
+        }
         let (target_len, target_actions) =
             (first.state.target_len(), first.action.target_actions());
+        if target_len > D {
+            return bad("a target state of at most the transfer's capacity D of variables");
+        }
         for m in maps {
             if m.state.target_len() != target_len || m.action.target_actions() != target_actions {
                 return bad("mappings that agree on the target state and actions");
@@ -656,7 +722,7 @@ where
     }
 
     /// The mapping usage so far.
-    pub fn usage(&self) -> &MappingUsage {
+    pub fn usage(&self) -> &MappingUsage<M, D> {
         &self.usage
     }
 
@@ -671,7 +737,8 @@ where
     }
 }
 
-impl<Q, P, S> OffsetSource<[f64]> for Transfer<Q, P, S>
+impl<Q, P, S, const M: usize, const D: usize, const E: usize> OffsetSource<[f64]>
+    for Transfer<Q, P, S, M, D, E>
 where
     Q: SourceQ,
     P: AsRef<[InterTaskMapping<S>]>,
