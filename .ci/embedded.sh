@@ -16,7 +16,9 @@ die() { printf '\n######## FAILED: %s ########\n' "$*" >&2; exit 1; }
 target=thumbv7em-none-eabihf
 tdir="${EMBEDDED_TARGET_DIR:-$PWD/embedded/target}"
 timeout_s="${EMBEDDED_TIMEOUT:-600}"
-manifest=embedded/Cargo.toml
+# Cargo reads embedded/.cargo/config.toml (the linker script, the QEMU runner) only when
+# run from inside embedded/.
+ecargo() { (cd embedded && cargo "$@"); }
 elf="$tdir/$target/release/td-transfer-embedded"
 qemu=(qemu-system-arm -machine netduinoplus2 -cpu cortex-m4 -nographic -monitor none
   -serial none -semihosting-config enable=on,target=native -kernel)
@@ -29,16 +31,16 @@ if ! rustup target list --installed 2>/dev/null | grep -qx "$target"; then
 fi
 
 step "format and clippy (board and host)"
-cargo fmt --manifest-path "$manifest" -- --check || die "cargo fmt (embedded)"
-cargo clippy --manifest-path "$manifest" --target-dir "$tdir" --target "$target" -- -D warnings ||
+ecargo fmt -- --check || die "cargo fmt (embedded)"
+ecargo clippy --target-dir "$tdir" --target "$target" -- -D warnings ||
   die "clippy (embedded, $target)"
-cargo clippy --manifest-path "$manifest" --target-dir "$tdir" -- -D warnings ||
+ecargo clippy --target-dir "$tdir" -- -D warnings ||
   die "clippy (embedded, host)"
 
 step "build: the board program and the host runner"
-cargo build --manifest-path "$manifest" --target-dir "$tdir" --release --target "$target" ||
+ecargo build --target-dir "$tdir" --release --target "$target" ||
   die "build for $target"
-cargo build --manifest-path "$manifest" --target-dir "$tdir" --release || die "host build"
+ecargo build --target-dir "$tdir" --release || die "host build"
 
 step "native run"
 "$tdir/release/td-transfer-embedded" >"$work/native.txt" || die "the native run failed"
@@ -73,7 +75,11 @@ echo "identical: $(wc -l <"$work/native.txt") lines (episode lengths, usage, wei
 
 step "RAM"
 # Static RAM: the SRAM sections (.data, .bss, .uninit) of the linked program.
-static=$(readelf -SW "$elf" | awk '$2 ~ /^\.(data|bss|uninit)$/ { s += strtonum("0x" $6) } END { print s + 0 }')
+static=0
+while read -r name size; do
+  printf '  %-8s %6d B\n' "$name" $((16#$size))
+  static=$((static + 16#$size))
+done < <(readelf -SW "$elf" | sed 's/^ *\[ *[0-9]*\] *//' | awk '$1 ~ /^\.(data|bss|uninit)$/ { print $1, $5 }')
 ram_line=$(grep '^RAM: ' "$work/board.txt") || die "no RAM line from the board"
 peak=$(sed -n 's/.*stack peak \([0-9]*\) B.*/\1/p' <<<"$ram_line")
 board_static=$(sed -n 's/^RAM: static \([0-9]*\) B.*/\1/p' <<<"$ram_line")
@@ -85,7 +91,7 @@ printf 'RAM: static %d B, stack peak %d B of %d KiB (%d B free)\n' \
 
 step "a bad configuration: the core's typed error and a failure status"
 bad_dir="$tdir/bad-config"
-cargo build --manifest-path "$manifest" --target-dir "$bad_dir" --release --target "$target" \
+ecargo build --target-dir "$bad_dir" --release --target "$target" \
   --features bad-config || die "build with bad-config"
 timeout 120 "${qemu[@]}" "$bad_dir/$target/release/td-transfer-embedded" >"$work/bad.txt" 2>&1
 rc=$?

@@ -49,8 +49,11 @@ pub const MAX_STEPS: u32 = td_transfer::mountain_car::PAPER_MAX_STEPS;
 /// The seed of the run; the source learns from `derive_seed(SEED, 0)`, the target from
 /// `derive_seed(SEED, 1)`.
 pub const SEED: u64 = 2014;
-/// Capacity of the lazy eligibility traces, in (tile, decision) entries.
-pub const TRACE_CAP: usize = 2048;
+/// Capacity of the lazy eligibility traces, in (tile, decision) entries: exactly what
+/// `SarsaLambda::new` requires, the trace lifetime (90 updates for λ = 0.95, γ = 1 and a
+/// minimum trace of 0.01) times the tiles set per step (one per tiling). Less is the
+/// core's typed error; more is stack for nothing (each entry is 8 bytes).
+pub const TRACE_CAP: usize = 90 * TILINGS as usize;
 
 const SRC_TILES: usize = MountainCar2D::ACTIONS * TILINGS as usize;
 const TGT_TILES: usize = MountainCar3D::ACTIONS * TILINGS as usize;
