@@ -137,7 +137,7 @@ impl KeepawayTiles {
     }
 
     /// Writes the tiles of every action, action-major (the layout of
-    /// [`Observation::features`]), into `out` (`K · tiles_per_action` values).
+    /// [`Observation::features`](crate::sarsa::Observation::features)), into `out` (`K · tiles_per_action` values).
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] for a state or `out` of the wrong length,
