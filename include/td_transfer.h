@@ -738,8 +738,13 @@ enum tdt_status tdt_agent_load(struct tdt_agent *agent, const uint8_t *buf, size
 /**
  * `tdt_agent_load` from the file `path`.
  *
- * Errors: those of `tdt_agent_load`; `TDT_STATUS_IO_ERROR`. On error the agent is
- * unchanged.
+ * Only a regular file is read, never more than its header declares: the fixed header is
+ * checked first, and a file whose size is not the length the header declares is refused
+ * before the rest is read.
+ *
+ * Errors: those of `tdt_agent_load`; `TDT_STATUS_IO_ERROR` (also for a path that is not
+ * a regular file: a FIFO, a device, a directory; never blocks on one). On error the
+ * agent is unchanged.
  *
  * # Safety
  * `agent` must be NULL or a live handle; `path` NULL or a NUL-terminated string.
@@ -1344,7 +1349,12 @@ enum tdt_status tdt_source_from_bytes(const uint8_t *buf,
 /**
  * `tdt_source_from_bytes` from the file `path`.
  *
- * Errors: those of `tdt_source_from_bytes`; `TDT_STATUS_IO_ERROR`.
+ * Only a regular file is read, never more than its header declares: the fixed header is
+ * checked first, and a file whose size is not the length the header declares is refused
+ * before the rest is read.
+ *
+ * Errors: those of `tdt_source_from_bytes`; `TDT_STATUS_IO_ERROR` (also for a path that
+ * is not a regular file: a FIFO, a device, a directory; never blocks on one).
  *
  * # Safety
  * `path` must be NULL or a NUL-terminated string; `out_source` NULL or valid for one

@@ -705,8 +705,13 @@ pub unsafe extern "C" fn tdt_agent_load(
 
 /// `tdt_agent_load` from the file `path`.
 ///
-/// Errors: those of `tdt_agent_load`; `TDT_STATUS_IO_ERROR`. On error the agent is
-/// unchanged.
+/// Only a regular file is read, never more than its header declares: the fixed header is
+/// checked first, and a file whose size is not the length the header declares is refused
+/// before the rest is read.
+///
+/// Errors: those of `tdt_agent_load`; `TDT_STATUS_IO_ERROR` (also for a path that is not
+/// a regular file: a FIFO, a device, a directory; never blocks on one). On error the
+/// agent is unchanged.
 ///
 /// # Safety
 /// `agent` must be NULL or a live handle; `path` NULL or a NUL-terminated string.
@@ -720,7 +725,7 @@ pub unsafe extern "C" fn tdt_agent_load_file(
         let agent = unsafe { handle_mut("agent", agent) }?;
         // Safety: the caller promises a NUL-terminated string.
         let path = unsafe { self::path("path", path) }?;
-        let bytes = io::read(&path)?;
+        let bytes = io::read_snapshot(&path)?;
         agent.load(&bytes)
     })
 }

@@ -120,7 +120,12 @@ pub unsafe extern "C" fn tdt_source_from_bytes(
 
 /// `tdt_source_from_bytes` from the file `path`.
 ///
-/// Errors: those of `tdt_source_from_bytes`; `TDT_STATUS_IO_ERROR`.
+/// Only a regular file is read, never more than its header declares: the fixed header is
+/// checked first, and a file whose size is not the length the header declares is refused
+/// before the rest is read.
+///
+/// Errors: those of `tdt_source_from_bytes`; `TDT_STATUS_IO_ERROR` (also for a path that
+/// is not a regular file: a FIFO, a device, a directory; never blocks on one).
 ///
 /// # Safety
 /// `path` must be NULL or a NUL-terminated string; `out_source` NULL or valid for one
@@ -134,7 +139,7 @@ pub unsafe extern "C" fn tdt_source_from_file(
         // Safety: the caller promises a NUL-terminated string.
         let path = unsafe { self::path("path", path) }?;
         let out = Out::new("out_source", out_source)?;
-        let source = source_from(&io::read(&path)?)?;
+        let source = source_from(&io::read_snapshot(&path)?)?;
         // Safety: checked by `Out::new`; valid by the caller's promise.
         unsafe { out.set(into_handle(source)) };
         Ok(())

@@ -1,6 +1,7 @@
 //! Tests of the C functions, called as C calls them: raw pointers, NULLs, lengths.
 
 mod bad_input;
+mod files;
 mod keepaway;
 mod safe_save;
 mod same_numbers;
