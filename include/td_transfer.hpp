@@ -361,9 +361,21 @@ inline tdt_sarsa_config keepaway_sarsa_config(uint32_t keepers, uint32_t takers)
     return c;
 }
 
-/// The tile width of each keepaway state variable (tdt_keepaway_tile_widths).
+namespace detail {
+/// The number of keepaway state variables, `4K + 2T - 3`, after the C ABI has checked the
+/// counts (throws tdt::Error for counts it refuses), so that no buffer is ever sized from
+/// counts out of range (`4K + 2T - 3` wraps for K = 0).
+inline size_t keepaway_state_len(uint32_t keepers, uint32_t takers) {
+    tdt_sarsa_config c{};
+    check(tdt_keepaway_sarsa_config(keepers, takers, &c));
+    return 4 * static_cast<size_t>(keepers) + 2 * static_cast<size_t>(takers) - 3;
+}
+} // namespace detail
+
+/// The tile width of each keepaway state variable (tdt_keepaway_tile_widths). Counts out
+/// of range throw tdt::Error (TDT_STATUS_INVALID_PARAMETER).
 inline std::vector<double> keepaway_tile_widths(uint32_t keepers, uint32_t takers) {
-    std::vector<double> w(4 * keepers + 2 * takers - 3);
+    std::vector<double> w(detail::keepaway_state_len(keepers, takers));
     check(tdt_keepaway_tile_widths(keepers, takers, w.data(), w.size()));
     return w;
 }
@@ -374,12 +386,14 @@ inline TileCoder keepaway_tile_coder(uint32_t keepers, uint32_t takers) {
                      keepaway_tile_widths(keepers, takers)};
 }
 
-/// The learner's features of a keepaway state (tdt_keepaway_features).
+/// The learner's features of a keepaway state (tdt_keepaway_features). Counts out of
+/// range throw tdt::Error (TDT_STATUS_INVALID_PARAMETER), a wrong `state_len`
+/// tdt::Error (TDT_STATUS_LENGTH_MISMATCH).
 inline std::vector<uint32_t> keepaway_features(uint32_t keepers, uint32_t takers,
                                                uint32_t hash_bits, const double *state,
                                                size_t state_len) {
     std::vector<uint32_t> out(static_cast<size_t>(keepers) * TDT_KEEPAWAY_NUM_TILINGS *
-                              state_len);
+                              detail::keepaway_state_len(keepers, takers));
     check(tdt_keepaway_features(keepers, takers, hash_bits, state, state_len, out.data(),
                                 out.size()));
     return out;

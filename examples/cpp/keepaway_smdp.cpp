@@ -197,6 +197,45 @@ int main(int argc, char **argv) {
                         static_cast<int>(e.status()), e.what());
         }
 
+        // Counts out of range are a tdt::Error, never a buffer sized from a wrapped
+        // 4K + 2T - 3 (std::bad_alloc for K = 0); issue 17, D8.
+        const uint32_t bad_counts[][2] = {{0, 1}, {0, 0}, {1, 0}, {7, 1}, {3, 6},
+                                          {0xFFFFFFFFu, 0xFFFFFFFFu}};
+        for (const auto &kt : bad_counts) {
+            const double state[1] = {0.0};
+            for (int which = 0; which < 2; ++which) {
+                try {
+                    if (which == 0) {
+                        tdt::keepaway_tile_widths(kt[0], kt[1]);
+                    } else {
+                        tdt::keepaway_features(kt[0], kt[1], 18, state, 1);
+                    }
+                    std::fprintf(stderr, "%uv%u keepaway counts were accepted\n", kt[0], kt[1]);
+                    return 1;
+                } catch (const tdt::Error &e) {
+                    if (e.status() != TDT_STATUS_INVALID_PARAMETER) {
+                        std::fprintf(stderr, "%uv%u: status %d, not INVALID_PARAMETER\n", kt[0],
+                                     kt[1], static_cast<int>(e.status()));
+                        return 1;
+                    }
+                }
+            }
+        }
+        // A wrong state length is a tdt::Error too.
+        try {
+            const double state[1] = {0.0};
+            tdt::keepaway_features(3, 2, 18, state, 1);
+            std::fprintf(stderr, "a 1-variable 3v2 state was accepted\n");
+            return 1;
+        } catch (const tdt::Error &e) {
+            if (e.status() != TDT_STATUS_LENGTH_MISMATCH) {
+                std::fprintf(stderr, "wrong state length: status %d\n",
+                             static_cast<int>(e.status()));
+                return 1;
+            }
+        }
+        std::printf("bad keepaway counts rejected with tdt::Error\n");
+
         // 2. 4v3 keepers with Value-Addition from the loaded sources.
         std::vector<tdt::Source> sources;
         for (const std::string &p : paths) {
