@@ -88,6 +88,26 @@ LD_LIBRARY_PATH="$(pkg-config --variable=libdir td_transfer)" "$bin/golden_tiles
 cc_cpp examples/cpp/mc_demo.cpp -o "$bin/mc_demo-pc-static" $(pkg-config --cflags td_transfer) \
   "$(pkg-config --variable=libdir td_transfer)/libtd_transfer.a" $(pkg-config --libs-only-l --static td_transfer | sed 's/-ltd_transfer//')
 "$bin/mc_demo-pc-static" 5 2 3 >/dev/null
+# A fully static host from `pkg-config --static --libs` (issue 17, D9): no library it
+# names may lack a static archive (libgcc_s has none).
+static_libs=$(pkg-config --static --libs td_transfer)
+if grep -q -- '-lgcc_s' <<<"$static_libs"; then
+  echo "pkg-config --static --libs td_transfer names -lgcc_s: $static_libs" >&2
+  exit 1
+fi
+if printf 'int main(void) { return 0; }\n' | gcc -static -x c - -o "$work/static-probe" 2>/dev/null; then
+  # shellcheck disable=SC2046,SC2086
+  cc_c -static examples/c/golden_tiles.c -o "$bin/golden_tiles-pc-fully-static" \
+    $(pkg-config --cflags td_transfer) $static_libs 2>"$work/static-link.log" ||
+    { cat "$work/static-link.log" >&2; exit 1; }
+  if readelf -d "$bin/golden_tiles-pc-fully-static" | grep -q '(NEEDED)'; then
+    echo "golden_tiles-pc-fully-static needs shared libraries" >&2
+    exit 1
+  fi
+  "$bin/golden_tiles-pc-fully-static" tests/data
+else
+  skip "cc -static with pkg-config --static --libs (no static C library here)"
+fi
 
 step "sanitizers and valgrind (.ci/sanitizers.sh)"
 bash .ci/sanitizers.sh

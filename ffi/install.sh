@@ -25,7 +25,10 @@ install -m 644 "$target/libtd_transfer.a" "$prefix/lib/"
 install -m 755 "$target/libtd_transfer.so" "$prefix/lib/"
 
 # Libs.private: the system libraries the Rust standard library in the static archive
-# needs (rustc --print native-static-libs on Linux/glibc).
+# needs (rustc --print native-static-libs on Linux/glibc), less its -lgcc_s: the unwinder
+# comes with the compiler driver (gcc and clang link libgcc_s as needed, and libgcc_eh
+# for -static), and naming libgcc_s, of which there is no static archive, makes
+# `cc -static ... $(pkg-config --static --libs td_transfer)` fail (issue 17, D9).
 cat > "$prefix/lib/pkgconfig/td_transfer.pc" <<PC
 prefix=$prefix
 libdir=\${prefix}/lib
@@ -36,6 +39,6 @@ Description: Value-Addition transfer learning for Sarsa(lambda) over tile coding
 Version: $version
 Cflags: -I\${includedir}
 Libs: -L\${libdir} -ltd_transfer
-Libs.private: -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
+Libs.private: -lutil -lrt -lpthread -lm -ldl -lc
 PC
 echo "installed td_transfer $version under $prefix"
