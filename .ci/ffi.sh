@@ -41,8 +41,17 @@ fi
 
 step "build the ffi crate (release)"
 cargo build -p td-transfer-ffi --release
-lib=target/release
+lib=${CARGO_TARGET_DIR:-target}/release
 [ -f "$lib/libtd_transfer.a" ] && [ -f "$lib/libtd_transfer.so" ]
+# The loader looks for the SONAME, libtd_transfer.so.MAJOR: give the build tree its link.
+so_major=$(sed -n '/^\[workspace.package\]/,/^\[/s/^version *= *"\([0-9]*\)\..*"/\1/p' Cargo.toml)
+ln -sfn libtd_transfer.so "$lib/libtd_transfer.so.$so_major"
+# issue 17, D10: the shared library has the SONAME libtd_transfer.so.MAJOR.
+if ! readelf -d "$lib/libtd_transfer.so" | grep -q "(SONAME).*\[libtd_transfer.so.$so_major\]"; then
+  echo "libtd_transfer.so has no SONAME libtd_transfer.so.$so_major:" >&2
+  readelf -d "$lib/libtd_transfer.so" | grep SONAME >&2 || true
+  exit 1
+fi
 
 warn=(-Wall -Wextra -Wpedantic -Werror)
 sys_libs=(-lpthread -ldl -lm)
@@ -84,6 +93,14 @@ pkg-config --exists td_transfer
 # shellcheck disable=SC2046
 cc_c examples/c/golden_tiles.c -o "$bin/golden_tiles-pc" $(pkg-config --cflags --libs td_transfer)
 LD_LIBRARY_PATH="$(pkg-config --variable=libdir td_transfer)" "$bin/golden_tiles-pc" tests/data
+# The installed files (D10): the versioned library, its SONAME link and the linker's
+# link; a host records the SONAME.
+pc_libdir=$(pkg-config --variable=libdir td_transfer)
+pc_version=$(pkg-config --modversion td_transfer)
+[ -f "$pc_libdir/libtd_transfer.so.$pc_version" ] && [ ! -L "$pc_libdir/libtd_transfer.so.$pc_version" ]
+[ "$(readlink "$pc_libdir/libtd_transfer.so.$so_major")" = "libtd_transfer.so.$pc_version" ]
+[ "$(readlink "$pc_libdir/libtd_transfer.so")" = "libtd_transfer.so.$so_major" ]
+readelf -d "$bin/golden_tiles-pc" | grep -q "(NEEDED).*\[libtd_transfer.so.$so_major\]"
 # shellcheck disable=SC2046
 cc_cpp examples/cpp/mc_demo.cpp -o "$bin/mc_demo-pc-static" $(pkg-config --cflags td_transfer) \
   "$(pkg-config --variable=libdir td_transfer)/libtd_transfer.a" $(pkg-config --libs-only-l --static td_transfer | sed 's/-ltd_transfer//')

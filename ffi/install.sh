@@ -2,7 +2,8 @@
 # Installs libtd_transfer (static and shared), the C and C++ headers and a pkg-config
 # file under PREFIX:
 #   PREFIX/include/td_transfer.h, PREFIX/include/td_transfer.hpp
-#   PREFIX/lib/libtd_transfer.a, PREFIX/lib/libtd_transfer.so
+#   PREFIX/lib/libtd_transfer.a, PREFIX/lib/libtd_transfer.so.VERSION with the links
+#   libtd_transfer.so.MAJOR (its SONAME) and libtd_transfer.so
 #   PREFIX/lib/pkgconfig/td_transfer.pc
 # Usage: bash ffi/install.sh PREFIX   (builds the ffi crate in release first)
 set -euo pipefail
@@ -22,7 +23,13 @@ version=$(sed -n '/^\[workspace.package\]/,/^\[/s/^version *= *"\(.*\)"/\1/p' Ca
 install -d "$prefix/include" "$prefix/lib/pkgconfig"
 install -m 644 include/td_transfer.h include/td_transfer.hpp "$prefix/include/"
 install -m 644 "$target/libtd_transfer.a" "$prefix/lib/"
-install -m 755 "$target/libtd_transfer.so" "$prefix/lib/"
+# The shared library as libtd_transfer.so.MAJOR.MINOR.PATCH, with the link of its SONAME
+# (libtd_transfer.so.MAJOR, what a host records and the loader looks for) and the link
+# the linker's -ltd_transfer finds.
+major=${version%%.*}
+install -m 755 "$target/libtd_transfer.so" "$prefix/lib/libtd_transfer.so.$version"
+ln -sfn "libtd_transfer.so.$version" "$prefix/lib/libtd_transfer.so.$major"
+ln -sfn "libtd_transfer.so.$major" "$prefix/lib/libtd_transfer.so"
 
 # Libs.private: the system libraries the Rust standard library in the static archive
 # needs (rustc --print native-static-libs on Linux/glibc), less its -lgcc_s: the unwinder
