@@ -483,7 +483,7 @@ const char *tdt_version(void);
  * Errors: `TDT_STATUS_NULL_POINTER`.
  *
  * # Safety
- * `out` must be NULL or valid for one write.
+ * `out` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_sarsa_config_init(uint32_t num_actions,
                                       uint32_t tiles_per_action,
@@ -502,7 +502,8 @@ enum tdt_status tdt_sarsa_config_init(uint32_t num_actions,
  * written.
  *
  * # Safety
- * `config` must be NULL or valid for one read; `out_agent` NULL or valid for one write.
+ * `config` must be valid for one read (NULL is `TDT_STATUS_NULL_POINTER`); `out_agent`
+ * must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_new(const struct tdt_sarsa_config *config, struct tdt_agent **out_agent);
 
@@ -528,7 +529,7 @@ void tdt_agent_free(struct tdt_agent *agent);
  *
  * # Safety
  * `agent` must be NULL or a live handle; the arrays valid for their lengths;
- * `out_action` valid for one write.
+ * `out_action` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_start_episode(struct tdt_agent *agent,
                                         const uint32_t *features,
@@ -620,7 +621,8 @@ enum tdt_status tdt_agent_q_values(const struct tdt_agent *agent,
  * Stores the current exploration rate ε in `*out`.
  *
  * # Safety
- * `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_epsilon(const struct tdt_agent *agent, double *out);
 
@@ -628,7 +630,8 @@ enum tdt_status tdt_agent_epsilon(const struct tdt_agent *agent, double *out);
  * Stores the number of episodes ended (terminated or truncated) in `*out`.
  *
  * # Safety
- * `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_episodes(const struct tdt_agent *agent, uint64_t *out);
 
@@ -637,7 +640,8 @@ enum tdt_status tdt_agent_episodes(const struct tdt_agent *agent, uint64_t *out)
  * always 0, since `tdt_agent_new` refuses settings whose traces could not fit.
  *
  * # Safety
- * `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_evictions(const struct tdt_agent *agent, uint64_t *out);
 
@@ -645,7 +649,8 @@ enum tdt_status tdt_agent_evictions(const struct tdt_agent *agent, uint64_t *out
  * Stores the number of weights, `2^table_bits`, in `*out`.
  *
  * # Safety
- * `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_num_weights(const struct tdt_agent *agent, size_t *out);
 
@@ -671,7 +676,7 @@ enum tdt_status tdt_agent_weights(const struct tdt_agent *agent, double *out, si
  *
  * # Safety
  * `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads;
- * `out_len` valid for one write.
+ * `out_len` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_snapshot_len(const struct tdt_agent *agent,
                                        uint32_t layout,
@@ -690,7 +695,8 @@ enum tdt_status tdt_agent_snapshot_len(const struct tdt_agent *agent,
  *
  * # Safety
  * `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads; `buf`
- * valid for `buf_len` writes; `out_len` valid for one write.
+ * valid for `buf_len` writes; `out_len` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_agent_save(const struct tdt_agent *agent,
                                uint32_t layout,
@@ -762,7 +768,7 @@ enum tdt_status tdt_agent_load_file(struct tdt_agent *agent, const char *path);
  * NaN included — or policy out of range). On error `*out_sim` is not written.
  *
  * # Safety
- * `out_sim` must be NULL or valid for one write.
+ * `out_sim` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_new(uint32_t keepers,
                                  uint32_t takers,
@@ -785,7 +791,8 @@ void tdt_keepaway_free(struct tdt_keepaway *sim);
  * `4 + 3 (K + T)` (`*out_frame_len`).
  *
  * # Safety
- * `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+ * `sim` must be NULL or a live handle; each output must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_shape(const struct tdt_keepaway *sim,
                                    size_t *out_state_len,
@@ -814,7 +821,8 @@ enum tdt_status tdt_keepaway_reset(struct tdt_keepaway *sim);
  * was never started: reset first). On error the simulator is unchanged.
  *
  * # Safety
- * `sim` must be NULL or a live handle; `out_event` NULL or valid for one write.
+ * `sim` must be NULL or a live handle; `out_event` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_step(struct tdt_keepaway *sim, struct tdt_keepaway_event *out_event);
 
@@ -878,7 +886,8 @@ enum tdt_status tdt_keepaway_frame(const struct tdt_keepaway *sim, double *out, 
  * duration in seconds in `*out_seconds`.
  *
  * # Safety
- * `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+ * `sim` must be NULL or a live handle; each output must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_time(const struct tdt_keepaway *sim,
                                   uint32_t *out_cycle,
@@ -892,7 +901,8 @@ enum tdt_status tdt_keepaway_time(const struct tdt_keepaway *sim,
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (unknown keeper).
  *
  * # Safety
- * `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+ * `sim` must be NULL or a live handle; each output must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_cycles_since_decision(const struct tdt_keepaway *sim,
                                                    uint32_t keeper,
@@ -908,7 +918,7 @@ enum tdt_status tdt_keepaway_cycles_since_decision(const struct tdt_keepaway *si
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts).
  *
  * # Safety
- * `out` must be NULL or valid for one write.
+ * `out` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_sarsa_config(uint32_t keepers,
                                           uint32_t takers,
@@ -970,7 +980,8 @@ enum tdt_status tdt_keepaway_features(uint32_t keepers,
  * not written.
  *
  * # Safety
- * `source` must be NULL or a live handle; `out_transfer` NULL or valid for one write.
+ * `source` must be NULL or a live handle; `out_transfer` must be valid for one write
+ * (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_transfer_new(const struct tdt_source *source,
                                           uint32_t target_keepers,
@@ -1003,7 +1014,7 @@ void tdt_keepaway_transfer_free(struct tdt_keepaway_transfer *transfer);
  *
  * # Safety
  * `transfer` must be NULL or a live handle; the arrays valid for their lengths;
- * `out_mapping` NULL or valid for one write.
+ * `out_mapping` NULL (not wanted) or valid for one write.
  */
 enum tdt_status tdt_keepaway_transfer_offsets(struct tdt_keepaway_transfer *transfer,
                                               const double *positions,
@@ -1016,7 +1027,8 @@ enum tdt_status tdt_keepaway_transfer_offsets(struct tdt_keepaway_transfer *tran
  * Stores the number of mappings in the pool in `*out`.
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_transfer_num_mappings(const struct tdt_keepaway_transfer *transfer,
                                                    size_t *out);
@@ -1026,7 +1038,8 @@ enum tdt_status tdt_keepaway_transfer_num_mappings(const struct tdt_keepaway_tra
  * used a mapping) in `*out`.
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_transfer_usage_decisions(const struct tdt_keepaway_transfer *transfer,
                                                       uint64_t *out);
@@ -1037,7 +1050,8 @@ enum tdt_status tdt_keepaway_transfer_usage_decisions(const struct tdt_keepaway_
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_transfer_usage_chosen(const struct tdt_keepaway_transfer *transfer,
                                                    size_t mapping,
@@ -1050,7 +1064,8 @@ enum tdt_status tdt_keepaway_transfer_usage_chosen(const struct tdt_keepaway_tra
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_keepaway_transfer_usage_share(const struct tdt_keepaway_transfer *transfer,
                                                   size_t mapping,
@@ -1081,7 +1096,7 @@ enum tdt_status tdt_keepaway_transfer_mapping(const struct tdt_keepaway_transfer
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER`.
  *
  * # Safety
- * `out_env` must be NULL or valid for one write.
+ * `out_env` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_mountain_car_new(uint32_t dimensions,
                                      uint32_t max_steps,
@@ -1100,7 +1115,8 @@ void tdt_mountain_car_free(struct tdt_mountain_car *env);
  * 5) in `*out_actions`.
  *
  * # Safety
- * `env` must be NULL or a live handle; the outputs NULL or valid for one write.
+ * `env` must be NULL or a live handle; each output must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_mountain_car_shape(const struct tdt_mountain_car *env,
                                        size_t *out_state_len,
@@ -1154,7 +1170,7 @@ enum tdt_status tdt_mountain_car_reset_to(struct tdt_mountain_car *env,
  *
  * # Safety
  * `env`, `agent` must be NULL or live handles; `transfer` NULL or a live handle;
- * `out_steps` NULL or valid for one write.
+ * `out_steps` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_mountain_car_run_episode(struct tdt_mountain_car *env,
                                              struct tdt_agent *agent,
@@ -1171,7 +1187,7 @@ enum tdt_status tdt_mountain_car_run_episode(struct tdt_mountain_car *env,
  *
  * # Safety
  * `env` must be NULL or a live handle; `out_state` valid for `state_len` writes;
- * `out_transition` NULL or valid for one write.
+ * `out_transition` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_mountain_car_step(struct tdt_mountain_car *env,
                                       uint32_t action,
@@ -1195,7 +1211,8 @@ enum tdt_status tdt_mountain_car_state(const struct tdt_mountain_car *env,
  * Stores the steps taken in this episode in `*out`.
  *
  * # Safety
- * `env` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `env` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_mountain_car_steps(const struct tdt_mountain_car *env, uint32_t *out);
 
@@ -1227,8 +1244,8 @@ enum tdt_status tdt_mountain_car_tile_inputs(const struct tdt_mountain_car *env,
  * error.
  *
  * # Safety
- * `buf` must be NULL or valid for `len` bytes of writes, and `out_len` NULL or valid for
- * one write.
+ * `buf` must be valid for `len` bytes of writes (NULL is `TDT_STATUS_NULL_POINTER`), and
+ * `out_len` NULL (not wanted) or valid for one write.
  */
 enum tdt_status tdt_status_message(uint32_t status, char *buf, size_t len, size_t *out_len);
 
@@ -1244,8 +1261,8 @@ enum tdt_status tdt_status_message(uint32_t status, char *buf, size_t len, size_
  * change the last error.
  *
  * # Safety
- * `buf` must be NULL or valid for `len` bytes of writes, and `out_len` NULL or valid for
- * one write.
+ * `buf` must be valid for `len` bytes of writes (NULL is `TDT_STATUS_NULL_POINTER`), and
+ * `out_len` NULL (not wanted) or valid for one write.
  */
 enum tdt_status tdt_last_error_message(char *buf, size_t len, size_t *out_len);
 
@@ -1263,7 +1280,7 @@ enum tdt_status tdt_last_error_message(char *buf, size_t len, size_t *out_len);
  *
  * # Safety
  * Each array must be valid for its length (NULL is allowed for a length of 0); `out_len`
- * must be valid for one write.
+ * must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_tiling_coordinates(uint32_t num_tilings,
                                        uint32_t tiling,
@@ -1323,7 +1340,8 @@ enum tdt_status tdt_action_tiles_hashed(uint32_t hash_bits,
  * outside `1..=32`.
  *
  * # Safety
- * `coords` must be valid for `n_coords` reads (NULL for 0); `out_index` for one write.
+ * `coords` must be valid for `n_coords` reads (NULL for 0); `out_index` must be valid
+ * for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_tile_index(uint32_t hash_bits,
                                const int64_t *coords,
@@ -1340,7 +1358,8 @@ enum tdt_status tdt_tile_index(uint32_t hash_bits,
  * written.
  *
  * # Safety
- * `buf` must be valid for `buf_len` reads; `out_source` NULL or valid for one write.
+ * `buf` must be valid for `buf_len` reads; `out_source` must be valid for one write
+ * (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_source_from_bytes(const uint8_t *buf,
                                       size_t buf_len,
@@ -1357,8 +1376,8 @@ enum tdt_status tdt_source_from_bytes(const uint8_t *buf,
  * is not a regular file: a FIFO, a device, a directory; never blocks on one).
  *
  * # Safety
- * `path` must be NULL or a NUL-terminated string; `out_source` NULL or valid for one
- * write.
+ * `path` must be NULL or a NUL-terminated string; `out_source` must be valid for one
+ * write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_source_from_file(const char *path, struct tdt_source **out_source);
 
@@ -1376,7 +1395,8 @@ void tdt_source_free(struct tdt_source *source);
  * `*out_inputs`.
  *
  * # Safety
- * `source` must be NULL or a live handle; the outputs NULL or valid for one write.
+ * `source` must be NULL or a live handle; each output must be valid for one write (NULL
+ * is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_source_shape(const struct tdt_source *source,
                                  uint32_t *out_actions,
@@ -1415,7 +1435,8 @@ enum tdt_status tdt_source_values(const struct tdt_source *source,
  *
  * # Safety
  * `source` must be NULL or a live handle; `mappings` valid for `n_mappings` reads, each
- * with arrays valid for their lengths; `out_transfer` NULL or valid for one write.
+ * with arrays valid for their lengths; `out_transfer` must be valid for one write (NULL
+ * is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_transfer_new(uint32_t method,
                                  uint32_t reuse_mapping,
@@ -1449,7 +1470,7 @@ void tdt_transfer_free(struct tdt_transfer *transfer);
  *
  * # Safety
  * `transfer` must be NULL or a live handle; `agent` NULL or a live handle; the arrays
- * valid for their lengths; `out_mapping` NULL or valid for one write.
+ * valid for their lengths; `out_mapping` NULL (not wanted) or valid for one write.
  */
 enum tdt_status tdt_transfer_offsets(struct tdt_transfer *transfer,
                                      struct tdt_agent *agent,
@@ -1463,7 +1484,8 @@ enum tdt_status tdt_transfer_offsets(struct tdt_transfer *transfer,
  * Stores the number of mappings in the pool in `*out`.
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_transfer_num_mappings(const struct tdt_transfer *transfer, size_t *out);
 
@@ -1472,7 +1494,8 @@ enum tdt_status tdt_transfer_num_mappings(const struct tdt_transfer *transfer, s
  * mapping) in `*out`.
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_transfer_usage_decisions(const struct tdt_transfer *transfer, uint64_t *out);
 
@@ -1482,7 +1505,8 @@ enum tdt_status tdt_transfer_usage_decisions(const struct tdt_transfer *transfer
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_transfer_usage_chosen(const struct tdt_transfer *transfer,
                                           size_t mapping,
@@ -1495,7 +1519,8 @@ enum tdt_status tdt_transfer_usage_chosen(const struct tdt_transfer *transfer,
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
  *
  * # Safety
- * `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_transfer_usage_share(const struct tdt_transfer *transfer,
                                          size_t mapping,
@@ -1511,7 +1536,7 @@ enum tdt_status tdt_transfer_usage_share(const struct tdt_transfer *transfer,
  *
  * # Safety
  * `transfer` must be NULL or a live handle; `out` valid for `out_len` writes;
- * `out_chosen` NULL or valid for one write.
+ * `out_chosen` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_transfer_usage_mean_state(const struct tdt_transfer *transfer,
                                               size_t mapping,

@@ -243,7 +243,7 @@ fn observation<'a>(features: &'a [u32], offsets: Option<&'a [f64]>) -> Observati
 /// Errors: `TDT_STATUS_NULL_POINTER`.
 ///
 /// # Safety
-/// `out` must be NULL or valid for one write.
+/// `out` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_sarsa_config_init(
     num_actions: u32,
@@ -283,7 +283,8 @@ pub unsafe extern "C" fn tdt_sarsa_config_init(
 /// written.
 ///
 /// # Safety
-/// `config` must be NULL or valid for one read; `out_agent` NULL or valid for one write.
+/// `config` must be valid for one read (NULL is `TDT_STATUS_NULL_POINTER`); `out_agent`
+/// must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_new(
     config: *const tdt_sarsa_config,
@@ -328,7 +329,7 @@ pub unsafe extern "C" fn tdt_agent_free(agent: *mut tdt_agent) {
 ///
 /// # Safety
 /// `agent` must be NULL or a live handle; the arrays valid for their lengths;
-/// `out_action` valid for one write.
+/// `out_action` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_start_episode(
     agent: *mut tdt_agent,
@@ -502,7 +503,8 @@ pub unsafe extern "C" fn tdt_agent_q_values(
 /// Stores the current exploration rate ε in `*out`.
 ///
 /// # Safety
-/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_epsilon(agent: *const tdt_agent, out: *mut f64) -> tdt_status {
     // Safety: the caller's promises are passed on.
@@ -512,7 +514,8 @@ pub unsafe extern "C" fn tdt_agent_epsilon(agent: *const tdt_agent, out: *mut f6
 /// Stores the number of episodes ended (terminated or truncated) in `*out`.
 ///
 /// # Safety
-/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_episodes(agent: *const tdt_agent, out: *mut u64) -> tdt_status {
     // Safety: the caller's promises are passed on.
@@ -523,7 +526,8 @@ pub unsafe extern "C" fn tdt_agent_episodes(agent: *const tdt_agent, out: *mut u
 /// always 0, since `tdt_agent_new` refuses settings whose traces could not fit.
 ///
 /// # Safety
-/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_evictions(agent: *const tdt_agent, out: *mut u64) -> tdt_status {
     // Safety: the caller's promises are passed on.
@@ -533,7 +537,8 @@ pub unsafe extern "C" fn tdt_agent_evictions(agent: *const tdt_agent, out: *mut 
 /// Stores the number of weights, `2^table_bits`, in `*out`.
 ///
 /// # Safety
-/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_num_weights(
     agent: *const tdt_agent,
@@ -576,7 +581,7 @@ pub unsafe extern "C" fn tdt_agent_weights(
 ///
 /// # Safety
 /// `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads;
-/// `out_len` valid for one write.
+/// `out_len` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_snapshot_len(
     agent: *const tdt_agent,
@@ -608,7 +613,8 @@ pub unsafe extern "C" fn tdt_agent_snapshot_len(
 ///
 /// # Safety
 /// `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads; `buf`
-/// valid for `buf_len` writes; `out_len` valid for one write.
+/// valid for `buf_len` writes; `out_len` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_agent_save(
     agent: *const tdt_agent,
@@ -733,7 +739,8 @@ pub unsafe extern "C" fn tdt_agent_load_file(
 /// Reads one value of a live agent into `out`.
 ///
 /// # Safety
-/// `agent` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 unsafe fn getter<T>(
     agent: *const tdt_agent,
     out: *mut T,

@@ -134,7 +134,7 @@ fn end_code(end: EpisodeEnd) -> u32 {
 /// NaN included — or policy out of range). On error `*out_sim` is not written.
 ///
 /// # Safety
-/// `out_sim` must be NULL or valid for one write.
+/// `out_sim` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_new(
     keepers: u32,
@@ -176,7 +176,8 @@ pub unsafe extern "C" fn tdt_keepaway_free(sim: *mut tdt_keepaway) {
 /// `4 + 3 (K + T)` (`*out_frame_len`).
 ///
 /// # Safety
-/// `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+/// `sim` must be NULL or a live handle; each output must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_shape(
     sim: *const tdt_keepaway,
@@ -231,7 +232,8 @@ pub unsafe extern "C" fn tdt_keepaway_reset(sim: *mut tdt_keepaway) -> tdt_statu
 /// was never started: reset first). On error the simulator is unchanged.
 ///
 /// # Safety
-/// `sim` must be NULL or a live handle; `out_event` NULL or valid for one write.
+/// `sim` must be NULL or a live handle; `out_event` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_step(
     sim: *mut tdt_keepaway,
@@ -376,7 +378,8 @@ fn staged(
 /// duration in seconds in `*out_seconds`.
 ///
 /// # Safety
-/// `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+/// `sim` must be NULL or a live handle; each output must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_time(
     sim: *const tdt_keepaway,
@@ -403,7 +406,8 @@ pub unsafe extern "C" fn tdt_keepaway_time(
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (unknown keeper).
 ///
 /// # Safety
-/// `sim` must be NULL or a live handle; the outputs NULL or valid for one write.
+/// `sim` must be NULL or a live handle; each output must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_cycles_since_decision(
     sim: *const tdt_keepaway,
@@ -442,7 +446,7 @@ pub unsafe extern "C" fn tdt_keepaway_cycles_since_decision(
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts).
 ///
 /// # Safety
-/// `out` must be NULL or valid for one write.
+/// `out` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_sarsa_config(
     keepers: u32,
@@ -560,7 +564,8 @@ pub unsafe extern "C" fn tdt_keepaway_features(
 /// not written.
 ///
 /// # Safety
-/// `source` must be NULL or a live handle; `out_transfer` NULL or valid for one write.
+/// `source` must be NULL or a live handle; `out_transfer` must be valid for one write
+/// (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_transfer_new(
     source: *const tdt_source,
@@ -622,7 +627,7 @@ pub unsafe extern "C" fn tdt_keepaway_transfer_free(transfer: *mut tdt_keepaway_
 ///
 /// # Safety
 /// `transfer` must be NULL or a live handle; the arrays valid for their lengths;
-/// `out_mapping` NULL or valid for one write.
+/// `out_mapping` NULL (not wanted) or valid for one write.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_transfer_offsets(
     transfer: *mut tdt_keepaway_transfer,
@@ -665,7 +670,8 @@ pub unsafe extern "C" fn tdt_keepaway_transfer_offsets(
 /// Reads one value of a live keepaway transfer into `out`.
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 unsafe fn getter<T>(
     transfer: *const tdt_keepaway_transfer,
     out: *mut T,
@@ -697,7 +703,8 @@ fn check_mapping(t: &tdt_keepaway_transfer, mapping: usize) -> Result<(), Fail> 
 /// Stores the number of mappings in the pool in `*out`.
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_transfer_num_mappings(
     transfer: *const tdt_keepaway_transfer,
@@ -711,7 +718,8 @@ pub unsafe extern "C" fn tdt_keepaway_transfer_num_mappings(
 /// used a mapping) in `*out`.
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_transfer_usage_decisions(
     transfer: *const tdt_keepaway_transfer,
@@ -726,7 +734,8 @@ pub unsafe extern "C" fn tdt_keepaway_transfer_usage_decisions(
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_transfer_usage_chosen(
     transfer: *const tdt_keepaway_transfer,
@@ -748,7 +757,8 @@ pub unsafe extern "C" fn tdt_keepaway_transfer_usage_chosen(
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_keepaway_transfer_usage_share(
     transfer: *const tdt_keepaway_transfer,

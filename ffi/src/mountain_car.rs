@@ -156,7 +156,7 @@ fn check(expected: usize, actual: usize) -> Result<(), Fail> {
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER`.
 ///
 /// # Safety
-/// `out_env` must be NULL or valid for one write.
+/// `out_env` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_mountain_car_new(
     dimensions: u32,
@@ -195,7 +195,8 @@ pub unsafe extern "C" fn tdt_mountain_car_free(env: *mut tdt_mountain_car) {
 /// 5) in `*out_actions`.
 ///
 /// # Safety
-/// `env` must be NULL or a live handle; the outputs NULL or valid for one write.
+/// `env` must be NULL or a live handle; each output must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_mountain_car_shape(
     env: *const tdt_mountain_car,
@@ -296,7 +297,7 @@ pub unsafe extern "C" fn tdt_mountain_car_reset_to(
 ///
 /// # Safety
 /// `env`, `agent` must be NULL or live handles; `transfer` NULL or a live handle;
-/// `out_steps` NULL or valid for one write.
+/// `out_steps` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_mountain_car_run_episode(
     env: *mut tdt_mountain_car,
@@ -328,7 +329,7 @@ pub unsafe extern "C" fn tdt_mountain_car_run_episode(
 ///
 /// # Safety
 /// `env` must be NULL or a live handle; `out_state` valid for `state_len` writes;
-/// `out_transition` NULL or valid for one write.
+/// `out_transition` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_mountain_car_step(
     env: *mut tdt_mountain_car,
@@ -393,7 +394,8 @@ pub unsafe extern "C" fn tdt_mountain_car_state(
 /// Stores the steps taken in this episode in `*out`.
 ///
 /// # Safety
-/// `env` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `env` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_mountain_car_steps(
     env: *const tdt_mountain_car,

@@ -209,7 +209,8 @@ pub(crate) fn set_last_error(args: fmt::Arguments<'_>) {
 /// with the text's length in bytes. Nothing is written unless it all fits.
 ///
 /// # Safety
-/// `buf` must be NULL or valid for `len` bytes of writes; `out_len` NULL or valid.
+/// `buf` must be valid for `len` bytes of writes (NULL is `TDT_STATUS_NULL_POINTER`);
+/// `out_len` NULL (not wanted) or valid for one write.
 unsafe fn copy_text(text: &[u8], buf: *mut c_char, len: usize, out_len: *mut usize) -> tdt_status {
     if buf.is_null() {
         return tdt_status::NullPointer;
@@ -243,8 +244,8 @@ unsafe fn copy_text(text: &[u8], buf: *mut c_char, len: usize, out_len: *mut usi
 /// error.
 ///
 /// # Safety
-/// `buf` must be NULL or valid for `len` bytes of writes, and `out_len` NULL or valid for
-/// one write.
+/// `buf` must be valid for `len` bytes of writes (NULL is `TDT_STATUS_NULL_POINTER`), and
+/// `out_len` NULL (not wanted) or valid for one write.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_status_message(
     status: u32,
@@ -271,8 +272,8 @@ pub unsafe extern "C" fn tdt_status_message(
 /// change the last error.
 ///
 /// # Safety
-/// `buf` must be NULL or valid for `len` bytes of writes, and `out_len` NULL or valid for
-/// one write.
+/// `buf` must be valid for `len` bytes of writes (NULL is `TDT_STATUS_NULL_POINTER`), and
+/// `out_len` NULL (not wanted) or valid for one write.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_last_error_message(
     buf: *mut c_char,

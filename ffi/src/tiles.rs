@@ -23,7 +23,7 @@ pub const TDT_MAX_COORDINATES: usize = 24;
 ///
 /// # Safety
 /// Each array must be valid for its length (NULL is allowed for a length of 0); `out_len`
-/// must be valid for one write.
+/// must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_tiling_coordinates(
     num_tilings: u32,
@@ -151,7 +151,8 @@ pub unsafe extern "C" fn tdt_action_tiles_hashed(
 /// outside `1..=32`.
 ///
 /// # Safety
-/// `coords` must be valid for `n_coords` reads (NULL for 0); `out_index` for one write.
+/// `coords` must be valid for `n_coords` reads (NULL for 0); `out_index` must be valid
+/// for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_tile_index(
     hash_bits: u32,

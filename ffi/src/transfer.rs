@@ -100,7 +100,8 @@ fn source_from(bytes: &[u8]) -> Result<tdt_source, Fail> {
 /// written.
 ///
 /// # Safety
-/// `buf` must be valid for `buf_len` reads; `out_source` NULL or valid for one write.
+/// `buf` must be valid for `buf_len` reads; `out_source` must be valid for one write
+/// (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_source_from_bytes(
     buf: *const u8,
@@ -128,8 +129,8 @@ pub unsafe extern "C" fn tdt_source_from_bytes(
 /// is not a regular file: a FIFO, a device, a directory; never blocks on one).
 ///
 /// # Safety
-/// `path` must be NULL or a NUL-terminated string; `out_source` NULL or valid for one
-/// write.
+/// `path` must be NULL or a NUL-terminated string; `out_source` must be valid for one
+/// write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_source_from_file(
     path: *const c_char,
@@ -161,7 +162,8 @@ pub unsafe extern "C" fn tdt_source_free(source: *mut tdt_source) {
 /// `*out_inputs`.
 ///
 /// # Safety
-/// `source` must be NULL or a live handle; the outputs NULL or valid for one write.
+/// `source` must be NULL or a live handle; each output must be valid for one write (NULL
+/// is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_source_shape(
     source: *const tdt_source,
@@ -305,7 +307,8 @@ pub(crate) unsafe fn mapping(
 ///
 /// # Safety
 /// `source` must be NULL or a live handle; `mappings` valid for `n_mappings` reads, each
-/// with arrays valid for their lengths; `out_transfer` NULL or valid for one write.
+/// with arrays valid for their lengths; `out_transfer` must be valid for one write (NULL
+/// is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_transfer_new(
     method: u32,
@@ -376,7 +379,7 @@ pub unsafe extern "C" fn tdt_transfer_free(transfer: *mut tdt_transfer) {
 ///
 /// # Safety
 /// `transfer` must be NULL or a live handle; `agent` NULL or a live handle; the arrays
-/// valid for their lengths; `out_mapping` NULL or valid for one write.
+/// valid for their lengths; `out_mapping` NULL (not wanted) or valid for one write.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_transfer_offsets(
     transfer: *mut tdt_transfer,
@@ -426,7 +429,8 @@ pub unsafe extern "C" fn tdt_transfer_offsets(
 /// Stores the number of mappings in the pool in `*out`.
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_transfer_num_mappings(
     transfer: *const tdt_transfer,
@@ -440,7 +444,8 @@ pub unsafe extern "C" fn tdt_transfer_num_mappings(
 /// mapping) in `*out`.
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_transfer_usage_decisions(
     transfer: *const tdt_transfer,
@@ -467,7 +472,8 @@ fn check_mapping(t: &tdt_transfer, mapping: usize) -> Result<(), Fail> {
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_transfer_usage_chosen(
     transfer: *const tdt_transfer,
@@ -489,7 +495,8 @@ pub unsafe extern "C" fn tdt_transfer_usage_chosen(
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside the pool).
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_transfer_usage_share(
     transfer: *const tdt_transfer,
@@ -514,7 +521,7 @@ pub unsafe extern "C" fn tdt_transfer_usage_share(
 ///
 /// # Safety
 /// `transfer` must be NULL or a live handle; `out` valid for `out_len` writes;
-/// `out_chosen` NULL or valid for one write.
+/// `out_chosen` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn tdt_transfer_usage_mean_state(
     transfer: *const tdt_transfer,
@@ -540,7 +547,8 @@ pub unsafe extern "C" fn tdt_transfer_usage_mean_state(
 /// Reads one value of a live transfer into `out`.
 ///
 /// # Safety
-/// `transfer` must be NULL or a live handle; `out` NULL or valid for one write.
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
 unsafe fn usage_getter<T>(
     transfer: *const tdt_transfer,
     out: *mut T,

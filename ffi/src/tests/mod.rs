@@ -2,6 +2,7 @@
 
 mod bad_input;
 mod files;
+mod header_docs;
 mod keepaway;
 mod safe_save;
 mod same_numbers;
