@@ -172,9 +172,7 @@ impl QMeta {
     pub fn num_weights(&self) -> usize {
         1usize << self.hash_bits
     }
-}
 
-impl QMeta {
     /// The tile widths in use: the first `num_inputs` entries of
     /// [`QMeta::tile_widths`] (all of them if `num_inputs` exceeds [`MAX_INPUTS`]).
     pub fn used_tile_widths(&self) -> &[f64] {
