@@ -18,6 +18,7 @@
 //! | [`snapshot`] | frozen Q-functions as versioned bytes |
 //! | [`mapping`] | inter-task mappings ⟨X^S, X^A⟩ |
 //! | [`transfer`] | frozen source Q, Q-value reuse, Value-Addition, mapping usage |
+//! | [`term_table`] | a per-variable frozen source with its terms tabulated (the same values, read from a table) |
 //! | [`rng`] | the specified PRNG (xoshiro256++ seeded by SplitMix64) |
 //! | [`error`] | the crate's one error type |
 //!
@@ -39,6 +40,7 @@ pub mod rng;
 pub mod sarsa;
 pub mod snapshot;
 mod term_cache;
+pub mod term_table;
 pub mod tiles;
 pub mod traces;
 pub mod transfer;

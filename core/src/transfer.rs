@@ -216,20 +216,29 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> SourceQ for FrozenQ<W> {
 
 impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
     /// The per-variable term of `variable` at `x` (already divided by its tile width) for
-    /// every action: the sum, tilings in order from 0.0, of the weights of its
-    /// `num_tilings` tiles. Indices come from a `2^hash_bits`-entry hash and the table has
-    /// `2^hash_bits` weights (checked by `FrozenQ::new`), so every index is in range.
+    /// every action ([`FrozenQ::quantized_term`] of its quantisation).
     fn term_of_scaled(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
+        let mut q = [0i64; 1];
+        crate::tiles::quantize(self.meta.num_tilings, &[x], &mut q)?;
+        self.quantized_term(variable, q[0], out);
+        Ok(())
+    }
+
+    /// The per-variable term of `variable` at the quantised value `q` for every action:
+    /// the sum, tilings in order from 0.0, of the weights of its `num_tilings` tiles.
+    /// Indices come from a `2^hash_bits`-entry hash and the table has `2^hash_bits`
+    /// weights (checked by `FrozenQ::new`), so every index is in range.
+    pub(crate) fn quantized_term(&self, variable: usize, q: i64, out: &mut [f64]) {
         let w = self.q.weights();
         out.fill(0.0);
-        fast::for_each_variable_action_tile(
+        fast::for_each_quantized_variable_action_tile(
             self.meta.hash_bits,
             self.meta.num_tilings,
-            x,
+            q,
             variable,
             out.len(),
             |a, _, i| out[a] += w[i as usize],
-        )
+        );
     }
 }
 

@@ -19,7 +19,9 @@
 //! [`derive_seed`]`(t, 100 + 10·Ks + Ts)`, every target run from `derive_seed(t, 1)`.
 
 use crate::keepaway::records::{RunRecord, SourceRecord};
-use crate::keepaway::run::{KeeperOffsets, KeeperTransfer, TABLE_BITS, freeze, keeper_agents};
+use crate::keepaway::run::{
+    KeeperOffsets, KeeperTransfer, TABLE_BITS, freeze, keeper_agents, term_tables,
+};
 use rand_core::SeedableRng;
 use td_transfer::keepaway::learn::{KeepawayTiles, run_episode, run_episode_with};
 use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
@@ -302,7 +304,11 @@ pub fn target_run_observed(
     let mut cycles = Vec::new();
     let mut total = 0u64;
     let mut transfers: Vec<KeeperTransfer<'_>> = Vec::new();
-    if let (Some((frozen, src)), false) = (source, method == Method::NoTransfer) {
+    let tables = match source {
+        Some((frozen, _)) if method != Method::NoTransfer => term_tables(frozen)?,
+        _ => Vec::new(),
+    };
+    if let (Some((_, src)), false) = (source, method == Method::NoTransfer) {
         let (pool, tm): (Vec<_>, _) = match method {
             Method::NearestAgents => (
                 vec![nearest_agents(target, src)?],
@@ -314,7 +320,7 @@ pub fn target_run_observed(
             ),
         };
         for i in 0..k {
-            transfers.push(Transfer::new(tm, &frozen[i % frozen.len()], pool.clone())?);
+            transfers.push(Transfer::new(tm, &tables[i % tables.len()], pool.clone())?);
         }
     }
     let on_offsets = &mut *observer.on_offsets;

@@ -9,6 +9,7 @@ use td_transfer::keepaway::learn::{
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
+use td_transfer::term_table::TermTable;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, SarsaLambda, Xoshiro256PlusPlus};
@@ -169,9 +170,37 @@ pub fn freeze(
         .collect()
 }
 
-/// One target keeper's transfer: its frozen source keeper and the mapping pool.
+/// Tile widths from 0 of every source variable whose terms [`term_tables`] tabulate:
+/// 18 covers angles up to 180° at 10° and distances up to 54 m at 3 m (the field's
+/// diagonal is 35.4 m); a value beyond is computed from the weights, with the same result.
+pub const TERM_TABLE_WIDTHS: u32 = 18;
+
+/// A frozen source keeper with its terms tabulated ([`TermTable`]).
+pub type SourceTable<'a> = TermTable<'a, Vec<f64>, Vec<f64>>;
+
+/// The source keepers' [`SourceTable`]s, [`TERM_TABLE_WIDTHS`] wide: the values of the
+/// frozen keepers bit for bit, at a table read per term.
+///
+/// # Errors
+/// The errors of [`TermTable::new`] (a source that is not per-variable).
+pub fn term_tables(sources: &[FrozenQ<Vec<f64>>]) -> Result<Vec<SourceTable<'_>>, Error> {
+    sources
+        .iter()
+        .map(|f| {
+            let len = SourceTable::storage_len(f.meta(), TERM_TABLE_WIDTHS).ok_or(
+                Error::InvalidParameter {
+                    name: "term table widths",
+                    expected: "a table whose size fits usize",
+                },
+            )?;
+            TermTable::new(f, TERM_TABLE_WIDTHS, vec![0.0; len])
+        })
+        .collect()
+}
+
+/// One target keeper's transfer: its source keeper's table and the mapping pool.
 pub type KeeperTransfer<'a> =
-    Transfer<&'a FrozenQ<Vec<f64>>, Vec<InterTaskMapping<KeepawayMapping>>, KeepawayMapping>;
+    Transfer<&'a SourceTable<'a>, Vec<InterTaskMapping<KeepawayMapping>>, KeepawayMapping>;
 
 /// The keepers' transfers as the keepaway driver's offset source: keeper `i` maps the
 /// positions it sees ([`Keepaway::positions`]) through `transfers[i]`. The mappings draw
@@ -249,8 +278,9 @@ pub fn transfer_run(
     let config = target.with_policy(KeeperPolicy::Learning);
     let (k, t) = (config.keepers, config.takers);
     let pool: Vec<InterTaskMapping<_>> = mapping_pool((k, t), source)?.iter().copied().collect();
+    let tables = term_tables(sources)?;
     let transfers = (0..k)
-        .map(|i| Transfer::new(method, &sources[i % sources.len()], pool.clone()))
+        .map(|i| Transfer::new(method, &tables[i % tables.len()], pool.clone()))
         .collect::<Result<Vec<_>, _>>()?;
     let mut offsets = KeeperOffsets::new(transfers, k + t, seed, |_: &[f64]| {});
     let mut sim = Keepaway::new(config)?;

@@ -271,15 +271,34 @@ pub(crate) fn for_each_variable_action_tile(
     x: f64,
     var: usize,
     num_actions: usize,
-    mut tile: impl FnMut(usize, usize, u32),
+    tile: impl FnMut(usize, usize, u32),
 ) -> Result<(), Error> {
-    let mut q = [0i64; MAX_COORDINATES];
-    let len = prepare(num_tilings, &[x], 2, &mut q)?;
+    let mut q = [0i64; 1];
+    super::quantize(num_tilings, &[x], &mut q)?;
+    for_each_quantized_variable_action_tile(bits, num_tilings, q[0], var, num_actions, tile);
+    Ok(())
+}
+
+/// [`for_each_variable_action_tile`] of a value already quantised by
+/// [`super::quantize`] (`q = ⌊x · num_tilings⌋`): the tiles of a variable depend on its
+/// value only through `q`, which is what lets [`crate::term_table`] tabulate them.
+/// `num_tilings` must be valid (checked by the quantisation).
+pub(crate) fn for_each_quantized_variable_action_tile(
+    bits: u32,
+    num_tilings: u32,
+    quantized: i64,
+    var: usize,
+    num_actions: usize,
+    mut tile: impl FnMut(usize, usize, u32),
+) {
     if num_actions == 0 {
         // As in `joint_action_tiles`: no loop over the tilings when nothing is written.
-        return Ok(());
+        return;
     }
-    let seed = HASH_SEED ^ len as u64;
+    let mut q = [0i64; MAX_COORDINATES];
+    q[0] = quantized;
+    // The coordinate vector `[t, q, a, var]`.
+    let seed = HASH_SEED ^ 4;
     let shift = 64 - bits;
     for_each_prefix(num_tilings, &q, 1, seed, |t, p| {
         for a in 0..num_actions {
@@ -290,7 +309,6 @@ pub(crate) fn for_each_variable_action_tile(
             );
         }
     });
-    Ok(())
 }
 
 #[cfg(test)]

@@ -210,8 +210,13 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Traces for LazyTraces<P, 
 impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, CAP> {
     #[inline]
     fn read(&self, weights: &[f64], index: u32) -> f64 {
-        let slot = self.position.as_ref()[index as usize];
         let w = weights[index as usize];
+        // Without live traces every position is absent: skip the map (a random access
+        // into one `u32` per weight), as at an episode's first decision.
+        if self.alive == 0 {
+            return w;
+        }
+        let slot = self.position.as_ref()[index as usize];
         if slot == ABSENT {
             w
         } else {
@@ -252,6 +257,11 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
 
     #[inline]
     fn clear(&mut self, weights: &mut [f64], index: u32) {
+        // Nothing to clear without live traces (always so with λ = 0 once the update has
+        // expired the last decision's traces): skip the map.
+        if self.alive == 0 {
+            return;
+        }
         let slot = self.position.as_ref()[index as usize];
         if slot != ABSENT {
             self.retire(weights, slot as usize);
@@ -290,8 +300,9 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
         }
         self.head = 0;
         self.cursor = 0;
-        self.trace.fill(0.0);
-        self.sums.fill(0.0);
+        // Slots from `lifetime` on are never used.
+        self.trace[..self.lifetime].fill(0.0);
+        self.sums[..self.lifetime].fill(0.0);
     }
 
     fn add_pending(&self, weights: &mut [f64]) {
