@@ -18,7 +18,9 @@ use td_transfer_lab::keepaway::analysis::analyse;
 use td_transfer_lab::keepaway::experiment::{
     TableSpec, parse_hours, parse_table, run_trials, source_checkpoints,
 };
-use td_transfer_lab::keepaway::records::{Records, merge, records_from_str, records_to_string};
+use td_transfer_lab::keepaway::records::{
+    Records, merge, part_from_str, records_to_string, shard_records_to_string,
+};
 use td_transfer_lab::keepaway::render::{report, write_outputs};
 use td_transfer_lab::progress;
 use td_transfer_lab::trials::{Shard, default_threads};
@@ -117,17 +119,13 @@ fn run(args: Args) -> Result<(), String> {
             sources,
             runs,
         };
-        let path = out.join(
-            args.shard
-                .map_or("records.jsonl".into(), Shard::records_file),
-        );
+        let (path, text) = match args.shard {
+            None => ("records.jsonl".into(), records_to_string(&records)),
+            Some(s) => (s.records_file(), shard_records_to_string(&records, s)),
+        };
+        let path = out.join(path);
         std::fs::create_dir_all(&out)
-            .and_then(|()| {
-                td_transfer_lab::snapshot_file::write_atomic(
-                    &path,
-                    records_to_string(&records).as_bytes(),
-                )
-            })
+            .and_then(|()| td_transfer_lab::snapshot_file::write_atomic(&path, text.as_bytes()))
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         eprintln!("records: {}", path.display());
         if args.shard.is_some() {
@@ -136,7 +134,7 @@ fn run(args: Args) -> Result<(), String> {
         }
         records
     } else {
-        let parts = read_record_files(&args.merge, records_from_str)?;
+        let parts = read_record_files(&args.merge, part_from_str)?;
         merge(parts).map_err(|e| format!("cannot merge: {e}"))?
     };
     let analysis = analyse(&records);

@@ -17,7 +17,7 @@ use td_transfer_lab::formats::read_record_files;
 use td_transfer_lab::mountain_car::analysis::analyse;
 use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
 use td_transfer_lab::mountain_car::records::{
-    RecordSettings, merge, records_from_str, records_to_string,
+    RecordSettings, merge, part_from_str, records_to_string, shard_records_to_string,
 };
 use td_transfer_lab::mountain_car::render::{report, write_outputs};
 use td_transfer_lab::progress;
@@ -115,17 +115,16 @@ fn run(args: Args) -> Result<(), String> {
             .into_iter()
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| format!("a trial failed: {e}"))?;
-        let path = args.out.join(
-            args.shard
-                .map_or("records.jsonl".into(), Shard::records_file),
-        );
+        let (path, text) = match args.shard {
+            None => ("records.jsonl".into(), records_to_string(&record, &trials)),
+            Some(s) => (
+                s.records_file(),
+                shard_records_to_string(&record, s, n_trials, &trials),
+            ),
+        };
+        let path = args.out.join(path);
         std::fs::create_dir_all(&args.out)
-            .and_then(|()| {
-                td_transfer_lab::snapshot_file::write_atomic(
-                    &path,
-                    records_to_string(&record, &trials).as_bytes(),
-                )
-            })
+            .and_then(|()| td_transfer_lab::snapshot_file::write_atomic(&path, text.as_bytes()))
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         eprintln!("records: {}", path.display());
         if args.shard.is_some() {
@@ -134,7 +133,7 @@ fn run(args: Args) -> Result<(), String> {
         }
         (record, trials)
     } else {
-        let parts = read_record_files(&args.merge, records_from_str)?;
+        let parts = read_record_files(&args.merge, part_from_str)?;
         merge(parts).map_err(|e| format!("cannot merge: {e}"))?
     };
     if trials.len() < 2 {

@@ -21,6 +21,7 @@
 //! - Y. Shafranovich (2005), RFC 4180, "Common Format and MIME Type for Comma-Separated
 //!   Values (CSV) Files", section 2.
 
+use crate::trials::ShardSetError;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -75,8 +76,8 @@ pub enum RecordsError {
         /// The 1-based number of the first extra line.
         line: usize,
     },
-    /// Shards that cannot be combined: what is wrong with them.
-    Merge(String),
+    /// Record files that are not the complete set of shards of one experiment.
+    Shards(ShardSetError),
 }
 
 impl fmt::Display for RecordsError {
@@ -99,8 +100,14 @@ impl fmt::Display for RecordsError {
             Self::Trailing { line } => {
                 write!(f, "line {line}: more lines than the header announces")
             }
-            Self::Merge(message) => f.write_str(message),
+            Self::Shards(e) => e.fmt(f),
         }
+    }
+}
+
+impl From<ShardSetError> for RecordsError {
+    fn from(e: ShardSetError) -> Self {
+        Self::Shards(e)
     }
 }
 
@@ -108,6 +115,7 @@ impl std::error::Error for RecordsError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Self::Json { source, .. } => Some(source),
+            Self::Shards(e) => Some(e),
             _ => None,
         }
     }

@@ -2,6 +2,7 @@
 //! split of an experiment's trials over several jobs.
 
 use rayon::iter::{IntoParallelIterator, ParallelIterator};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 use std::str::FromStr;
 
@@ -57,8 +58,8 @@ pub fn default_threads() -> usize {
 /// `count`, so `count` jobs with shards `0/N` … `N-1/N` run every trial exactly once.
 ///
 /// Parsed from `I/N` with `0 <= I < N` ([`FromStr`]) and printed the same way
-/// ([`fmt::Display`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// ([`fmt::Display`]); record files hold it as that string.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Shard {
     index: usize,
     count: usize,
@@ -70,9 +71,28 @@ impl Shard {
         (index < count).then_some(Self { index, count })
     }
 
+    /// The whole experiment as one shard, `0/1`: what a record file without a shard tag
+    /// holds.
+    pub const WHOLE: Self = Self { index: 0, count: 1 };
+
+    /// `I`, in `0..N`.
+    pub fn index(self) -> usize {
+        self.index
+    }
+
+    /// `N`, at least 1.
+    pub fn count(self) -> usize {
+        self.count
+    }
+
     /// Whether trial `trial` belongs to this shard.
     pub fn contains(self, trial: usize) -> bool {
         trial % self.count == self.index
+    }
+
+    /// The trials of an experiment of `trials` trials that this shard runs, in order.
+    pub fn trials(self, trials: usize) -> impl Iterator<Item = usize> {
+        (self.index..trials).step_by(self.count)
     }
 
     /// The name of this shard's record file, `records-I-of-N.jsonl`.
@@ -102,6 +122,267 @@ impl FromStr for Shard {
         let (index, count) = (whole(i)?, whole(n)?);
         Self::new(index, count).ok_or_else(|| format!("'{s}' needs 0 <= I < N"))
     }
+}
+
+impl Serialize for Shard {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Shard {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+/// What a merge knows of one record file: its shard, the trial count of the experiment
+/// it belongs to, the settings it was made with, and the trials it holds completely.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShardPart {
+    /// The file's shard ([`Shard::WHOLE`] for a file without a shard tag).
+    pub shard: Shard,
+    /// Trials of the whole experiment.
+    pub total: usize,
+    /// The settings that must agree between shards, as (name, value) pairs in a fixed
+    /// order (the total is compared separately).
+    pub settings: Vec<(&'static str, String)>,
+    /// The indices of the trials the file holds, in any order; a trial held twice is
+    /// listed twice.
+    pub trials: Vec<usize>,
+}
+
+/// Why record files are not the complete set of shards of one experiment. Files are
+/// numbered from 0 in the order given to the merge; messages count from 1.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ShardSetError {
+    /// No record files.
+    Empty,
+    /// Two files belong to splits into different numbers of shards (a file without a
+    /// shard tag is a whole run, `0/1`).
+    Counts {
+        /// The first file's shard.
+        first: Shard,
+        /// The position of the file that differs.
+        file: usize,
+        /// Its shard.
+        other: Shard,
+    },
+    /// A file was made with other settings than the first file.
+    Settings {
+        /// The position of the file that differs.
+        file: usize,
+        /// Its shard.
+        shard: Shard,
+        /// The setting's name as the record header spells it.
+        field: &'static str,
+        /// The first file's value.
+        first: String,
+        /// This file's value.
+        found: String,
+    },
+    /// Shards of the split are absent or given more than once.
+    Incomplete {
+        /// `N`, the shards of the split.
+        count: usize,
+        /// Shard indices no file holds, ascending.
+        missing: Vec<usize>,
+        /// Shard indices more than one file holds, ascending.
+        repeated: Vec<usize>,
+    },
+    /// A file's trials are not its shard's (`I`, `I + N`, … below the total).
+    Trials {
+        /// The file's shard.
+        shard: Shard,
+        /// Trials of the shard the file lacks, ascending.
+        missing: Vec<usize>,
+        /// Trials the file holds that are not the shard's, or holds twice, ascending.
+        unexpected: Vec<usize>,
+    },
+    /// A file holds some of a trial's records but not all of them (or one twice).
+    PartialTrial {
+        /// The file's shard.
+        shard: Shard,
+        /// The trial.
+        trial: usize,
+        /// What is absent or repeated.
+        what: String,
+    },
+}
+
+/// `items` joined by ", ".
+fn list<T: fmt::Display>(items: impl IntoIterator<Item = T>) -> String {
+    items
+        .into_iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl fmt::Display for ShardSetError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Empty => write!(f, "no record files to merge"),
+            Self::Counts { first, file, other } => write!(
+                f,
+                "record file 1 is shard {first} but record file {} is shard {other}: \
+                 they belong to splits into {} and {} shards (a file without a shard tag \
+                 is a whole run, 0/1)",
+                file + 1,
+                first.count,
+                other.count
+            ),
+            Self::Settings {
+                file,
+                shard,
+                field,
+                first,
+                found,
+            } => write!(
+                f,
+                "record file {} (shard {shard}) has {field} = {found} but record file 1 \
+                 has {field} = {first}: the shards come from different runs",
+                file + 1
+            ),
+            Self::Incomplete {
+                count,
+                missing,
+                repeated,
+            } => {
+                let n = *count;
+                let names = |v: &[usize]| list(v.iter().map(|&i| format!("{i}/{n}")));
+                write!(f, "incomplete set of {n} shards:")?;
+                if let [i] = missing[..] {
+                    write!(
+                        f,
+                        " missing {i}/{n} (rerun --shard {i}/{n} with the other flags unchanged)"
+                    )?;
+                } else if !missing.is_empty() {
+                    write!(
+                        f,
+                        " missing {} (rerun each with --shard I/{n} and the other flags unchanged)",
+                        names(missing)
+                    )?;
+                }
+                if !missing.is_empty() && !repeated.is_empty() {
+                    f.write_str(";")?;
+                }
+                if !repeated.is_empty() {
+                    write!(f, " given more than once: {}", names(repeated))?;
+                }
+                Ok(())
+            }
+            Self::Trials {
+                shard,
+                missing,
+                unexpected,
+            } => {
+                write!(f, "the record file of shard {shard}")?;
+                if !missing.is_empty() {
+                    write!(f, " lacks trials {}", list(missing))?;
+                }
+                if !missing.is_empty() && !unexpected.is_empty() {
+                    f.write_str(" and")?;
+                }
+                if !unexpected.is_empty() {
+                    write!(
+                        f,
+                        " holds trials {} that are not its own or appear twice",
+                        list(unexpected)
+                    )?;
+                }
+                Ok(())
+            }
+            Self::PartialTrial { shard, trial, what } => write!(
+                f,
+                "the record file of shard {shard} holds part of trial {trial}: {what}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ShardSetError {}
+
+/// Checks that `parts` are each shard `0/N` … `N-1/N` of one experiment exactly once,
+/// made with the same settings, each holding exactly its own trials. Checks run in that
+/// order (split, settings, shard set, trials), and the first that fails is reported.
+///
+/// # Errors
+/// The [`ShardSetError`] of the first check that fails.
+pub fn check_shard_set(parts: &[ShardPart]) -> Result<(), ShardSetError> {
+    let first = parts.first().ok_or(ShardSetError::Empty)?;
+    let n = first.shard.count;
+    if let Some((file, p)) = parts.iter().enumerate().find(|(_, p)| p.shard.count != n) {
+        return Err(ShardSetError::Counts {
+            first: first.shard,
+            file,
+            other: p.shard,
+        });
+    }
+    let with_total = |p: &ShardPart| {
+        let mut s = vec![("trials", p.total.to_string())];
+        s.extend(p.settings.iter().cloned());
+        s
+    };
+    let reference = with_total(first);
+    for (file, p) in parts.iter().enumerate().skip(1) {
+        let mine = with_total(p);
+        if let Some(((field, a), (_, b))) = reference.iter().zip(&mine).find(|(a, b)| a != b) {
+            return Err(ShardSetError::Settings {
+                file,
+                shard: p.shard,
+                field,
+                first: a.clone(),
+                found: b.clone(),
+            });
+        }
+    }
+    let mut held = vec![0_usize; n];
+    for p in parts {
+        held[p.shard.index] += 1;
+    }
+    let which =
+        |keep: fn(usize) -> bool| -> Vec<usize> { (0..n).filter(|&i| keep(held[i])).collect() };
+    let (missing, repeated) = (which(|k| k == 0), which(|k| k > 1));
+    if !missing.is_empty() || !repeated.is_empty() {
+        return Err(ShardSetError::Incomplete {
+            count: n,
+            missing,
+            repeated,
+        });
+    }
+    for p in parts {
+        let mut have = p.trials.clone();
+        have.sort_unstable();
+        let want: Vec<usize> = p.shard.trials(p.total).collect();
+        let missing: Vec<usize> = want
+            .iter()
+            .copied()
+            .filter(|t| have.binary_search(t).is_err())
+            .collect();
+        let mut unexpected: Vec<usize> = have
+            .windows(2)
+            .filter(|w| w[0] == w[1])
+            .map(|w| w[0])
+            .chain(
+                have.iter()
+                    .copied()
+                    .filter(|t| !p.shard.contains(*t) || *t >= p.total),
+            )
+            .collect();
+        unexpected.sort_unstable();
+        unexpected.dedup();
+        if !missing.is_empty() || !unexpected.is_empty() {
+            return Err(ShardSetError::Trials {
+                shard: p.shard,
+                missing,
+                unexpected,
+            });
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -4,8 +4,10 @@
 use td_transfer_lab::formats::RecordsError;
 use td_transfer_lab::mountain_car::experiment::{AgentRun, TrialResult, Usage};
 use td_transfer_lab::mountain_car::records::{
-    RecordSettings, merge, records_from_str, records_to_string,
+    Part, RecordSettings, merge, part_from_str, records_from_str, records_to_string,
+    shard_records_to_string,
 };
+use td_transfer_lab::trials::Shard;
 
 fn settings() -> RecordSettings {
     RecordSettings {
@@ -45,26 +47,41 @@ fn records_round_trip_exactly() {
     assert_eq!(back, trials);
 }
 
+/// The file of shard `index`/`count` of a `total`-trial run, read back.
+fn shard(index: usize, count: usize, total: usize, s: RecordSettings) -> Part {
+    let sh = Shard::new(index, count).unwrap();
+    let trials: Vec<TrialResult> = sh.trials(total).map(trial).collect();
+    part_from_str(&shard_records_to_string(&s, sh, total, &trials)).unwrap()
+}
+
 #[test]
 fn shards_merge_in_trial_order_and_conflicts_are_refused() {
-    let a = (settings(), vec![trial(1)]);
-    let b = (settings(), vec![trial(0), trial(2)]);
-    let (_, merged) = merge(vec![a.clone(), b.clone()]).unwrap();
+    let a = shard(1, 2, 3, settings());
+    let b = shard(0, 2, 3, settings());
+    assert_eq!(b.shard, Some((Shard::new(0, 2).unwrap(), 3)));
+    let (s, merged) = merge(vec![a.clone(), b.clone()]).unwrap();
+    assert_eq!(s, settings());
     assert_eq!(
         merged.iter().map(|t| t.trial).collect::<Vec<_>>(),
         [0, 1, 2]
     );
     assert!(
-        merge(vec![a.clone(), a.clone()]).is_err(),
-        "a repeated trial"
+        matches!(
+            merge(vec![a.clone(), a.clone()]),
+            Err(RecordsError::Shards(_))
+        ),
+        "a repeated shard"
     );
     let mut other = settings();
     other.base_seed = 7;
     assert!(
-        merge(vec![a, (other, vec![trial(3)])]).is_err(),
+        matches!(
+            merge(vec![a, shard(0, 2, 3, other)]),
+            Err(RecordsError::Shards(_))
+        ),
         "different settings"
     );
-    assert!(merge(Vec::new()).is_err());
+    assert!(matches!(merge(Vec::new()), Err(RecordsError::Shards(_))));
 }
 
 #[test]

@@ -20,6 +20,11 @@
 //! | `seed` | integer | base seed (0 to 2⁶⁴ − 1) |
 //! | `trials` | integer | trials of the whole experiment (a shard holds some of them) |
 //! | `max_hours` | float | length of every target run, simulated hours |
+//! | `shard` | string | shard files only: `"I/N"`, the `--shard` that wrote the file |
+//!
+//! A file without `shard` holds a whole run. A merge ([`merge`]) uses it to refuse a set
+//! of shard files with a shard missing or repeated; readers of files written before the
+//! field existed read such files as whole runs.
 //!
 //! A `source` line, one per (trial, source task, training episodes), e.g.
 //! `{"kind":"source","trial":0,"task":[3,2],"episodes":100,"hours":0.18,"performance":6.5}`:
@@ -46,8 +51,10 @@
 //! `examples/convert_records.rs` converts it.
 
 use crate::formats::{RecordsError, read_json_lines, write_json_lines};
-use crate::keepaway::experiment::table_spec;
+use crate::keepaway::experiment::{source_checkpoints, table_spec};
+use crate::trials::{Shard, ShardPart, ShardSetError, check_shard_set};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The `"format"` of the header line.
 pub const FORMAT: &str = "td-transfer/keepaway-records";
@@ -102,6 +109,15 @@ pub struct Records {
     pub runs: Vec<RunRecord>,
 }
 
+/// One record file as a merge sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    /// The file's shard; `None` for a whole run.
+    pub shard: Option<Shard>,
+    /// What the file holds.
+    pub records: Records,
+}
+
 /// The header's settings (after `format`, `version` and `lines`).
 #[derive(Debug, Serialize, Deserialize)]
 struct Header {
@@ -110,6 +126,8 @@ struct Header {
     trials: usize,
     #[serde(with = "crate::formats::real")]
     max_hours: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    shard: Option<Shard>,
 }
 
 /// A record line as written.
@@ -130,11 +148,23 @@ enum Line {
 
 /// The record file's text (format version 2, see the module docs).
 pub fn records_to_string(r: &Records) -> String {
+    write_records(r, None)
+}
+
+/// The record file of shard `shard`, holding `r` (the shard's trials):
+/// [`records_to_string`]'s text with `shard` in the header.
+pub fn shard_records_to_string(r: &Records, shard: Shard) -> String {
+    write_records(r, Some(shard))
+}
+
+/// The record file's text, with a shard tag when `shard` is given.
+fn write_records(r: &Records, shard: Option<Shard>) -> String {
     let header = Header {
         table: r.table,
         seed: r.seed,
         trials: r.trials,
         max_hours: r.max_hours,
+        shard,
     };
     let lines: Vec<LineRef<'_>> = r
         .sources
@@ -145,13 +175,22 @@ pub fn records_to_string(r: &Records) -> String {
     write_json_lines(FORMAT, VERSION, &header, &lines)
 }
 
-/// Parses [`records_to_string`]'s text.
+/// Parses [`records_to_string`]'s text (a shard tag is read and dropped;
+/// [`part_from_str`] keeps it).
+///
+/// # Errors
+/// As [`part_from_str`].
+pub fn records_from_str(text: &str) -> Result<Records, RecordsError> {
+    part_from_str(text).map(|p| p.records)
+}
+
+/// Parses a record file, whole run or shard, for [`merge`].
 ///
 /// # Errors
 /// A [`RecordsError`] for a file that is empty, of another format or version, truncated,
 /// or has a line that does not parse; [`RecordsError::Invalid`] for an unknown table or
 /// a run of a condition the table does not have.
-pub fn records_from_str(text: &str) -> Result<Records, RecordsError> {
+pub fn part_from_str(text: &str) -> Result<Part, RecordsError> {
     let (h, lines): (Header, Vec<(usize, Line)>) = read_json_lines(text, FORMAT, VERSION)?;
     let conditions = table_spec(h.table)
         .ok_or_else(|| RecordsError::Invalid {
@@ -183,45 +222,90 @@ pub fn records_from_str(text: &str) -> Result<Records, RecordsError> {
             Line::Run(x) => r.runs.push(x),
         }
     }
-    Ok(r)
+    Ok(Part {
+        shard: h.shard,
+        records: r,
+    })
 }
 
-/// Combines shards of one experiment (same table, seed, trials and run length): runs
+/// Combines the record files of one experiment (same table, seed, trials and run
+/// length): either one whole run's file, or every shard `0/N` … `N-1/N` once, each
+/// holding exactly its own trials, every trial with a run of each of the table's
+/// conditions and each of its frozen sources once ([`check_shard_set`]). Runs come out
 /// sorted by (trial, condition), sources by (trial, task, episodes).
 ///
 /// # Errors
-/// [`RecordsError::Merge`] for no shards, shards that disagree, or a run or source
-/// present twice.
-pub fn merge(parts: Vec<Records>) -> Result<Records, RecordsError> {
-    let fail = |m: &str| RecordsError::Merge(m.into());
-    let mut it = parts.into_iter();
-    let mut all = it.next().ok_or_else(|| fail("nothing to merge"))?;
+/// [`RecordsError::Shards`] naming the first problem: no files, files of different
+/// splits or settings, shards missing or repeated, a trial only partly in its file, or
+/// a file whose trials are not its shard's.
+pub fn merge(parts: Vec<Part>) -> Result<Records, RecordsError> {
+    let mut summary = Vec::with_capacity(parts.len());
+    for p in &parts {
+        let shard = p.shard.unwrap_or(Shard::WHOLE);
+        summary.push(ShardPart {
+            shard,
+            total: p.records.trials,
+            settings: vec![
+                ("table", p.records.table.to_string()),
+                ("seed", p.records.seed.to_string()),
+                ("max_hours", p.records.max_hours.to_string()),
+            ],
+            trials: whole_trials(&p.records, shard)?,
+        });
+    }
+    check_shard_set(&summary)?;
+    let mut it = parts.into_iter().map(|p| p.records);
+    let mut all = it.next().expect("check_shard_set refuses no files");
     for p in it {
-        if (p.table, p.seed, p.trials, p.max_hours.to_bits())
-            != (all.table, all.seed, all.trials, all.max_hours.to_bits())
-        {
-            return Err(fail("the shards come from different experiments"));
-        }
         all.sources.extend(p.sources);
         all.runs.extend(p.runs);
     }
     all.runs.sort_by_key(|r| (r.trial, r.condition));
-    if all
-        .runs
-        .windows(2)
-        .any(|w| (w[0].trial, w[0].condition) == (w[1].trial, w[1].condition))
-    {
-        return Err(fail("a target run appears in two shards"));
-    }
     all.sources.sort_by_key(|a| (a.trial, a.task, a.episodes));
-    if all
-        .sources
-        .windows(2)
-        .any(|w| (w[0].trial, w[0].task, w[0].episodes) == (w[1].trial, w[1].task, w[1].episodes))
-    {
-        return Err(fail("a frozen source appears in two shards"));
-    }
     Ok(all)
+}
+
+/// The trials `r` holds (read from the file of shard `shard`), after checking that each
+/// has one run per condition of the table and one record per frozen source of the
+/// table's checkpoints, no more and no fewer.
+fn whole_trials(r: &Records, shard: Shard) -> Result<Vec<usize>, ShardSetError> {
+    /// A frozen source's key: (task, training episodes).
+    type SourceKey = ((usize, usize), usize);
+    let spec = table_spec(r.table).expect("the reader refuses unknown tables");
+    let mut want: Vec<SourceKey> = source_checkpoints(&spec)
+        .into_iter()
+        .flat_map(|(task, eps)| eps.into_iter().map(move |e| (task, e)))
+        .collect();
+    want.sort_unstable();
+    let mut by_trial: BTreeMap<usize, (Vec<usize>, Vec<SourceKey>)> = BTreeMap::new();
+    for x in &r.runs {
+        by_trial.entry(x.trial).or_default().0.push(x.condition);
+    }
+    for s in &r.sources {
+        by_trial
+            .entry(s.trial)
+            .or_default()
+            .1
+            .push((s.task, s.episodes));
+    }
+    let conditions: Vec<usize> = (0..spec.conditions.len()).collect();
+    for (&trial, (runs, srcs)) in &mut by_trial {
+        runs.sort_unstable();
+        srcs.sort_unstable();
+        let partial = |what: String| ShardSetError::PartialTrial { shard, trial, what };
+        if *runs != conditions {
+            return Err(partial(format!(
+                "runs of conditions {runs:?}, the table has conditions 0 to {}, one run each",
+                conditions.len() - 1
+            )));
+        }
+        if *srcs != want {
+            return Err(partial(format!(
+                "frozen sources (task, episodes) {srcs:?}, the table needs {want:?}, one each"
+            )));
+        }
+    }
+    Ok(by_trial.into_keys().collect())
 }
 
 #[cfg(test)]
@@ -319,36 +403,102 @@ mod tests {
         ));
     }
 
+    /// Trial `trial` of Table 6 complete: its frozen sources and a run per condition.
+    fn table_6_trial(trial: usize) -> (Vec<SourceRecord>, Vec<RunRecord>) {
+        let spec = table_spec(6).unwrap();
+        let sources = source_checkpoints(&spec)
+            .into_iter()
+            .flat_map(|(task, eps)| eps.into_iter().map(move |episodes| (task, episodes)))
+            .map(|(task, episodes)| SourceRecord {
+                trial,
+                task,
+                episodes,
+                hours: 0.5,
+                performance: 6.0,
+            })
+            .collect();
+        let runs = (0..spec.conditions.len())
+            .rev()
+            .map(|condition| RunRecord {
+                trial,
+                condition,
+                cycles: vec![50 + trial as u32],
+            })
+            .collect();
+        (sources, runs)
+    }
+
+    /// Shard `shard` of a Table 6 run of `trials` trials, as read from its file.
+    fn table_6_shard(shard: Shard, trials: usize) -> Part {
+        let mut r = Records {
+            table: 6,
+            seed: 3,
+            trials,
+            max_hours: 0.25,
+            sources: Vec::new(),
+            runs: Vec::new(),
+        };
+        for t in shard.trials(trials) {
+            let (s, x) = table_6_trial(t);
+            r.sources.extend(s);
+            r.runs.extend(x);
+        }
+        part_from_str(&shard_records_to_string(&r, shard)).unwrap()
+    }
+
     #[test]
     fn shards_merge_in_order_and_conflicts_are_refused() {
-        let r = sample();
-        let mut other = r.clone();
-        other.sources[0].trial = 0;
-        other.runs = vec![RunRecord {
-            trial: 0,
-            condition: 5,
-            cycles: vec![9],
-        }];
-        let m = merge(vec![r.clone(), other.clone()]).unwrap();
+        let sh = |i| Shard::new(i, 2).unwrap();
+        let (a, b) = (table_6_shard(sh(1), 3), table_6_shard(sh(0), 3));
+        assert_eq!(a.shard, Some(sh(1)));
+        let m = merge(vec![a.clone(), b.clone()]).unwrap();
         let keys: Vec<_> = m.runs.iter().map(|x| (x.trial, x.condition)).collect();
-        assert_eq!(keys, [(0, 5), (1, 0), (1, 2)]);
+        let want: Vec<_> = (0..3).flat_map(|t| (0..7).map(move |c| (t, c))).collect();
+        assert_eq!(keys, want);
+        assert!(m.sources.windows(2).all(|w| w[0].trial <= w[1].trial));
+        assert_eq!(m.sources.len(), 3 * a.records.sources.len());
+        let shards = |r: Result<Records, RecordsError>| match r {
+            Err(RecordsError::Shards(e)) => e,
+            other => panic!("{other:?}"),
+        };
         assert_eq!(
-            m.sources.iter().map(|s| s.trial).collect::<Vec<_>>(),
-            [0, 1]
+            shards(merge(vec![b.clone(), b.clone()])),
+            ShardSetError::Incomplete {
+                count: 2,
+                missing: vec![1],
+                repeated: vec![0]
+            }
         );
-        assert!(merge(vec![r.clone(), r.clone()]).is_err(), "repeated runs");
-        let mut sources_only = r.clone();
-        sources_only.runs.clear();
+        let mut no_run = a.clone();
+        no_run.records.runs.retain(|x| x.condition != 4);
+        let e = shards(merge(vec![b.clone(), no_run]));
         assert!(
-            merge(vec![r.clone(), sources_only]).is_err(),
-            "a repeated source"
+            matches!(e, ShardSetError::PartialTrial { shard, trial: 1, .. } if shard == sh(1)),
+            "{e:?}"
         );
-        let mut longer = other;
-        longer.max_hours = 1.0;
+        assert!(
+            e.to_string()
+                .contains("runs of conditions [0, 1, 2, 3, 5, 6]"),
+            "{e}"
+        );
+        let mut twice = a.clone();
+        twice.records.sources.push(twice.records.sources[0].clone());
+        let e = shards(merge(vec![b.clone(), twice]));
+        assert!(
+            e.to_string()
+                .contains("holds part of trial 1: frozen sources"),
+            "{e}"
+        );
+        let mut longer = a.clone();
+        longer.records.max_hours = 1.0;
         assert!(matches!(
-            merge(vec![r, longer]),
-            Err(RecordsError::Merge(_))
+            shards(merge(vec![b, longer])),
+            ShardSetError::Settings {
+                file: 1,
+                field: "max_hours",
+                ..
+            }
         ));
-        assert!(merge(Vec::new()).is_err());
+        assert_eq!(shards(merge(Vec::new())), ShardSetError::Empty);
     }
 }

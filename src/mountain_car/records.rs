@@ -20,6 +20,12 @@
 //! | `target_episodes` | integer | MC3D target episodes per agent |
 //! | `base_seed` | integer | base seed (0 to 2⁶⁴ − 1) |
 //! | `clamp_source_states` | boolean | mapped source states clamped to MC2D's bounds |
+//! | `trials` | integer | shard files only: trials of the whole experiment |
+//! | `shard` | string | shard files only: `"I/N"`, the `--shard` that wrote the file |
+//!
+//! A file without `shard` holds a whole run. A merge ([`merge`]) uses `trials` and
+//! `shard` to refuse a set of shard files with a shard missing or repeated; readers of
+//! files written before these two fields existed read such files as whole runs.
 //!
 //! A `source` line per trial, before that trial's `agent` lines, e.g.
 //! `{"kind":"source","trial":0,"steps":[1347,1106,601]}`:
@@ -47,6 +53,7 @@
 
 use crate::formats::{Real, RecordsError, read_json_lines, write_json_lines};
 use crate::mountain_car::experiment::{AgentRun, POOL_SIZE, TrialResult, Usage};
+use crate::trials::{Shard, ShardPart, check_shard_set};
 use serde::{Deserialize, Serialize};
 
 /// The `"format"` of the header line.
@@ -66,6 +73,30 @@ pub struct RecordSettings {
     pub base_seed: u64,
     /// Whether mapped source states were clamped to MC2D's bounds.
     pub clamp_source_states: bool,
+}
+
+/// The header's settings (after `format`, `version` and `lines`); the shard fields are
+/// written by shards only, so a whole run's header is the settings alone.
+#[derive(Debug, Serialize, Deserialize)]
+struct Header {
+    #[serde(flatten)]
+    settings: RecordSettings,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    trials: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    shard: Option<Shard>,
+}
+
+/// One record file as a merge sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    /// The settings the file was made with.
+    pub settings: RecordSettings,
+    /// The file's shard and the trial count of the whole experiment; `None` for a whole
+    /// run.
+    pub shard: Option<(Shard, usize)>,
+    /// The trials the file holds, in file order.
+    pub trials: Vec<TrialResult>,
 }
 
 /// A record line.
@@ -91,6 +122,32 @@ enum Line {
 /// Writes `trials` as a record file (format version 2, see the module docs): the header
 /// with `settings`, then per trial a `source` line and one `agent` line per agent run.
 pub fn records_to_string(settings: &RecordSettings, trials: &[TrialResult]) -> String {
+    write_records(settings, None, trials)
+}
+
+/// Writes the record file of shard `shard` of an experiment of `total` trials, holding
+/// `trials` (the shard's): [`records_to_string`]'s text with `trials` and `shard` in the
+/// header.
+pub fn shard_records_to_string(
+    settings: &RecordSettings,
+    shard: Shard,
+    total: usize,
+    trials: &[TrialResult],
+) -> String {
+    write_records(settings, Some((shard, total)), trials)
+}
+
+/// The record file's text, with a shard tag when `shard` is given.
+fn write_records(
+    settings: &RecordSettings,
+    shard: Option<(Shard, usize)>,
+    trials: &[TrialResult],
+) -> String {
+    let header = Header {
+        settings: *settings,
+        trials: shard.map(|(_, total)| total),
+        shard: shard.map(|(s, _)| s),
+    };
     let mut lines = Vec::new();
     for t in trials {
         lines.push(Line::Source {
@@ -109,19 +166,38 @@ pub fn records_to_string(settings: &RecordSettings, trials: &[TrialResult]) -> S
             });
         }
     }
-    write_json_lines(FORMAT, VERSION, settings, &lines)
+    write_json_lines(FORMAT, VERSION, &header, &lines)
 }
 
-/// Parses a record file back into its settings and trials.
+/// Parses a record file back into its settings and trials (a shard tag is read and
+/// dropped; [`part_from_str`] keeps it).
+///
+/// # Errors
+/// As [`part_from_str`].
+pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>), RecordsError> {
+    part_from_str(text).map(|p| (p.settings, p.trials))
+}
+
+/// Parses a record file, whole run or shard, for [`merge`].
 ///
 /// # Errors
 /// A [`RecordsError`] for a file that is empty, of another format or version, truncated,
 /// or has a line that does not parse (an unknown `kind`, a missing or extra field, a
-/// usage of the wrong size); [`RecordsError::Invalid`] for an `agent` line without an
-/// earlier `source` line of its trial.
-pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>), RecordsError> {
-    let (settings, lines): (RecordSettings, Vec<(usize, Line)>) =
-        read_json_lines(text, FORMAT, VERSION)?;
+/// usage of the wrong size); [`RecordsError::Invalid`] for a header with only one of
+/// `trials` and `shard`, or an `agent` line without an earlier `source` line of its
+/// trial.
+pub fn part_from_str(text: &str) -> Result<Part, RecordsError> {
+    let (header, lines): (Header, Vec<(usize, Line)>) = read_json_lines(text, FORMAT, VERSION)?;
+    let shard = match (header.shard, header.trials) {
+        (Some(s), Some(total)) => Some((s, total)),
+        (None, None) => None,
+        _ => {
+            return Err(RecordsError::Invalid {
+                line: 1,
+                message: "a header needs both `shard` and `trials`, or neither".into(),
+            });
+        }
+    };
     let mut trials: Vec<TrialResult> = Vec::new();
     for (n, line) in lines {
         match line {
@@ -162,34 +238,43 @@ pub fn records_from_str(text: &str) -> Result<(RecordSettings, Vec<TrialResult>)
             }
         }
     }
-    Ok((settings, trials))
+    Ok(Part {
+        settings: header.settings,
+        shard,
+        trials,
+    })
 }
 
-/// Combines shards: the settings must agree and each trial must appear once; the trials
-/// come out in trial order.
+/// Combines the record files of one experiment: either one whole run's file, or every
+/// shard `0/N` … `N-1/N` once, made with the same settings, each holding exactly its own
+/// trials ([`check_shard_set`]). The trials come out in trial order.
 ///
 /// # Errors
-/// [`RecordsError::Merge`] for no shards, disagreeing settings or a repeated trial.
-pub fn merge(
-    parts: Vec<(RecordSettings, Vec<TrialResult>)>,
-) -> Result<(RecordSettings, Vec<TrialResult>), RecordsError> {
-    let mut iter = parts.into_iter();
-    let (settings, mut trials) = iter
-        .next()
-        .ok_or_else(|| RecordsError::Merge("nothing to merge".into()))?;
-    for (s, t) in iter {
-        if s != settings {
-            return Err(RecordsError::Merge(format!(
-                "shards disagree on settings: {settings:?} vs {s:?}"
-            )));
-        }
-        trials.extend(t);
-    }
+/// [`RecordsError::Shards`] naming the first problem: no files, files of different
+/// splits or settings, shards missing or repeated, or a file whose trials are not its
+/// shard's.
+pub fn merge(parts: Vec<Part>) -> Result<(RecordSettings, Vec<TrialResult>), RecordsError> {
+    let summary: Vec<ShardPart> = parts
+        .iter()
+        .map(|p| {
+            let (shard, total) = p.shard.unwrap_or((Shard::WHOLE, p.trials.len()));
+            let s = p.settings;
+            ShardPart {
+                shard,
+                total,
+                settings: vec![
+                    ("source_episodes", s.source_episodes.to_string()),
+                    ("target_episodes", s.target_episodes.to_string()),
+                    ("base_seed", s.base_seed.to_string()),
+                    ("clamp_source_states", s.clamp_source_states.to_string()),
+                ],
+                trials: p.trials.iter().map(|t| t.trial).collect(),
+            }
+        })
+        .collect();
+    check_shard_set(&summary)?;
+    let settings = parts[0].settings;
+    let mut trials: Vec<TrialResult> = parts.into_iter().flat_map(|p| p.trials).collect();
     trials.sort_by_key(|t| t.trial);
-    if trials.windows(2).any(|w| w[0].trial == w[1].trial) {
-        return Err(RecordsError::Merge(
-            "a trial appears in more than one shard".into(),
-        ));
-    }
     Ok((settings, trials))
 }
