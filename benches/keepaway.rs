@@ -8,7 +8,9 @@
 //!   recorded from hand-coded 6v5 play: `Transfer::offsets_naive` (every mapping's 13
 //!   variables × 3 actions × 32 tilings) and the default `Transfer::offsets`, which
 //!   computes each distinct (variable, value) term once (`tests/keepaway_value_addition.rs`
-//!   proves the two equal bit for bit).
+//!   proves the two equal bit for bit);
+//! - `…_term_table`: the cached decision over the source's `TermTable` (the experiments'
+//!   form; `tests/term_table.rs` proves it equal bit for bit).
 //!
 //! Run with `cargo bench --bench keepaway`.
 
@@ -59,5 +61,25 @@ fn decision(c: &mut Bench) {
     );
 }
 
-criterion_group!(benches, simulation, decision);
+fn decision_term_table(c: &mut Bench) {
+    let d = Decision6v5::new();
+    let table = d.table();
+    let mut va = d.transfer_from(&table);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+    let mut out = [0.0; 6];
+    let mut i = 0;
+    c.bench_function(
+        "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_term_table",
+        |b| {
+            b.iter(|| {
+                i += 1;
+                va.offsets(black_box(&d.positions[i & 1023]), &mut rng, &mut out)
+                    .unwrap();
+                black_box(&out);
+            })
+        },
+    );
+}
+
+criterion_group!(benches, simulation, decision, decision_term_table);
 criterion_main!(benches);

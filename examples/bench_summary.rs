@@ -9,7 +9,7 @@
 //! (`--help` describes the arguments.)
 //! After the table it times the README's main job, the default Mountain Car experiment
 //! (`mc_transfer`'s 8 trials × 600 target episodes, trials on every core), without its
-//! report.
+//! report, and then each kind of row of the keepaway tables per simulated hour.
 //! The second form is for instruction counts (`valgrind --tool=callgrind`), which are
 //! stable on a loaded machine where wall times are not.
 
@@ -26,6 +26,7 @@ use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer_lab::keepaway::experiment::{Method, target_run, train_source};
 use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
 use td_transfer_lab::trials::{default_threads, run_parallel};
 
@@ -264,6 +265,7 @@ fn keepaway_workloads() -> Vec<Work> {
         }),
     )];
     let d: &'static _ = Box::leak(Box::new(keepaway::Decision6v5::new()));
+    let table: &'static _ = Box::leak(Box::new(d.table()));
     for cached in [false, true] {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
         let mut out = [0.0; 6];
@@ -287,6 +289,24 @@ fn keepaway_workloads() -> Vec<Work> {
                         t.offsets_naive(s, &mut rng, &mut out)
                     }
                     .unwrap();
+                    black_box(&out);
+                })
+            }),
+        ));
+    }
+    {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut out = [0.0; 6];
+        let mut i = 0usize;
+        w.push((
+            "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_term_table",
+            Some("keepaway/6v5_from_3v2_value_addition_decision_100_mappings_cached"),
+            setup(move || {
+                let mut t = d.transfer_from(table);
+                Box::new(move || {
+                    i += 1;
+                    t.offsets(black_box(&d.positions[i & 1023]), &mut rng, &mut out)
+                        .unwrap();
                     black_box(&out);
                 })
             }),
@@ -394,5 +414,55 @@ fn main() -> ExitCode {
     println!(
         "\nexperiment/mc_transfer_default (8 trials x 600 episodes, {threads} threads): {wall:.1} s wall"
     );
+    if let Err(e) = keepaway_rows() {
+        eprintln!("a keepaway row failed: {e}");
+        return ExitCode::FAILURE;
+    }
     ExitCode::SUCCESS
+}
+
+/// The kinds of row of the keepaway Tables 3–6, one after another on one thread: wall
+/// seconds per simulated target hour over the first `HOURS` hours, against the same
+/// task's no-transfer row. Sources learn 100 episodes (a row's cost hardly depends on
+/// the source's training); a table's CPU time is about the sum over its rows of this
+/// figure × `--max-hours` × `--trials`, plus its sources.
+fn keepaway_rows() -> Result<(), td_transfer::Error> {
+    const HOURS: f64 = 0.25;
+    let mm = Method::MultipleMappings;
+    let rows = [
+        ((4, 3), None, Method::NoTransfer),
+        ((4, 3), Some((3, 2)), mm),
+        ((4, 3), Some((3, 2)), Method::NearestAgents),
+        ((5, 4), None, Method::NoTransfer),
+        ((5, 4), Some((3, 2)), mm),
+        ((5, 4), Some((4, 3)), mm),
+        ((6, 5), None, Method::NoTransfer),
+        ((6, 5), Some((3, 2)), mm),
+        ((6, 5), Some((4, 3)), mm),
+        ((6, 5), Some((5, 4)), mm),
+    ];
+    println!(
+        "\n| keepaway row ({HOURS} simulated h) | wall s per simulated hour | vs no transfer |"
+    );
+    println!("|---|---:|---:|");
+    let mut none = f64::NAN;
+    for (target, source, method) in rows {
+        let trained = match source {
+            Some(task) => train_source(task, &[100], 7)?,
+            None => Vec::new(),
+        };
+        let src = source.map(|task| (trained[0].3.as_slice(), task));
+        let start = Instant::now();
+        target_run(target, src, method, HOURS, 1)?;
+        let per_hour = start.elapsed().as_secs_f64() / HOURS;
+        let label = match source {
+            Some((k, t)) => format!("{}v{} from {k}v{t} {}", target.0, target.1, method.name()),
+            None => {
+                none = per_hour;
+                format!("{}v{} no transfer", target.0, target.1)
+            }
+        };
+        println!("| {label} | {per_hour:.2} | {:.2}× |", per_hour / none);
+    }
+    Ok(())
 }

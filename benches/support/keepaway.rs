@@ -8,7 +8,7 @@ use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
-use td_transfer_lab::keepaway::run::{freeze, train};
+use td_transfer_lab::keepaway::run::{SourceTable, freeze, term_tables, train};
 
 /// 4v3 on 25 × 25 m with the hand-coded keepers, episodes restarted as they end.
 pub struct HandCoded4v3 {
@@ -83,6 +83,27 @@ impl Decision6v5 {
         Transfer::new(
             TransferMethod::ValueAddition(Criterion::MeanQ),
             &self.source,
+            &self.pool[..],
+        )
+        .unwrap()
+    }
+
+    /// The source with its terms tabulated, as the experiments read it.
+    pub fn table(&self) -> SourceTable<'_> {
+        term_tables(std::slice::from_ref(&self.source))
+            .unwrap()
+            .swap_remove(0)
+    }
+
+    /// Value-Addition with the mean criterion over the pool, from `table`.
+    pub fn transfer_from<'a>(
+        &'a self,
+        table: &'a SourceTable<'a>,
+    ) -> Transfer<&'a SourceTable<'a>, &'a [InterTaskMapping<KeepawayMapping>], KeepawayMapping>
+    {
+        Transfer::new(
+            TransferMethod::ValueAddition(Criterion::MeanQ),
+            table,
             &self.pool[..],
         )
         .unwrap()

@@ -20,14 +20,13 @@
 
 use crate::keepaway::records::{RunRecord, SourceRecord};
 use crate::keepaway::run::{
-    KeeperOffsets, KeeperTransfer, TABLE_BITS, freeze, keeper_agents, term_tables,
+    KeeperOffsets, KeeperTransfer, freeze, keeper_agents, keeper_indexer, term_tables,
 };
 use rand_core::SeedableRng;
 use td_transfer::keepaway::learn::{KeepawayTiles, run_episode, run_episode_with};
 use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
 use td_transfer::rng::derive_seed;
-use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
 
@@ -227,7 +226,7 @@ pub fn train_source(
     let config = KeepawayConfig::new(task.0, task.1).with_policy(KeeperPolicy::Learning);
     let mut sim = td_transfer::keepaway::Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(task.0, task.1)?;
-    let mut indexer = HashedTiles::new(TABLE_BITS)?;
+    let mut indexer = keeper_indexer(task.0, task.1)?;
     let mut agents = keeper_agents(task.0, task.1)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut cycles: Vec<u32> = Vec::new();
@@ -297,7 +296,7 @@ pub fn target_run_observed(
     let config = KeepawayConfig::new(k, t).with_policy(KeeperPolicy::Learning);
     let mut sim = td_transfer::keepaway::Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(k, t)?;
-    let mut indexer = HashedTiles::new(TABLE_BITS)?;
+    let mut indexer = keeper_indexer(k, t)?;
     let mut agents = keeper_agents(k, t)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let limit = (max_hours * 36_000.0) as u64;

@@ -4,13 +4,14 @@
 use rand_core::{Rng, SeedableRng};
 use td_transfer::episode::OffsetSource;
 use td_transfer::keepaway::learn::{
-    EpisodeSummary, KeepawayTiles, KeeperView, run_episode, run_episode_with, sarsa_config,
+    EpisodeSummary, KeepawayTiles, KeeperView, NUM_TILINGS, run_episode, run_episode_with,
+    sarsa_config,
 };
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::term_table::TermTable;
-use td_transfer::tiles::HashedTiles;
+use td_transfer::tiles::{HashedTiles, TabulatedTiles};
 use td_transfer::transfer::{FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, SarsaLambda, Xoshiro256PlusPlus};
 
@@ -145,7 +146,7 @@ pub fn train(
     let config = config.with_policy(KeeperPolicy::Learning);
     let mut sim = Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(config.keepers, config.takers)?;
-    let mut indexer = HashedTiles::new(TABLE_BITS)?;
+    let mut indexer = keeper_indexer(config.keepers, config.takers)?;
     let mut agents = keeper_agents(config.keepers, config.takers)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let eps = (0..episodes)
@@ -168,6 +169,32 @@ pub fn freeze(
         .iter()
         .map(|a| FrozenQ::new(meta, a.q_function().weights().to_vec()))
         .collect()
+}
+
+/// The keepers' weight-index source for a `keepers` v `takers` task: [`HashedTiles`] of
+/// 2^[`TABLE_BITS`] entries with the tiles of values up to [`TERM_TABLE_WIDTHS`] tile
+/// widths tabulated ([`TabulatedTiles`]; the same indices, copied instead of hashed).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for counts outside 2..=6 keepers, 1..=5 takers.
+pub fn keeper_indexer(keepers: usize, takers: usize) -> Result<TabulatedTiles<Vec<u32>>, Error> {
+    let vars = KeepawayTiles::new(keepers, takers)?.tiles_per_action() / NUM_TILINGS as usize;
+    // Coordinates 0..=TERM_TABLE_WIDTHS: every value below that many widths.
+    let coords = TERM_TABLE_WIDTHS as usize + 1;
+    let len = TabulatedTiles::<Vec<u32>>::storage_len(NUM_TILINGS, vars, keepers, coords).ok_or(
+        Error::InvalidParameter {
+            name: "tabulated tiles shape",
+            expected: "a table whose size fits usize",
+        },
+    )?;
+    TabulatedTiles::new(
+        HashedTiles::new(TABLE_BITS)?,
+        NUM_TILINGS,
+        vars,
+        keepers,
+        coords,
+        vec![0; len],
+    )
 }
 
 /// Tile widths from 0 of every source variable whose terms [`term_tables`] tabulate:
@@ -285,7 +312,7 @@ pub fn transfer_run(
     let mut offsets = KeeperOffsets::new(transfers, k + t, seed, |_: &[f64]| {});
     let mut sim = Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(k, t)?;
-    let mut indexer = HashedTiles::new(TABLE_BITS)?;
+    let mut indexer = keeper_indexer(k, t)?;
     let mut agents = keeper_agents(k, t)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     (0..episodes)

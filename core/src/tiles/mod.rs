@@ -16,6 +16,7 @@ mod coords;
 pub(crate) mod fast;
 mod hash;
 mod iht;
+mod table;
 
 pub use collision::{CollisionPolicy, CollisionTable};
 pub use coords::{MAX_COORDINATES, for_each_tiling, quantize, tiling_coordinates};
@@ -24,6 +25,7 @@ pub use hash::{
     python_mod_index, python_tuple_hash, table_index,
 };
 pub use iht::IndexHashTable;
+pub use table::TabulatedTiles;
 
 use crate::error::Error;
 
