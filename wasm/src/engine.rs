@@ -311,3 +311,40 @@ pub fn freeze(runner: &Runner<MountainCar2D>) -> Result<SharedSource, Error> {
         weights,
     )?)))
 }
+
+/// The window, in episodes, of [`time_to_threshold`] (the experiment's `THRESHOLD_WINDOW`).
+pub const THRESHOLD_WINDOW: usize = 10;
+
+/// Time to threshold as the Mountain Car experiment defines it (Fig. 2): the first episode
+/// `e` (1-based) at which the mean length of episodes `e − window + 1 ..= e` is at or below
+/// `threshold` steps, with the environment steps of episodes `1..=e`; `None` while no
+/// window has got there (or for a window of 0).
+pub fn time_to_threshold(steps: &[u32], threshold: f64, window: usize) -> Option<(usize, u64)> {
+    if window == 0 {
+        return None;
+    }
+    let mut total = 0u64;
+    let mut sum = 0u64;
+    for (e, &s) in steps.iter().enumerate() {
+        total += u64::from(s);
+        sum += u64::from(s);
+        if let Some(old) = e.checked_sub(window) {
+            sum -= u64::from(steps[old]);
+        }
+        // Compare sums, not means, so that no rounding enters: sum ≤ threshold · window.
+        if e + 1 >= window && sum as f64 <= threshold * window as f64 {
+            return Some((e + 1, total));
+        }
+    }
+    None
+}
+
+/// The Mountain Car experiment's agents in its order (`mc_transfer`'s `AGENTS`): agent `k`
+/// of trial `t` learns from `derive_seed(t, k + 1)`.
+pub const AGENT_ORDER: [&str; 5] = [
+    "no-transfer",
+    "random-mapping",
+    "q-value-reuse",
+    "value-addition-max",
+    "value-addition-mean",
+];

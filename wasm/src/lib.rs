@@ -258,6 +258,47 @@ impl Mc3dLearner {
     pub fn method(&self) -> String {
         self.method.name().to_string()
     }
+
+    /// Time to `threshold` steps per episode over the finished episodes, as the experiment
+    /// measures it (mean of 10 consecutive episodes at or below the threshold):
+    /// `[episode, environment steps]` (episode 1-based, steps of episodes 1 to it), or an
+    /// empty array while not reached.
+    ///
+    /// # Errors
+    /// A threshold that is not a positive finite number of steps.
+    #[wasm_bindgen(js_name = timeToThreshold)]
+    pub fn time_to_threshold(&self, threshold: f64) -> Result<Vec<f64>, JsError> {
+        if !(threshold.is_finite() && threshold > 0.0) {
+            return Err(JsError::new(&alloc::format!(
+                "threshold {threshold} is not a positive finite number of steps"
+            )));
+        }
+        Ok(
+            engine::time_to_threshold(self.runner.finished(), threshold, engine::THRESHOLD_WINDOW)
+                .map_or_else(Vec::new, |(e, t)| alloc::vec![e as f64, t as f64]),
+        )
+    }
+}
+
+/// The random stream (`derive_seed(trial, stream)`) from which the experiment's agent
+/// `method` learns: 1 for `no-transfer` up to 5 for `value-addition-mean`, in
+/// `mc_transfer`'s agent order, so that a panel running `method` with trial seed `t` is
+/// that agent of trial 0 of `mc_transfer --seed t`.
+///
+/// # Errors
+/// An unknown method name.
+#[wasm_bindgen(js_name = agentStream)]
+pub fn agent_stream(method: &str) -> Result<u64, JsError> {
+    engine::AGENT_ORDER
+        .iter()
+        .position(|m| *m == method)
+        .map(|k| k as u64 + 1)
+        .ok_or_else(|| {
+            JsError::new(&alloc::format!(
+                "unknown transfer method {method:?} (expected one of {})",
+                engine::AGENT_ORDER.join(", ")
+            ))
+        })
 }
 
 /// The number of mappings in the pool (7).

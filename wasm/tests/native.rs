@@ -7,7 +7,9 @@ use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
 use td_transfer_lab::mountain_car::experiment::{self as mc_transfer, Settings as LabSettings};
 use td_transfer_lab::mountain_car::run::{LearningRun, learn_with};
-use td_transfer_wasm::{Mc3dLearner, SourceTrainer, derive_seed, mapping_description};
+use td_transfer_wasm::{
+    Mc3dLearner, SourceTrainer, agent_stream, derive_seed, engine, mapping_description,
+};
 
 /// The shared constants of the "same numbers" check (also in tests/web.rs).
 const SOURCE_SEED: u64 = 7;
@@ -113,4 +115,47 @@ fn seeds_and_descriptions_match_the_experiment() {
     assert_eq!(mapping_description(0), "x←x ẋ←ẋ | 0→0 W→L E→R S→– N→–");
     assert_eq!(mapping_description(6), "x←ẏ ẋ←x | 0→R W→0 E→– S→– N→L");
     assert_eq!(mapping_description(7), "");
+}
+
+#[test]
+fn agent_streams_follow_the_experiments_agent_order() {
+    for (k, m) in mc_transfer::AGENTS.iter().enumerate() {
+        assert_eq!(
+            agent_stream(m.name()).unwrap(),
+            k as u64 + 1,
+            "{}",
+            m.name()
+        );
+    }
+    assert_eq!(
+        td_transfer_wasm::engine::AGENT_ORDER.len(),
+        mc_transfer::AGENTS.len()
+    );
+}
+
+#[test]
+fn time_to_threshold_equals_the_experiments() {
+    // Episode lengths of real runs (both learners of handle_run) and hand-made ones.
+    let (_, plain, va, _) = handle_run();
+    let mut made: Vec<u32> = (0..60).map(|i| 5000 - 80 * i).collect();
+    made.extend([250, 250, 250, 250, 250, 250, 250, 250, 250, 250]);
+    for steps in [plain, va, made, vec![], vec![300; 9], vec![300; 10]] {
+        for threshold in [
+            4000.0, 3000.0, 2000.0, 1000.0, 750.0, 500.0, 400.0, 300.0, 299.9,
+        ] {
+            assert_eq!(
+                engine::time_to_threshold(&steps, threshold, engine::THRESHOLD_WINDOW),
+                mc_transfer::time_to_threshold(&steps, threshold, mc_transfer::THRESHOLD_WINDOW),
+                "{steps:?} {threshold}"
+            );
+        }
+    }
+    assert_eq!(engine::THRESHOLD_WINDOW, mc_transfer::THRESHOLD_WINDOW);
+    let mut l = Mc3dLearner::no_transfer(1).unwrap();
+    assert!(l.time_to_threshold(1000.0).unwrap().is_empty());
+    l.episode().unwrap();
+    assert!(
+        l.time_to_threshold(1e9).unwrap().is_empty(),
+        "one episode is no window of 10"
+    );
 }
