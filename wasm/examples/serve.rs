@@ -2,6 +2,12 @@
 //! right MIME types (`application/wasm` for the module, so that streaming compilation
 //! works).
 //!
+//! - A directory asked for without its trailing slash (`/demo`) is redirected (301) to
+//!   `/demo/`, so that the page's relative asset paths resolve.
+//! - When the client accepts gzip and `FILE.gz` exists next to `FILE` and is not older
+//!   than it, `FILE.gz` is sent with `Content-Encoding: gzip` (`wasm/build.sh` writes
+//!   these with `gzip -9`; a stale one, older than its file, is ignored).
+//!
 //! ```sh
 //! bash wasm/build.sh                                   # builds wasm/www/pkg/
 //! cargo run -p td-transfer-wasm --example serve        # http://127.0.0.1:8000/
@@ -23,16 +29,28 @@ fn mime(path: &Path) -> &'static str {
         "json" => "application/json",
         "svg" => "image/svg+xml",
         "png" => "image/png",
-        "ts" => "text/plain; charset=utf-8",
+        "ts" | "md" => "text/plain; charset=utf-8",
         "ico" => "image/x-icon",
         _ => "application/octet-stream",
     }
 }
 
 fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8], head: bool) {
+    respond_with(stream, status, kind, "", body, head);
+}
+
+/// Writes a response; `extra` is further header lines, each ending in `\r\n`.
+fn respond_with(
+    stream: &mut TcpStream,
+    status: &str,
+    kind: &str,
+    extra: &str,
+    body: &[u8],
+    head: bool,
+) {
     let header = format!(
         "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\n\
-         Cache-Control: no-store\r\nConnection: close\r\n\r\n",
+         Cache-Control: no-store\r\nVary: Accept-Encoding\r\nConnection: close\r\n{extra}\r\n",
         body.len()
     );
     let _ = stream.write_all(header.as_bytes());
@@ -50,9 +68,17 @@ fn handle(mut stream: TcpStream, root: &Path) {
     if reader.read_line(&mut line).is_err() {
         return;
     }
-    // Drain the headers.
+    // Read the headers; only Accept-Encoding matters.
+    let mut gzip_ok = false;
     let mut h = String::new();
     while reader.read_line(&mut h).is_ok_and(|n| n > 2) {
+        if let Some((name, value)) = h.split_once(':')
+            && name.trim().eq_ignore_ascii_case("accept-encoding")
+        {
+            gzip_ok |= value
+                .split(',')
+                .any(|c| c.split(';').next().is_some_and(|e| e.trim() == "gzip"));
+        }
         h.clear();
     }
     let mut parts = line.split_whitespace();
@@ -85,7 +111,26 @@ fn handle(mut stream: TcpStream, root: &Path) {
         file.push(seg);
     }
     if file.is_dir() {
+        if !path.ends_with('/') {
+            // Without the slash, the page's relative URLs would resolve one level up.
+            let query = &target[path.len()..];
+            let extra = format!("Location: {path}/{query}\r\n");
+            respond_with(
+                &mut stream,
+                "301 Moved Permanently",
+                "text/plain",
+                &extra,
+                b"moved",
+                head,
+            );
+            return;
+        }
         file.push("index.html");
+    }
+    if gzip_ok && let Some(body) = fresh_gzip(&file) {
+        let extra = "Content-Encoding: gzip\r\n";
+        respond_with(&mut stream, "200 OK", mime(&file), extra, &body, head);
+        return;
     }
     match std::fs::read(&file) {
         Ok(body) => respond(&mut stream, "200 OK", mime(&file), &body, head),
@@ -97,6 +142,19 @@ fn handle(mut stream: TcpStream, root: &Path) {
             head,
         ),
     }
+}
+
+/// The bytes of `FILE.gz` when it exists and was written no earlier than `FILE`.
+fn fresh_gzip(file: &Path) -> Option<Vec<u8>> {
+    let mut name = file.as_os_str().to_owned();
+    name.push(".gz");
+    let gz = PathBuf::from(name);
+    let plain_time = std::fs::metadata(file).and_then(|m| m.modified()).ok()?;
+    let gz_time = std::fs::metadata(&gz).and_then(|m| m.modified()).ok()?;
+    if gz_time < plain_time {
+        return None;
+    }
+    std::fs::read(gz).ok()
 }
 
 fn main() {
