@@ -41,6 +41,17 @@ else
     raw=$(stat -c %s "$wasm")
     gz=$(gzip -9 -c "$wasm" | wc -c)
     printf 'wasm size: %s bytes raw, %s bytes gzipped (gzip -9): %s\n' "$raw" "$gz" "$wasm"
+    # wasm/README.md states the size; fail when it is more than 10 % off (stale).
+    doc=$(grep -o '\*\*[0-9,]* bytes raw, [0-9,]* bytes gzipped\*\*' wasm/README.md | tr -d '*,')
+    doc_raw=$(echo "$doc" | awk '{print $1}')
+    doc_gz=$(echo "$doc" | awk '{print $4}')
+    [ -n "$doc_raw" ] && [ -n "$doc_gz" ] || die "wasm/README.md states no size (**N bytes raw, M bytes gzipped**)"
+    for pair in "$raw $doc_raw raw" "$gz $doc_gz gzipped"; do
+      set -- $pair
+      [ $(( ($1 - $2) * 10 )) -le "$2" ] && [ $(( ($2 - $1) * 10 )) -le "$2" ] \
+        || die "wasm/README.md says $2 bytes $3, the build is $1 (more than 10 % off: update the README)"
+    done
+    echo "wasm/README.md's size ($doc_raw raw, $doc_gz gzipped) is within 10 % of the build"
     ls wasm/www/pkg/td_transfer_wasm.d.ts >/dev/null || die "no TypeScript declarations"
 
     step "wasm-bindgen-test unit tests under Node"
@@ -62,8 +73,10 @@ else
       skip "the Chromium e2e test (npm ci in wasm/e2e failed)"
     else
       cargo build -q -p td-transfer-wasm --example serve || die "serve example build"
+      # E2E_FPS_SECONDS=180 for the 3-minute frame-rate check (default 45 s).
       (cd wasm/e2e && SERVE_BIN="$PWD/../../target/debug/examples/serve" node e2e.mjs) \
         || die "Chromium e2e test"
+      echo "screenshots (CI artefacts): target/wasm-e2e-mc-1280x800.png target/wasm-e2e-mc-390x844.png"
     fi
   fi
 fi

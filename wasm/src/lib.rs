@@ -269,9 +269,10 @@ impl Mc3dLearner {
     #[wasm_bindgen(js_name = timeToThreshold)]
     pub fn time_to_threshold(&self, threshold: f64) -> Result<Vec<f64>, JsError> {
         if !(threshold.is_finite() && threshold > 0.0) {
-            return Err(JsError::new(&alloc::format!(
-                "threshold {threshold} is not a positive finite number of steps"
-            )));
+            // No number in the message: formatting an f64 would add ~20 kB to the module.
+            return Err(JsError::new(
+                "the threshold is not a positive finite number of steps",
+            ));
         }
         Ok(
             engine::time_to_threshold(self.runner.finished(), threshold, engine::THRESHOLD_WINDOW)
