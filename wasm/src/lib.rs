@@ -26,6 +26,7 @@
 extern crate alloc;
 
 pub mod engine;
+pub mod keepaway;
 
 use alloc::string::{String, ToString};
 use alloc::vec::Vec;
@@ -352,4 +353,133 @@ pub fn mapping_description(i: u32) -> String {
 #[wasm_bindgen(js_name = deriveSeed)]
 pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
     td_transfer::rng::derive_seed(trial_seed, stream)
+}
+
+/// Learning keepers (the framework's Sarsa, 2^18 weights each) against hand-coded takers
+/// on the core's Keepaway simulator, 25 × 25 m, episodes one after another.
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct KeepawayTeam {
+    team: keepaway::Team,
+}
+
+#[wasm_bindgen]
+impl KeepawayTeam {
+    /// `keepers` v `takers` keepers (2–6 v 1–5) learning from scratch, seeded `seed`.
+    ///
+    /// # Errors
+    /// Counts out of range.
+    #[wasm_bindgen(js_name = fromScratch)]
+    pub fn from_scratch(keepers: u32, takers: u32, seed: u64) -> Result<KeepawayTeam, JsError> {
+        Ok(Self {
+            team: keepaway::Team::new(keepers as usize, takers as usize, seed, None).map_err(js)?,
+        })
+    }
+
+    /// Keepers that add Value-Addition (mean) offsets from `source` over every subset
+    /// mapping of this task to the source's.
+    ///
+    /// # Errors
+    /// Counts out of range or a source task larger than this one.
+    #[wasm_bindgen(js_name = withValueAddition)]
+    pub fn with_value_addition(
+        keepers: u32,
+        takers: u32,
+        source: &KeepawaySource,
+        seed: u64,
+    ) -> Result<KeepawayTeam, JsError> {
+        let method = TransferMethod::ValueAddition(td_transfer::transfer::Criterion::MeanQ);
+        Ok(Self {
+            team: keepaway::Team::new(
+                keepers as usize,
+                takers as usize,
+                seed,
+                Some((method, &source.source)),
+            )
+            .map_err(js)?,
+        })
+    }
+
+    /// Advances up to `cycles` cycles of 100 ms, stopping early after `max_episodes`
+    /// episode ends (0: no limit); returns the episodes that ended.
+    ///
+    /// # Errors
+    /// Any error of the core (none is expected).
+    pub fn run(&mut self, cycles: u32, max_episodes: u32) -> Result<u32, JsError> {
+        let mut ended = 0;
+        for _ in 0..cycles {
+            if self.team.cycle().map_err(js)?.is_some() {
+                ended += 1;
+                if ended == max_episodes {
+                    break;
+                }
+            }
+        }
+        Ok(ended)
+    }
+
+    /// The field for drawing: `[ball x, ball y, keeper 0 x, y, …, taker 0 x, y, …]` (m,
+    /// origin at the region's centre).
+    pub fn frame(&self) -> Vec<f64> {
+        let sim = self.team.sim();
+        let b = sim.ball().pos;
+        let mut out = alloc::vec![b.x, b.y];
+        for p in sim.keepers().iter().chain(sim.takers()) {
+            out.push(p.body.pos.x);
+            out.push(p.body.pos.y);
+        }
+        out
+    }
+
+    /// Keeper indices kept by the mapping chosen at the last decision (the deciding keeper
+    /// first); empty without transfer or before a decision.
+    #[wasm_bindgen(js_name = keptKeepers)]
+    pub fn kept_keepers(&self) -> Vec<u32> {
+        self.team.kept_keepers().to_vec()
+    }
+
+    /// Taker indices kept by the mapping chosen at the last decision.
+    #[wasm_bindgen(js_name = keptTakers)]
+    pub fn kept_takers(&self) -> Vec<u32> {
+        self.team.kept_takers().to_vec()
+    }
+
+    /// Finished episodes.
+    pub fn episodes(&self) -> u32 {
+        self.team.finished().len() as u32
+    }
+
+    /// Durations, in cycles of 100 ms, of the finished episodes from index `from` on.
+    #[wasm_bindgen(js_name = episodeCycles)]
+    pub fn episode_cycles(&self, from: u32) -> Vec<u32> {
+        let f = self.team.finished();
+        f[(from as usize).min(f.len())..].to_vec()
+    }
+
+    /// Cycles of the running episode (0 between episodes).
+    #[wasm_bindgen(js_name = cycleInEpisode)]
+    pub fn cycle_in_episode(&self) -> u32 {
+        if self.team.in_episode() {
+            self.team.sim().cycle()
+        } else {
+            0
+        }
+    }
+
+    /// Freezes the keepers as a transfer source.
+    ///
+    /// # Errors
+    /// None in practice.
+    pub fn freeze(&self) -> Result<KeepawaySource, JsError> {
+        Ok(KeepawaySource {
+            source: self.team.freeze().map_err(js)?,
+        })
+    }
+}
+
+/// Frozen keepers of a source task (e.g. 3v2).
+#[wasm_bindgen]
+#[derive(Debug, Clone)]
+pub struct KeepawaySource {
+    source: keepaway::SourceTeam,
 }

@@ -159,3 +159,52 @@ fn time_to_threshold_equals_the_experiments() {
         "one episode is no window of 10"
     );
 }
+
+#[test]
+fn keepaway_teams_play_the_labs_runs() {
+    use td_transfer::keepaway::KeepawayConfig;
+    use td_transfer::transfer::{Criterion, TransferMethod};
+    use td_transfer_lab::keepaway::run as lab;
+    use td_transfer_wasm::KeepawayTeam;
+
+    let play = |team: &mut KeepawayTeam, episodes: u32| {
+        let mut ended = 0;
+        while ended < episodes {
+            ended += team.run(1000, episodes - ended).unwrap();
+        }
+        team.episode_cycles(0)
+    };
+    // From scratch: the same episodes as learning_run.
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
+    let cycles = play(&mut source, 40);
+    let (eps, agents) = lab::train(KeepawayConfig::new(3, 2), 40, 21).unwrap();
+    assert_eq!(cycles, eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
+
+    // Value-Addition (mean) on 4v3 from that source: the same episodes as transfer_run.
+    let frozen = lab::freeze(&agents, 3, 2).unwrap();
+    let mut va = KeepawayTeam::with_value_addition(4, 3, &source.freeze().unwrap(), 22).unwrap();
+    let cycles = play(&mut va, 25);
+    let lab_eps = lab::transfer_run(
+        KeepawayConfig::new(4, 3),
+        &frozen,
+        (3, 2),
+        TransferMethod::ValueAddition(Criterion::MeanQ),
+        25,
+        22,
+    )
+    .unwrap();
+    assert_eq!(cycles, lab_eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
+
+    // The highlighted players: the holder and 2 teammates of 4 keepers, 2 of 3 takers.
+    va.run(1, 0).unwrap();
+    while va.kept_keepers().is_empty() {
+        va.run(1, 0).unwrap();
+    }
+    let (k, t) = (va.kept_keepers(), va.kept_takers());
+    assert_eq!((k.len(), t.len()), (3, 2), "{k:?} {t:?}");
+    assert!(k.iter().all(|&i| i < 4) && t.iter().all(|&i| i < 3));
+    assert!(k[1..].iter().all(|&i| i != k[0]) && k[1] != k[2] && t[0] != t[1]);
+    let plain = KeepawayTeam::from_scratch(4, 3, 22).unwrap();
+    assert!(plain.kept_keepers().is_empty());
+    assert!(td_transfer_wasm::keepaway::Team::new(7, 2, 1, None).is_err());
+}
