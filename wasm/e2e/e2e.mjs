@@ -16,8 +16,11 @@
 //   1.5, 2^64) and for a bad seed typed in, with Start disabled; the file:// message;
 // - frames per second over the last third of a max-speed run ≥ 0.8 × the first third's
 //   (E2E_FPS_SECONDS long, default 45; the issue's 3-minute check is E2E_FPS_SECONDS=180);
+// - the Keepaway view at both sizes (4v3 at 1280 × 800, 6v5 at 390 × 844): both teams
+//   learning, the kept players ringed on the Value-Addition field, both duration curves,
+//   the toggle keeping focus, no horizontal overflow; a bad ?ksource= and ?kv=;
 // and fails on any console error, page error, failed request or HTTP error. Screenshots go
-// to target/wasm-e2e-mc-1280x800.png and target/wasm-e2e-mc-390x844.png.
+// to target/wasm-e2e-{mc,keepaway}-{1280x800,390x844}.png (full page).
 import { spawn } from 'node:child_process';
 import { mkdirSync, readFileSync } from 'node:fs';
 import http from 'node:http';
@@ -29,6 +32,8 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 const repo = path.resolve(here, '..', '..');
 const EPISODES = Number(process.env.E2E_EPISODES ?? 150);
 const SOURCE = process.env.E2E_SOURCE_EPISODES ?? '1600';
+const KA_SOURCE = process.env.E2E_KA_SOURCE_EPISODES ?? '200';
+const KA_EPISODES = Number(process.env.E2E_KA_EPISODES ?? 200);
 const FPS_SECONDS = Number(process.env.E2E_FPS_SECONDS ?? 45);
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const SHOTS = path.join(repo, 'target');
@@ -111,7 +116,7 @@ try {
   const redirect = await get(`${url.replace(/\/$/, '')}/pkg?x=1`);
   expect(redirect.status === 301 && redirect.headers.location === '/pkg/?x=1',
     `a directory without its slash is redirected (got ${redirect.status} ${redirect.headers.location})`);
-  const assets = ['', 'style.css', 'main.js', 'measured.js', 'pkg/td_transfer_wasm.js', 'pkg/td_transfer_wasm_bg.wasm'];
+  const assets = ['', 'style.css', 'main.js', 'measured.js', 'keepaway.js', 'pkg/td_transfer_wasm.js', 'pkg/td_transfer_wasm_bg.wasm'];
   let wire = 0, raw = 0;
   for (const a of assets) {
     const z = await get(url + a, { 'Accept-Encoding': 'gzip, deflate' });
@@ -281,6 +286,54 @@ try {
   await phone.screenshot({ path: path.join(SHOTS, 'wasm-e2e-mc-390x844.png'), fullPage: true });
   await phone.close();
 
+  // ---- the Keepaway view, both sizes ---------------------------------------------------
+  for (const [w, h, scale, kv] of [[1280, 800, 1, '4v3'], [390, 844, 3, '6v5']]) {
+    const kp = await browser.newPage({ viewport: { width: w, height: h }, deviceScaleFactor: scale });
+    watch(kp);
+    await kp.goto(`${url}?task=keepaway&kv=${kv}&ksource=${KA_SOURCE}`);
+    await kp.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+    expect(await kp.$eval('#keepaway', (e) => e.offsetParent !== null) && await kp.$eval('#panel-a', (e) => e.offsetParent === null),
+      `?task=keepaway shows the Keepaway view only (${w} px)`);
+    await kp.focus('#ka-run');
+    await kp.keyboard.press('Enter');
+    await kp.waitForSelector('body[data-ka-state="running"]', { timeout: 180_000 });
+    await kp.waitForFunction((n) => Number(document.body.dataset.kaEpisodesScratch) >= n
+      && Number(document.body.dataset.kaEpisodesVa) >= n, KA_EPISODES, { timeout: 300_000, polling: 250 });
+    await kp.keyboard.press('Enter');   // the focused button is now Pause
+    await kp.waitForSelector('body[data-ka-state="paused"]');
+    await kp.waitForTimeout(400);
+    const [k, t] = kv.split('v').map(Number);
+    const r = await kp.evaluate(() => {
+      const count = (id, rgb) => {
+        const c = document.getElementById(id), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        let n = 0;
+        for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - rgb[0]) < 30 && Math.abs(d[i + 1] - rgb[1]) < 30 && Math.abs(d[i + 2] - rgb[2]) < 30) n++;
+        return n;
+      };
+      return {
+        kept: Number(document.body.dataset.kaKept),
+        focus: document.activeElement?.id,
+        ringPixels: count('ka-field-va', [0xff, 0xd7, 0x40]),
+        scratchRings: count('ka-field-scratch', [0xff, 0xd7, 0x40]),
+        keeperPixels: count('ka-field-scratch', [0x2a, 0x5d, 0xb0]),
+        curveA: count('ka-curves', [0xe0, 0x7b, 0x39]), curveB: count('ka-curves', [0x2a, 0x77, 0xb8]),
+        search: location.search,
+        scrollWidth: document.documentElement.scrollWidth, innerWidth: innerWidth,
+      };
+    });
+    console.log(`keepaway ${kv} at ${w} × ${h}: ${JSON.stringify(r)}`);
+    expect(r.kept === 3 + 2, `the mapping keeps 3 keepers and 2 takers of ${kv} (${r.kept})`);
+    expect(r.ringPixels > 50 && r.scratchRings === 0, 'kept players ringed on the Value-Addition field only');
+    expect(r.keeperPixels > 50, 'keepers drawn');
+    expect(r.curveA > 20 && r.curveB > 20, 'both duration curves drew');
+    expect(r.focus === 'ka-run', 'the Keepaway Start/Pause button keeps focus');
+    expect(r.search.includes(`kv=${kv}`) || kv === '4v3', `the task is in the address (${r.search})`);
+    expect(r.scrollWidth <= r.innerWidth, `no horizontal overflow in the Keepaway view at ${w} px`);
+    expect(k >= 3 && t >= 2, 'a task with a 3v2 source');
+    await kp.screenshot({ path: path.join(SHOTS, `wasm-e2e-keepaway-${w}x${h}.png`), fullPage: true });
+    await kp.close();
+  }
+
   // ---- bad input ----------------------------------------------------------------------
   const bad = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   watch(bad);
@@ -299,10 +352,18 @@ try {
     expect(r.notice.includes(q) && r.field.includes(words) && r.runDisabled,
       `?${q}: a message (${r.notice || 'none'} / ${r.field || 'none'}) and Start disabled`);
   }
-  await bad.goto(`${url}?a=nonsense&speed=300`);
+  await bad.goto(`${url}?task=keepaway&ksource=abc`);
+  await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+  const kbad = await bad.evaluate(() => ({
+    notice: document.getElementById('notice').textContent, off: document.getElementById('ka-run').disabled,
+    field: document.getElementById('ka-source-error').textContent,
+  }));
+  expect(kbad.notice.includes('ksource=abc') && kbad.field.includes('abc') && kbad.off, `?ksource=abc: a message and Start disabled (${kbad.notice})`);
+  await bad.goto(`${url}?a=nonsense&speed=300&kv=9v9`);
   await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
   const fallback = await bad.evaluate(() => document.getElementById('notice').textContent);
-  expect(fallback.includes('a=nonsense') && fallback.includes('speed=300'), `bad method and speed named (${fallback})`);
+  expect(fallback.includes('a=nonsense') && fallback.includes('speed=300') && fallback.includes('kv=9v9'),
+    `bad method, speed and Keepaway task named (${fallback})`);
   await bad.goto(url);
   await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
   await bad.fill('#seed', '12x');
@@ -320,7 +381,7 @@ try {
   const fileNotice = await file.$eval('#notice', (n) => (n.hidden ? '' : n.textContent));
   expect(fileNotice.includes('bash wasm/demo.sh'), `the file:// message (${fileNotice || 'none'})`);
   await file.close();
-  console.log(`screenshots: ${path.join(SHOTS, 'wasm-e2e-mc-1280x800.png')}, ${path.join(SHOTS, 'wasm-e2e-mc-390x844.png')}`);
+  console.log(`screenshots: target/wasm-e2e-{mc,keepaway}-{1280x800,390x844}.png`);
 } catch (e) {
   problems.push(`exception: ${e.stack ?? e}`);
 } finally {

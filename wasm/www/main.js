@@ -3,9 +3,11 @@
 // in wasm (./pkg, built by wasm/build.sh); this file only validates input, schedules and
 // draws.
 import init, {
-  SourceTrainer, Mc3dLearner, deriveSeed, agentStream, poolSize, mappingKind, mappingDescription,
+  SourceTrainer, Mc3dLearner, KeepawayTeam, deriveSeed, agentStream, poolSize, mappingKind,
+  mappingDescription,
 } from './pkg/td_transfer_wasm.js';
 import { SOURCE, AGENTS, WELCH_VA_MEAN, MAPPING_4 } from './measured.js';
+import * as ka from './keepaway.js';
 
 const MAX_STEPS = 5000;
 const FRAME_BUDGET_MS = 24;
@@ -25,8 +27,8 @@ const ABOUT = {
 const SEED_LIMIT = 2n ** 64n;
 const SOURCE_MIN = 1, SOURCE_MAX = 100000;
 const DEFAULTS = {
-  seed: '1', source: '1600', a: 'no-transfer', b: 'value-addition-mean', speed: '60',
-  x: 'episodes', show: 'all',
+  task: 'mc', seed: '1', source: '1600', a: 'no-transfer', b: 'value-addition-mean', speed: '60',
+  x: 'episodes', show: 'all', ...ka.DEFAULTS,
 };
 
 const $ = (id) => document.getElementById(id);
@@ -131,6 +133,9 @@ function readUrl() {
       urlProblems.push(`${key}=${v}: not ${what} (one of ${allowed}); using ${select.value}.`);
     }
   };
+  choose('task', $('task'), 'a task');
+  document.body.dataset.task = $('task').value;
+  ka.readUrl(q, urlProblems);
   choose('a', ui.method.a, 'a method');
   choose('b', ui.method.b, 'a method');
   choose('x', ui.xaxis, 'an x axis');
@@ -154,6 +159,7 @@ function writeUrl() {
   const now = {
     seed: ui.seed.value.trim(), source: ui.sourceEpisodes.value.trim(), a: ui.method.a.value,
     b: ui.method.b.value, speed: ui.speed.value, x: ui.xaxis.value, show: ui.window.value,
+    task: $('task').value, ...ka.urlState(),
   };
   for (const [k, v] of Object.entries(now)) if (v !== DEFAULTS[k]) q.set(k, v);
   const s = q.toString();
@@ -172,12 +178,19 @@ function updateRunButton() {
 function setPhase(p) {
   phase = p;
   document.body.dataset.state = p;
-  ui.seed.disabled = ui.sourceEpisodes.disabled = p !== 'idle';
+  ui.sourceEpisodes.disabled = p !== 'idle';
+  lockSeed();
   ui.reset.disabled = !wasmReady;
   updateRunButton();
   ui.status.textContent = {
     idle: 'ready', source: 'training the MC2D source…', running: 'learning MC3D', paused: 'paused',
   }[p] ?? '';
+}
+
+/** The seed is one for both tasks: editable only while neither has a run. */
+function lockSeed() {
+  const kaState = document.body.dataset.kaState ?? 'idle';
+  ui.seed.disabled = !(phase === 'idle' || phase === 'loading') || kaState !== 'idle';
 }
 
 function stepsPerFrame() {
@@ -431,10 +444,18 @@ function updateUsage() {
 }
 
 // ---- stats ---------------------------------------------------------------------------
-function tttText(l, threshold) {
+// A reached threshold never changes, and an unreached one only with new episodes, so the
+// scan (which grows with the episodes) runs at most once per new episode.
+const tttCache = new Map();
+function tttText(key, l, threshold) {
   if (!l) return '–';
-  const r = l.timeToThreshold(threshold);
-  return r.length ? `${formatCount(r[1])} steps (ep. ${r[0]})` : 'not yet';
+  const id = `${key}/${threshold}`, n = agents[key].steps.length;
+  let c = tttCache.get(id);
+  if (!c || c.learner !== l || (!c.r.length && c.n !== n)) {
+    c = { learner: l, n, r: l.timeToThreshold(threshold) };
+    tttCache.set(id, c);
+  }
+  return c.r.length ? `${formatCount(c.r[1])} steps (ep. ${c.r[0]})` : 'not yet';
 }
 
 function updateStats() {
@@ -447,8 +468,8 @@ function updateStats() {
     $(`last-${key}`).textContent = a.steps.length ? String(a.steps[a.steps.length - 1]) : '–';
     const m = l ? l.lastMapping() : -1;
     $(`map-${key}`).textContent = m >= 0 ? `#${m}` : '–';
-    $(`ttt1000-${key}`).textContent = tttText(l, 1000);
-    $(`ttt300-${key}`).textContent = tttText(l, 300);
+    $(`ttt1000-${key}`).textContent = tttText(key, l, 1000);
+    $(`ttt300-${key}`).textContent = tttText(key, l, 300);
   }
   document.body.dataset.episodesA = String(agents.a.steps.length);
   document.body.dataset.episodesB = String(agents.b.steps.length);
@@ -656,6 +677,18 @@ for (const sel of [ui.xaxis, ui.window]) {
 new ResizeObserver(() => { fitAll(); lastCurveDraw = -Infinity; schedule(); }).observe(document.body);
 matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener?.('change', () => { fitAll(); schedule(); });
 
+$('task').addEventListener('change', () => {
+  // The other task's run pauses: both would share the one main thread.
+  if (phase === 'running' || phase === 'source') setPhase('paused');
+  ka.pause();
+  document.body.dataset.task = $('task').value;
+  writeUrl();
+  fitAll();
+  curvesDirty = true; lastCurveDraw = -Infinity;
+  schedule();
+  ka.schedule();
+});
+
 function fillMethods() {
   for (const key of ['a', 'b']) {
     for (const m of METHODS) {
@@ -669,6 +702,7 @@ function fillMethods() {
 
 async function main() {
   fillMethods();
+  ka.setup({ parseSeed, parseCount: parseSourceEpisodes, onChange: () => { writeUrl(); lockSeed(); } });
   readUrl();
   describeMethods();
   showSpeed();
@@ -678,6 +712,7 @@ async function main() {
   wasmReady = true;
   buildUsageTable();
   reset();
+  ka.ready({ KeepawayTeam, deriveSeed });
   document.body.dataset.ready = 'true';
 }
 if (location.protocol !== 'file:') {
