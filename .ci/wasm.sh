@@ -76,7 +76,7 @@ else
       # E2E_FPS_SECONDS=180 for the 3-minute frame-rate check (default 45 s).
       (cd wasm/e2e && SERVE_BIN="$PWD/../../target/debug/examples/serve" node e2e.mjs) \
         || die "Chromium e2e test"
-      echo "screenshots (CI artefacts): target/wasm-e2e-mc-1280x800.png target/wasm-e2e-mc-390x844.png"
+      echo "screenshots (CI artefacts): target/wasm-e2e-{mc,keepaway}-{1280x800,390x844}.png"
     fi
   fi
 fi

@@ -3,7 +3,9 @@
 //! [wasm-bindgen] handles over the `td-transfer` core for the browser demo of
 //! **Value-Addition** transfer (Fachantidis, Partalas, Taylor & Vlahavas, SETN 2014,
 //! §5.1): a Mountain Car 2D source trained in the page, then Mountain Car 3D learners with
-//! and without transfer, stepped a few thousand environment steps per animation frame.
+//! and without transfer, stepped a few thousand environment steps per animation frame;
+//! and Keepaway (§5.2): keepers learning from scratch or with Value-Addition from a 3v2
+//! team trained in the page, stepped cycle by cycle on the core's simulator.
 //!
 //! Long-lived state (weights, traces, the frozen source) stays in wasm memory; each call
 //! returns a small value or a short typed array; errors come back as `JsError` carrying

@@ -57,6 +57,24 @@ fn golden() {
     let (p, v) = final_states();
     println!("no-transfer state {p:?}\nvalue-addition-mean state {v:?}");
     println!("derive_seed(1, 0) = {:#x}", derive_seed(1, 0));
+    let (source, va) = keepaway_golden();
+    println!("keepaway 3v2 {source:?}\nkeepaway 4v3 value-addition-mean {va:?}");
+}
+
+/// The Keepaway golden run of tests/web.rs: 3v2 from scratch seeded 21 for 12 episodes,
+/// then 4v3 with Value-Addition from it seeded 22 for 8.
+fn keepaway_golden() -> (Vec<u32>, Vec<u32>) {
+    use td_transfer_wasm::KeepawayTeam;
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
+    while source.episodes() < 12 {
+        source.run(1000, 12 - source.episodes()).unwrap();
+    }
+    let frozen = source.freeze().unwrap();
+    let mut va = KeepawayTeam::with_value_addition(4, 3, &frozen, 22).unwrap();
+    while va.episodes() < 8 {
+        va.run(1000, 8 - va.episodes()).unwrap();
+    }
+    (source.episode_cycles(0), va.episode_cycles(0))
 }
 
 #[test]

@@ -104,3 +104,26 @@ fn pool_description() {
     assert_eq!(mapping_description(0), "x←x ẋ←ẋ | 0→0 W→L E→R S→– N→–");
     assert_eq!(derive_seed(1, 0), 0x08b4_fda8_c892_b50e);
 }
+
+/// Printed by the native `golden` test (`keepaway_golden`); the native
+/// `keepaway_teams_play_the_labs_runs` checks the handles against the lab's runs.
+const GOLDEN_KEEPAWAY_3V2: [u32; 12] = [59, 49, 57, 47, 62, 67, 75, 56, 38, 48, 65, 55];
+const GOLDEN_KEEPAWAY_4V3_VA: [u32; 8] = [53, 54, 92, 53, 58, 58, 52, 55];
+
+#[wasm_bindgen_test]
+fn keepaway_teams_give_the_native_episodes() {
+    use td_transfer_wasm::KeepawayTeam;
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
+    while source.episodes() < 12 {
+        source.run(1000, 12 - source.episodes()).unwrap();
+    }
+    assert_eq!(source.episode_cycles(0), GOLDEN_KEEPAWAY_3V2);
+    let frozen = source.freeze().unwrap();
+    let mut va = KeepawayTeam::with_value_addition(4, 3, &frozen, 22).unwrap();
+    while va.episodes() < 8 {
+        va.run(1000, 8 - va.episodes()).unwrap();
+    }
+    assert_eq!(va.episode_cycles(0), GOLDEN_KEEPAWAY_4V3_VA);
+    assert_eq!(va.frame().len(), 2 + 2 * 7);
+    assert!(KeepawayTeam::from_scratch(7, 2, 1).is_err());
+}
