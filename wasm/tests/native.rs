@@ -7,7 +7,9 @@ use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
 use td_transfer_lab::mountain_car::experiment::{self as mc_transfer, Settings as LabSettings};
 use td_transfer_lab::mountain_car::run::{LearningRun, learn_with};
-use td_transfer_wasm::{Mc3dLearner, SourceTrainer, derive_seed, mapping_description};
+use td_transfer_wasm::{
+    Mc3dLearner, SourceTrainer, agent_stream, derive_seed, engine, mapping_description,
+};
 
 /// The shared constants of the "same numbers" check (also in tests/web.rs).
 const SOURCE_SEED: u64 = 7;
@@ -55,6 +57,24 @@ fn golden() {
     let (p, v) = final_states();
     println!("no-transfer state {p:?}\nvalue-addition-mean state {v:?}");
     println!("derive_seed(1, 0) = {:#x}", derive_seed(1, 0));
+    let (source, va) = keepaway_golden();
+    println!("keepaway 3v2 {source:?}\nkeepaway 4v3 value-addition-mean {va:?}");
+}
+
+/// The Keepaway golden run of tests/web.rs: 3v2 from scratch seeded 21 for 12 episodes,
+/// then 4v3 with Value-Addition from it seeded 22 for 8.
+fn keepaway_golden() -> (Vec<u32>, Vec<u32>) {
+    use td_transfer_wasm::KeepawayTeam;
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
+    while source.episodes() < 12 {
+        source.run(1000, 12 - source.episodes()).unwrap();
+    }
+    let frozen = source.freeze().unwrap();
+    let mut va = KeepawayTeam::with_value_addition(4, 3, &frozen, 22).unwrap();
+    while va.episodes() < 8 {
+        va.run(1000, 8 - va.episodes()).unwrap();
+    }
+    (source.episode_cycles(0), va.episode_cycles(0))
 }
 
 #[test]
@@ -113,4 +133,96 @@ fn seeds_and_descriptions_match_the_experiment() {
     assert_eq!(mapping_description(0), "x←x ẋ←ẋ | 0→0 W→L E→R S→– N→–");
     assert_eq!(mapping_description(6), "x←ẏ ẋ←x | 0→R W→0 E→– S→– N→L");
     assert_eq!(mapping_description(7), "");
+}
+
+#[test]
+fn agent_streams_follow_the_experiments_agent_order() {
+    for (k, m) in mc_transfer::AGENTS.iter().enumerate() {
+        assert_eq!(
+            agent_stream(m.name()).unwrap(),
+            k as u64 + 1,
+            "{}",
+            m.name()
+        );
+    }
+    assert_eq!(
+        td_transfer_wasm::engine::AGENT_ORDER.len(),
+        mc_transfer::AGENTS.len()
+    );
+}
+
+#[test]
+fn time_to_threshold_equals_the_experiments() {
+    // Episode lengths of real runs (both learners of handle_run) and hand-made ones.
+    let (_, plain, va, _) = handle_run();
+    let mut made: Vec<u32> = (0..60).map(|i| 5000 - 80 * i).collect();
+    made.extend([250, 250, 250, 250, 250, 250, 250, 250, 250, 250]);
+    for steps in [plain, va, made, vec![], vec![300; 9], vec![300; 10]] {
+        for threshold in [
+            4000.0, 3000.0, 2000.0, 1000.0, 750.0, 500.0, 400.0, 300.0, 299.9,
+        ] {
+            assert_eq!(
+                engine::time_to_threshold(&steps, threshold, engine::THRESHOLD_WINDOW),
+                mc_transfer::time_to_threshold(&steps, threshold, mc_transfer::THRESHOLD_WINDOW),
+                "{steps:?} {threshold}"
+            );
+        }
+    }
+    assert_eq!(engine::THRESHOLD_WINDOW, mc_transfer::THRESHOLD_WINDOW);
+    let mut l = Mc3dLearner::no_transfer(1).unwrap();
+    assert!(l.time_to_threshold(1000.0).unwrap().is_empty());
+    l.episode().unwrap();
+    assert!(
+        l.time_to_threshold(1e9).unwrap().is_empty(),
+        "one episode is no window of 10"
+    );
+}
+
+#[test]
+fn keepaway_teams_play_the_labs_runs() {
+    use td_transfer::keepaway::KeepawayConfig;
+    use td_transfer::transfer::{Criterion, TransferMethod};
+    use td_transfer_lab::keepaway::run as lab;
+    use td_transfer_wasm::KeepawayTeam;
+
+    let play = |team: &mut KeepawayTeam, episodes: u32| {
+        let mut ended = 0;
+        while ended < episodes {
+            ended += team.run(1000, episodes - ended).unwrap();
+        }
+        team.episode_cycles(0)
+    };
+    // From scratch: the same episodes as learning_run.
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
+    let cycles = play(&mut source, 40);
+    let (eps, agents) = lab::train(KeepawayConfig::new(3, 2), 40, 21).unwrap();
+    assert_eq!(cycles, eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
+
+    // Value-Addition (mean) on 4v3 from that source: the same episodes as transfer_run.
+    let frozen = lab::freeze(&agents, 3, 2).unwrap();
+    let mut va = KeepawayTeam::with_value_addition(4, 3, &source.freeze().unwrap(), 22).unwrap();
+    let cycles = play(&mut va, 25);
+    let lab_eps = lab::transfer_run(
+        KeepawayConfig::new(4, 3),
+        &frozen,
+        (3, 2),
+        TransferMethod::ValueAddition(Criterion::MeanQ),
+        25,
+        22,
+    )
+    .unwrap();
+    assert_eq!(cycles, lab_eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
+
+    // The highlighted players: the holder and 2 teammates of 4 keepers, 2 of 3 takers.
+    va.run(1, 0).unwrap();
+    while va.kept_keepers().is_empty() {
+        va.run(1, 0).unwrap();
+    }
+    let (k, t) = (va.kept_keepers(), va.kept_takers());
+    assert_eq!((k.len(), t.len()), (3, 2), "{k:?} {t:?}");
+    assert!(k.iter().all(|&i| i < 4) && t.iter().all(|&i| i < 3));
+    assert!(k[1..].iter().all(|&i| i != k[0]) && k[1] != k[2] && t[0] != t[1]);
+    let plain = KeepawayTeam::from_scratch(4, 3, 22).unwrap();
+    assert!(plain.kept_keepers().is_empty());
+    assert!(td_transfer_wasm::keepaway::Team::new(7, 2, 1, None).is_err());
 }
