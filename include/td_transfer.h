@@ -289,6 +289,11 @@ typedef enum tdt_status {
    */
   TDT_STATUS_MISALIGNED_POINTER = 17,
   /**
+   * A learning update would take a weight out of the finite range (a reward or value
+   * near `DBL_MAX`); it was refused and the agent is as it was before the call.
+   */
+  TDT_STATUS_WEIGHT_OVERFLOW = 18,
+  /**
    * An error the library did not expect (a new core error kind); see the last error.
    */
   TDT_STATUS_INTERNAL = 98,
@@ -544,8 +549,11 @@ enum tdt_status tdt_agent_start_episode(struct tdt_agent *agent,
  * `tdt_agent_start_episode`), and stores the next action in `*out_action`.
  *
  * Errors: as `tdt_agent_start_episode`, with `TDT_STATUS_EPISODE_STATE` outside an
- * episode, `TDT_STATUS_NON_FINITE` for a NaN or infinite reward and
- * `TDT_STATUS_INVALID_PARAMETER` for a duration of 0. On error the agent is unchanged.
+ * episode, `TDT_STATUS_NON_FINITE` for a NaN or infinite reward,
+ * `TDT_STATUS_INVALID_PARAMETER` for a duration of 0 and `TDT_STATUS_WEIGHT_OVERFLOW`
+ * when the update would take a weight beyond `DBL_MAX / (2 · tiles_per_action)` (the
+ * range in which every Q stays finite; rewards near `DBL_MAX` do that). On error the
+ * agent is unchanged (the generator may have made its draw).
  *
  * # Safety
  * As `tdt_agent_start_episode`.
@@ -564,7 +572,8 @@ enum tdt_status tdt_agent_step(struct tdt_agent *agent,
  * `δ = reward − Q(s₀, a₀)` and decays ε.
  *
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (no episode),
- * `TDT_STATUS_NON_FINITE`. On error the agent is unchanged.
+ * `TDT_STATUS_NON_FINITE`, `TDT_STATUS_WEIGHT_OVERFLOW` (as `tdt_agent_step`; the episode
+ * keeps running). On error the agent is unchanged.
  *
  * # Safety
  * `agent` must be NULL or a live handle.

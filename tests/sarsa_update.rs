@@ -28,6 +28,8 @@ both!(
     smdp_step_discounts_by_gamma_to_the_duration,
     truncation_bootstraps_and_offsets_enter_the_td_error,
     bad_input_is_a_typed_error_and_changes_nothing,
+    huge_rewards_are_refused_and_leave_the_weights_finite,
+    a_weight_at_the_limit_takes_the_exact_path,
 );
 
 /// 2 actions × 2 tiles, α = 0.5 (so α/n = 0.25), λ = 0.5, γ = 0.9, ε = 0.
@@ -184,6 +186,79 @@ fn bad_input_is_a_typed_error_and_changes_nothing<S: TraceStrategy>() {
             name: "lambda",
             expected: "0 <= lambda <= 1"
         }
+    );
+}
+
+/// Rewards of ±1.7e308 (finite) once left weights infinite (issue 17, D6). Every update
+/// that would take a weight beyond `f64::MAX / (2n)` is refused with a typed error that
+/// leaves weights, traces and phase as they were; the rest are applied.
+fn huge_rewards_are_refused_and_leave_the_weights_finite<S: TraceStrategy>() {
+    let limit = f64::MAX / 4.0;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let mut a = agent::<S>([0.0; 8]);
+    let states: [[u32; 4]; 3] = [[0, 1, 2, 3], [1, 4, 5, 6], [7, 6, 0, 2]];
+    let (mut refused, mut applied) = (0, 0);
+    for i in 0..60 {
+        let s = states[i % 3];
+        let reward = if i % 4 < 2 { 1.7e308 } else { -1.7e308 };
+        if !a.in_episode() {
+            a.start_episode(Observation::new(&s), &mut rng).unwrap();
+        }
+        let (w0, e0) = (weights(&a), traces(&a));
+        let result = if i % 7 == 6 {
+            a.end_episode(reward)
+        } else {
+            a.step(reward, 1, Observation::new(&s), &mut rng)
+                .map(|_| ())
+        };
+        match result {
+            Ok(()) => applied += 1,
+            Err(e) => {
+                assert_eq!(e, Error::WeightOverflow);
+                assert_eq!((weights(&a), traces(&a)), (w0, e0));
+                assert!(a.in_episode());
+                refused += 1;
+            }
+        }
+        assert!(
+            weights(&a).iter().all(|w| w.abs() <= limit),
+            "{:?}",
+            weights(&a)
+        );
+        let mut q = [0.0; 2];
+        a.q_values(Observation::new(&s), &mut q).unwrap();
+        assert!(q.iter().all(|v| v.is_finite()));
+    }
+    assert!(
+        refused > 0 && applied > 0,
+        "{refused} refused, {applied} applied"
+    );
+    // The agent still works: a new episode starts (it reported NON_FINITE before the fix).
+    a.abort_episode();
+    a.start_episode(Observation::new(&states[0]), &mut rng)
+        .unwrap();
+}
+
+/// A weight exactly at the limit makes the running bound fail; the exact path sees that
+/// the update does not touch it and applies the step.
+fn a_weight_at_the_limit_takes_the_exact_path<S: TraceStrategy>() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut w = [0.0; 8];
+    w[7] = f64::MAX / 4.0;
+    let mut a = agent::<S>(w);
+    a.start_episode(Observation::new(&[0, 1, 2, 3]), &mut rng)
+        .unwrap();
+    a.step(2.0, 1, Observation::new(&[1, 4, 5, 6]), &mut rng)
+        .unwrap();
+    assert!((weights(&a)[0] - 0.5).abs() < 1e-15);
+    assert_eq!(weights(&a)[7], f64::MAX / 4.0);
+    // Moving the weight at the limit outwards is refused: δ = 1.7e308 − f64::MAX / 4 > 0.
+    let mut a = agent::<S>(w);
+    a.start_episode(Observation::new(&[7, 1, 2, 3]), &mut rng)
+        .unwrap();
+    assert_eq!(
+        a.step(1.7e308, 1, Observation::new(&[1, 4, 5, 6]), &mut rng),
+        Err(Error::WeightOverflow)
     );
 }
 

@@ -49,6 +49,10 @@ pub enum Error {
         /// What the call needed.
         expected: &'static str,
     },
+    /// A TD update would take a weight beyond the range in which every action value stays
+    /// finite (`|w| ≤ f64::MAX / (2 · tiles per action)`), for example after rewards near
+    /// `f64::MAX`. The learner refused it and is as it was before the call.
+    WeightOverflow,
 }
 
 impl fmt::Display for Error {
@@ -74,6 +78,9 @@ impl fmt::Display for Error {
             }
             Error::TableFull => f.write_str("the fixed-capacity table is full"),
             Error::EpisodeState { expected } => write!(f, "wrong episode phase: {expected}"),
+            Error::WeightOverflow => f.write_str(
+                "the update would take a weight out of the finite range (reward or values too large); nothing changed",
+            ),
         }
     }
 }

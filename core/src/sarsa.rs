@@ -14,7 +14,7 @@ use crate::error::{Error, check_finite, check_len};
 use crate::policy::epsilon_greedy;
 use crate::qfunction::LinearQ;
 use crate::traces::sealed::Update;
-use crate::traces::{Lazy, TraceSettings, TraceStrategy};
+use crate::traces::{Lazy, TraceSettings, TraceStrategy, Traces as _};
 use core::fmt;
 use rand_core::Rng;
 
@@ -156,6 +156,15 @@ enum Phase {
 /// bootstraps from the next state. Every call validates its inputs before it changes
 /// anything, so an error leaves the agent as it was.
 ///
+/// # Finite weights
+/// No update may take a weight beyond `±f64::MAX / (2n)` (`n` tiles per action), so every
+/// action value, a sum of `n` weights, stays finite: an update that would (rewards or
+/// values near `f64::MAX`) fails with [`Error::WeightOverflow`] before anything changes.
+/// The check is a running bound — no weight moves by more than `|α/n · δ|` per update,
+/// as traces are at most 1 — so the common case costs one addition and one comparison;
+/// only when the bound reaches the limit does the learner compute the exact largest
+/// weight after the update, at O(weights).
+///
 /// # Trace strategy
 /// `S` chooses how step 2 is carried out ([`crate::traces`]): [`Lazy`], the default, adds
 /// the update to a traced weight only when the weight is read or its trace ends, at
@@ -186,6 +195,10 @@ where
     epsilon: f64,
     phase: Phase,
     episodes: u64,
+    /// An upper bound on the magnitude of every weight (pending updates included).
+    peak: f64,
+    /// The largest weight magnitude an update may leave: `f64::MAX / (2n)`.
+    weight_limit: f64,
 }
 
 impl<W, P, const CAP: usize, S> fmt::Debug for SarsaLambda<W, P, CAP, S>
@@ -202,6 +215,7 @@ where
             .field("epsilon", &self.epsilon)
             .field("phase", &self.phase)
             .field("episodes", &self.episodes)
+            .field("peak", &self.peak)
             .finish()
     }
 }
@@ -238,6 +252,7 @@ where
             q.weights().len(),
             positions.as_ref().len(),
         )?;
+        let peak = q.weights().iter().fold(0.0, |m: f64, w| m.max(w.abs()));
         Ok(Self {
             traces: S::traces(
                 TraceSettings {
@@ -252,6 +267,8 @@ where
             epsilon: config.epsilon,
             phase: Phase::Idle,
             episodes: 0,
+            peak,
+            weight_limit: f64::MAX / (2.0 * config.tiles_per_action as f64),
         })
     }
 
@@ -287,8 +304,9 @@ where
     ///
     /// # Errors
     /// [`Error::EpisodeState`] outside an episode; [`Error::NonFinite`] for a non-finite
-    /// reward or action value (a diverged learner); [`Error::InvalidParameter`] for a
-    /// duration of 0; the input errors of [`SarsaLambda::q_values`].
+    /// reward or action value; [`Error::InvalidParameter`] for a duration of 0; the input
+    /// errors of [`SarsaLambda::q_values`]; [`Error::WeightOverflow`] if the update would
+    /// take a weight out of range (the agent is unchanged; `rng` has made its draw).
     pub fn step<R: Rng + ?Sized>(
         &mut self,
         reward: f64,
@@ -297,7 +315,7 @@ where
         rng: &mut R,
     ) -> Result<usize, Error> {
         let (action, delta, discount) = self.bootstrap(reward, duration, obs, rng)?;
-        self.learn(delta, discount * self.config.lambda);
+        self.learn(delta, discount * self.config.lambda)?;
         let start = action * self.config.tiles_per_action;
         let tiles = &obs.features[start..start + self.config.tiles_per_action];
         let q_now = self.value_of(tiles) + obs.q_offset.map_or(0.0, |o| o[action]);
@@ -310,12 +328,12 @@ where
     ///
     /// # Errors
     /// [`Error::EpisodeState`] outside an episode; [`Error::NonFinite`] for a non-finite
-    /// reward.
+    /// reward; [`Error::WeightOverflow`] if the update would take a weight out of range
+    /// (the episode is still running, unchanged).
     pub fn end_episode(&mut self, reward: f64) -> Result<(), Error> {
         let q_prev = self.running_q()?;
         check_finite("reward", &[reward])?;
-        self.finish(reward - q_prev);
-        Ok(())
+        self.finish(reward - q_prev)
     }
 
     /// Ends the episode because of a time limit in the non-terminal state `obs`: learns
@@ -333,8 +351,7 @@ where
         rng: &mut R,
     ) -> Result<(), Error> {
         let (_, delta, _) = self.bootstrap(reward, duration, obs, rng)?;
-        self.finish(delta);
-        Ok(())
+        self.finish(delta)
     }
 
     /// Abandons the running episode without learning from its last decision (ε is not
@@ -473,18 +490,48 @@ where
         Ok(q)
     }
 
-    fn learn(&mut self, delta: f64, decay: f64) {
+    /// Applies the TD update of `delta`, then decays the traces by `decay`; fails, having
+    /// changed nothing, if a weight would leave `±weight_limit`.
+    fn learn(&mut self, delta: f64, decay: f64) -> Result<(), Error> {
         let step = self.config.alpha / self.config.tiles_per_action as f64 * delta;
+        // A NaN or infinite step fails the comparison and is refused by the exact path.
+        let bound = self.peak + step.abs();
+        self.peak = if bound <= self.weight_limit {
+            bound
+        } else {
+            self.exact_peak_after(step)?
+        };
         self.traces
             .update_then_decay(self.q.weights_mut(), step, decay);
+        Ok(())
     }
 
-    fn finish(&mut self, delta: f64) {
-        self.learn(delta, 0.0);
+    /// The largest weight magnitude after adding `step · e_i` to every weight, or
+    /// [`Error::WeightOverflow`] if it exceeds the limit (the slow path of `learn`).
+    #[cold]
+    fn exact_peak_after(&self, step: f64) -> Result<f64, Error> {
+        if !step.is_finite() {
+            return Err(Error::WeightOverflow);
+        }
+        let w = self.q.weights();
+        let mut peak = 0.0f64;
+        for i in 0..w.len() as u32 {
+            let after = self.traces.read(w, i) + step * self.traces.get(i);
+            if !after.is_finite() || after.abs() > self.weight_limit {
+                return Err(Error::WeightOverflow);
+            }
+            peak = peak.max(after.abs());
+        }
+        Ok(peak)
+    }
+
+    fn finish(&mut self, delta: f64) -> Result<(), Error> {
+        self.learn(delta, 0.0)?;
         self.traces.clear_all(self.q.weights_mut());
         self.phase = Phase::Idle;
         self.epsilon *= self.config.epsilon_decay;
         self.episodes += 1;
+        Ok(())
     }
 
     /// Makes `action` the running decision: clears the traces of the other actions' tiles

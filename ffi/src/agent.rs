@@ -361,8 +361,11 @@ pub unsafe extern "C" fn tdt_agent_start_episode(
 /// `tdt_agent_start_episode`), and stores the next action in `*out_action`.
 ///
 /// Errors: as `tdt_agent_start_episode`, with `TDT_STATUS_EPISODE_STATE` outside an
-/// episode, `TDT_STATUS_NON_FINITE` for a NaN or infinite reward and
-/// `TDT_STATUS_INVALID_PARAMETER` for a duration of 0. On error the agent is unchanged.
+/// episode, `TDT_STATUS_NON_FINITE` for a NaN or infinite reward,
+/// `TDT_STATUS_INVALID_PARAMETER` for a duration of 0 and `TDT_STATUS_WEIGHT_OVERFLOW`
+/// when the update would take a weight beyond `DBL_MAX / (2 · tiles_per_action)` (the
+/// range in which every Q stays finite; rewards near `DBL_MAX` do that). On error the
+/// agent is unchanged (the generator may have made its draw).
 ///
 /// # Safety
 /// As `tdt_agent_start_episode`.
@@ -401,7 +404,8 @@ pub unsafe extern "C" fn tdt_agent_step(
 /// `δ = reward − Q(s₀, a₀)` and decays ε.
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (no episode),
-/// `TDT_STATUS_NON_FINITE`. On error the agent is unchanged.
+/// `TDT_STATUS_NON_FINITE`, `TDT_STATUS_WEIGHT_OVERFLOW` (as `tdt_agent_step`; the episode
+/// keeps running). On error the agent is unchanged.
 ///
 /// # Safety
 /// `agent` must be NULL or a live handle.

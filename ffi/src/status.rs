@@ -51,6 +51,9 @@ pub enum tdt_status {
     OutOfMemory = 16,
     /// A pointer was not aligned for its type.
     MisalignedPointer = 17,
+    /// A learning update would take a weight out of the finite range (a reward or value
+    /// near `DBL_MAX`); it was refused and the agent is as it was before the call.
+    WeightOverflow = 18,
     /// An error the library did not expect (a new core error kind); see the last error.
     Internal = 98,
     /// A panic was caught at the boundary. The handles the call used may be in an
@@ -86,6 +89,7 @@ impl tdt_status {
             tdt_status::IoError => "a file could not be read or written",
             tdt_status::OutOfMemory => "memory could not be allocated",
             tdt_status::MisalignedPointer => "a pointer was not aligned for its type",
+            tdt_status::WeightOverflow => "the update would make a weight non-finite; refused",
             tdt_status::Internal => "an unexpected internal error",
             tdt_status::Panic => "a panic was caught at the C boundary",
         }
@@ -94,7 +98,7 @@ impl tdt_status {
     /// The status with code `code`, if there is one.
     pub(crate) fn from_code(code: u32) -> Option<Self> {
         use tdt_status::*;
-        const ALL: [tdt_status; 20] = [
+        const ALL: [tdt_status; 21] = [
             Ok,
             NullPointer,
             InvalidParameter,
@@ -113,6 +117,7 @@ impl tdt_status {
             IoError,
             OutOfMemory,
             MisalignedPointer,
+            WeightOverflow,
             Internal,
             Panic,
         ];
@@ -142,6 +147,7 @@ impl From<Error> for Fail {
             Error::InvalidParameter { .. } => tdt_status::InvalidParameter,
             Error::TableFull => tdt_status::TableFull,
             Error::EpisodeState { .. } => tdt_status::EpisodeState,
+            Error::WeightOverflow => tdt_status::WeightOverflow,
             _ => tdt_status::Internal,
         };
         Fail::new(status, format_args!("{e}"))

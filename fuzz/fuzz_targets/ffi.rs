@@ -16,6 +16,8 @@
 //!   `TDT_STATUS_MISALIGNED_POINTER`;
 //! - out-parameters and output arrays are written only on success;
 //! - an action handed out is below the agent's action count;
+//! - no step, truncation or end leaves a weight NaN or infinite, whatever the reward (a
+//!   refused update gives `TDT_STATUS_WEIGHT_OVERFLOW` and changes nothing);
 //! - a snapshot saved by an agent loads back into it and into a frozen source, and a
 //!   damaged copy is rejected with a snapshot status.
 #![no_main]
@@ -233,6 +235,28 @@ fn new_config(input: &mut Input<'_>) -> tdt_sarsa_config {
     field(input, &mut c.min_trace);
     c.seed = u64::from(input.u8());
     c
+}
+
+/// The agent's weights, all of them finite (issue 17, D6: finite rewards near `f64::MAX`
+/// once left infinite weights behind an OK status).
+fn finite_weights(agent: &Agent) -> Vec<f64> {
+    let mut w = vec![0.0; 1 << agent.config.expect("live").table_bits];
+    // Safety: `w` has as many weights as the agent.
+    let s = unsafe { tdt_agent_weights(agent.ptr, w.as_mut_ptr(), w.len()) };
+    assert_eq!(s, tdt_status::Ok);
+    assert!(w.iter().all(|x| x.is_finite()), "a non-finite weight");
+    w
+}
+
+/// A refused update left the weights bit for bit as they were.
+fn unchanged_on_overflow(agent: &Agent, s: tdt_status, before: &[f64]) {
+    let after = finite_weights(agent);
+    if s == tdt_status::WeightOverflow {
+        assert!(
+            before.iter().zip(&after).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "a refused update changed the weights"
+        );
+    }
 }
 
 fn check_action(agent: &Agent, s: tdt_status, action: u32) {
@@ -561,6 +585,7 @@ fuzz_target!(|data: &[u8]| {
                 let duration = input.param_u32(4);
                 let out_null = input.u8() < 8;
                 let out: *mut u32 = if out_null { null_mut() } else { &mut action };
+                let before = finite_weights(agent);
                 // Safety: every pointer is NULL or valid for its length.
                 let s = ok_status(unsafe {
                     match op & 0x0F {
@@ -603,10 +628,13 @@ fuzz_target!(|data: &[u8]| {
                 if let Some(bad) = features.status_for_bad_ptr() {
                     assert_ne!(s, tdt_status::Ok, "{bad:?} pointer accepted");
                 }
+                unchanged_on_overflow(agent, s, &before);
             }
             4 if agent.config.is_some() => {
+                let before = finite_weights(agent);
                 // Safety: a live handle.
-                ok_status(unsafe { tdt_agent_end_episode(agent.ptr, input.f64()) });
+                let s = ok_status(unsafe { tdt_agent_end_episode(agent.ptr, input.f64()) });
+                unchanged_on_overflow(agent, s, &before);
             }
             5 if agent.config.is_some() => {
                 // Safety: a live handle.

@@ -6,6 +6,7 @@ mod header_docs;
 mod keepaway;
 mod safe_save;
 mod same_numbers;
+mod weight_overflow;
 
 use crate::agent::*;
 use crate::mountain_car::*;
