@@ -528,6 +528,10 @@ void tdt_agent_free(struct tdt_agent *agent);
  * action's Q (a transfer method's offsets, from `tdt_transfer_offsets`); `n_offsets` is
  * ignored when it is NULL.
  *
+ * With learning off (`tdt_agent_set_learning`) the action is drawn ε-greedily from the
+ * current values and no episode is started or needed (the same holds for `_step`,
+ * `_truncate_episode` and `_end_episode`, which then learn nothing).
+ *
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (an episode is running),
  * `TDT_STATUS_LENGTH_MISMATCH`, `TDT_STATUS_INVALID_PARAMETER` (a tile index outside the
  * table), `TDT_STATUS_NON_FINITE` (an offset). On error the agent is unchanged.
@@ -767,6 +771,118 @@ enum tdt_status tdt_agent_load(struct tdt_agent *agent, const uint8_t *buf, size
 enum tdt_status tdt_agent_load_file(struct tdt_agent *agent, const char *path);
 
 /**
+ * Reads one value of a live agent into `out`.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
+ * Sets the exploration rate ε of the agent's policy to `epsilon` (0 = greedy); it keeps
+ * decaying by the configured factor at every episode end. A later load keeps it.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside `[0, 1]`, NaN
+ * included; ε is then unchanged).
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle.
+ */
+enum tdt_status tdt_agent_set_epsilon(struct tdt_agent *agent, double epsilon);
+
+/**
+ * Turns learning on or off. Off, `tdt_agent_start_episode` and `tdt_agent_step` draw
+ * actions ε-greedily (set ε to 0 for a greedy policy) without changing a weight, and
+ * `tdt_agent_end_episode` and `tdt_agent_truncate_episode` do nothing but check their
+ * arguments; turning learning off abandons a running episode as `tdt_agent_abort_episode`
+ * does. Back on, the next episode starts with `tdt_agent_start_episode`. The episode
+ * runners (`tdt_mc_run_episode`, …) refuse an agent whose learning is off. New agents
+ * learn.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle.
+ */
+enum tdt_status tdt_agent_set_learning(struct tdt_agent *agent, bool learning);
+
+/**
+ * Stores in `*out` whether the agent learns (`tdt_agent_set_learning`).
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_agent_learning(const struct tdt_agent *agent, bool *out);
+
+/**
+ * Stores in `*out_action` a greedy action for the state described by `features` (and
+ * `offsets`, as in `tdt_agent_start_episode`): one with the largest combined value, ties
+ * broken uniformly at random from the agent's generator. Changes no weight, trace or
+ * episode, in any phase.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`,
+ * `TDT_STATUS_INVALID_PARAMETER` (a tile index outside the table),
+ * `TDT_STATUS_NON_FINITE` (an offset). On error nothing is written.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; the arrays valid for their lengths;
+ * `out_action` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_agent_greedy_action(struct tdt_agent *agent,
+                                        const uint32_t *features,
+                                        size_t n_features,
+                                        const double *offsets,
+                                        size_t n_offsets,
+                                        uint32_t *out_action);
+
+/**
+ * Describes the agent's tile coder once (as `tdt_agent_save` takes it: a
+ * `TDT_LAYOUT_*`, the number of tilings and one width per state variable), so that
+ * `tdt_agent_save_described` and `tdt_agent_save_file_described` need no description and
+ * every later load must match it (`TDT_STATUS_SNAPSHOT_MISMATCH` otherwise).
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (as
+ * `tdt_agent_snapshot_len`). On error the description is unchanged.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads.
+ */
+enum tdt_status tdt_agent_set_tile_coder(struct tdt_agent *agent,
+                                         uint32_t layout,
+                                         uint32_t num_tilings,
+                                         const double *tile_widths,
+                                         size_t n_inputs);
+
+/**
+ * As `tdt_agent_save` with the tile coder of `tdt_agent_set_tile_coder`; with `buf`
+ * NULL and `buf_len` 0 it only stores the length needed in `*out_len`.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (no tile coder set),
+ * `TDT_STATUS_BUFFER_TOO_SMALL` (nothing written but `*out_len`, the length needed),
+ * `TDT_STATUS_OUT_OF_MEMORY`.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; `buf` valid for `buf_len` writes (NULL with 0);
+ * `out_len` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_agent_save_described(const struct tdt_agent *agent,
+                                         uint8_t *buf,
+                                         size_t buf_len,
+                                         size_t *out_len);
+
+/**
+ * As `tdt_agent_save_file` with the tile coder of `tdt_agent_set_tile_coder`.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (no tile coder set),
+ * `TDT_STATUS_INVALID_PARAMETER` (a path that is not UTF-8), `TDT_STATUS_IO_ERROR`,
+ * `TDT_STATUS_OUT_OF_MEMORY`. The file is replaced atomically, or left as it was.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; `path` NULL or a NUL-terminated string.
+ */
+enum tdt_status tdt_agent_save_file_described(const struct tdt_agent *agent, const char *path);
+
+/**
  * Creates a `keepers` v `takers` keepaway task (2..=6 keepers, 1..=5 takers) on a
  * `region_m × region_m` m region (5..=100; the paper's is 25) with keeper policy `policy`
  * (`TDT_KEEPAWAY_POLICY_*`), truncated after `TDT_KEEPAWAY_MAX_CYCLES` cycles, whose
@@ -971,6 +1087,47 @@ enum tdt_status tdt_keepaway_features(uint32_t keepers,
                                       size_t state_len,
                                       uint32_t *out,
                                       size_t out_len);
+
+/**
+ * Writes the tile widths the UT keepaway framework gives its learner for `keepers` v
+ * `takers` (`WorldModel::keeperStateRangesAndResolutions`, with its integer divisions:
+ * for 3v2 `2, 2, 3, 2, 3, 2, 3, 3, 3, 4, 4, 10, 10`; where the framework divides by zero,
+ * for 2 keepers or 1 taker, 3 m) into `out` (`4K + 2T − 3` values, m or degrees), the
+ * core's `keepaway::learn::framework_tile_widths`. Pass them to
+ * `tdt_keepaway_features_with_widths`, or take the framework's own `resolutions`.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts),
+ * `TDT_STATUS_LENGTH_MISMATCH`. On error `out` is not written.
+ *
+ * # Safety
+ * `out` must be valid for `out_len` writes.
+ */
+enum tdt_status tdt_keepaway_framework_tile_widths(uint32_t keepers,
+                                                   uint32_t takers,
+                                                   double *out,
+                                                   size_t out_len);
+
+/**
+ * As `tdt_keepaway_features`, with the caller's tile width for each of the `4K + 2T − 3`
+ * state variables (`widths`, m or degrees, finite and positive; for example the
+ * framework's `resolutions` or `tdt_keepaway_framework_tile_widths`) instead of 3 m / 10°.
+ *
+ * Errors: those of `tdt_keepaway_features`; `TDT_STATUS_LENGTH_MISMATCH` (widths);
+ * `TDT_STATUS_INVALID_PARAMETER` (a width that is not finite and positive). On error
+ * `out` is not written.
+ *
+ * # Safety
+ * The arrays must be valid for their lengths.
+ */
+enum tdt_status tdt_keepaway_features_with_widths(uint32_t keepers,
+                                                  uint32_t takers,
+                                                  uint32_t hash_bits,
+                                                  const double *widths,
+                                                  size_t widths_len,
+                                                  const double *state,
+                                                  size_t state_len,
+                                                  uint32_t *out,
+                                                  size_t out_len);
 
 /**
  * Binds transfer method `method` (`TDT_METHOD_*`; Q-value reuse uses the nearest-agents

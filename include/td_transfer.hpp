@@ -181,6 +181,53 @@ class Agent {
         return e;
     }
 
+    /// Sets the exploration rate (tdt_agent_set_epsilon; outside [0, 1] throws).
+    void set_epsilon(double epsilon) { check(tdt_agent_set_epsilon(handle_.get(), epsilon)); }
+
+    /// Turns learning on or off (tdt_agent_set_learning).
+    void set_learning(bool learning) { check(tdt_agent_set_learning(handle_.get(), learning)); }
+
+    /// Whether the agent learns (tdt_agent_learning).
+    bool learning() const {
+        bool on = false;
+        check(tdt_agent_learning(handle_.get(), &on));
+        return on;
+    }
+
+    /// A greedy action, without learning (tdt_agent_greedy_action).
+    uint32_t greedy_action(const std::vector<uint32_t> &features,
+                           const std::vector<double> &offsets = {}) {
+        uint32_t action = 0;
+        check(tdt_agent_greedy_action(handle_.get(), features.data(), features.size(),
+                                      offsets_ptr(offsets), offsets.size(), &action));
+        return action;
+    }
+
+    /// Records the tile coder once (tdt_agent_set_tile_coder), for save_described,
+    /// save_file_described and the check of every later load.
+    void set_tile_coder(const TileCoder &coder) {
+        check(tdt_agent_set_tile_coder(handle_.get(), coder.layout, coder.num_tilings,
+                                       coder.tile_widths.data(), coder.tile_widths.size()));
+    }
+
+    /// The snapshot with the recorded tile coder (tdt_agent_save_described).
+    std::vector<uint8_t> save_described() const {
+        size_t len = 0;
+        tdt_status s = tdt_agent_save_described(handle_.get(), nullptr, 0, &len);
+        if (s != TDT_STATUS_BUFFER_TOO_SMALL) {
+            check(s);
+        }
+        std::vector<uint8_t> bytes(len);
+        check(tdt_agent_save_described(handle_.get(), bytes.data(), bytes.size(), &len));
+        bytes.resize(len);
+        return bytes;
+    }
+
+    /// Writes the snapshot with the recorded tile coder to `path` atomically.
+    void save_file_described(const std::string &path) const {
+        check(tdt_agent_save_file_described(handle_.get(), path.c_str()));
+    }
+
     /// The snapshot of the Q-function with tile coder `coder`.
     std::vector<uint8_t> save(const TileCoder &coder) const {
         size_t len = 0;
@@ -378,6 +425,29 @@ inline std::vector<double> keepaway_tile_widths(uint32_t keepers, uint32_t taker
     std::vector<double> w(detail::keepaway_state_len(keepers, takers));
     check(tdt_keepaway_tile_widths(keepers, takers, w.data(), w.size()));
     return w;
+}
+
+/// The tile widths the UT keepaway framework gives its learner
+/// (tdt_keepaway_framework_tile_widths). Counts out of range throw tdt::Error.
+inline std::vector<double> keepaway_framework_tile_widths(uint32_t keepers, uint32_t takers) {
+    std::vector<double> w(detail::keepaway_state_len(keepers, takers));
+    check(tdt_keepaway_framework_tile_widths(keepers, takers, w.data(), w.size()));
+    return w;
+}
+
+/// The learner's features of a keepaway state with the caller's tile widths, one per state
+/// variable (tdt_keepaway_features_with_widths).
+inline std::vector<uint32_t> keepaway_features_with_widths(uint32_t keepers, uint32_t takers,
+                                                           uint32_t hash_bits,
+                                                           const std::vector<double> &widths,
+                                                           const double *state,
+                                                           size_t state_len) {
+    std::vector<uint32_t> out(static_cast<size_t>(keepers) * TDT_KEEPAWAY_NUM_TILINGS *
+                              detail::keepaway_state_len(keepers, takers));
+    check(tdt_keepaway_features_with_widths(keepers, takers, hash_bits, widths.data(),
+                                            widths.size(), state, state_len, out.data(),
+                                            out.size()));
+    return out;
 }
 
 /// The tile coder a keepaway snapshot records: 32 one-dimensional tilings per variable.

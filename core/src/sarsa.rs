@@ -401,6 +401,23 @@ where
         self.epsilon
     }
 
+    /// Replaces the current exploration rate (it keeps decaying by `epsilon_decay` at
+    /// every episode end), for example 0 for a frozen, greedy policy.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] unless `0 ≤ epsilon ≤ 1` (NaN included); the rate is
+    /// then unchanged.
+    pub fn set_epsilon(&mut self, epsilon: f64) -> Result<(), Error> {
+        if !(0.0..=1.0).contains(&epsilon) {
+            return Err(Error::InvalidParameter {
+                name: "epsilon",
+                expected: "0 <= epsilon <= 1",
+            });
+        }
+        self.epsilon = epsilon;
+        Ok(())
+    }
+
     /// Episodes ended so far (terminated or truncated).
     pub fn episodes(&self) -> u64 {
         self.episodes

@@ -9,6 +9,7 @@ use crate::status::{Fail, tdt_status};
 use core::ffi::c_char;
 use rand_core::SeedableRng;
 use std::borrow::Cow;
+use tdt_core::policy::epsilon_greedy;
 use tdt_core::qfunction::{MAX_INPUTS, QMeta, TileLayout};
 use tdt_core::snapshot;
 use tdt_core::traces::Traces;
@@ -69,6 +70,12 @@ pub struct tdt_agent {
     learner: Learner,
     pub(crate) rng: Xoshiro256PlusPlus,
     table_bits: u32,
+    /// Off: decisions are drawn from the policy and nothing is learned
+    /// (`tdt_agent_set_learning`).
+    learning: bool,
+    /// The tile coder set by `tdt_agent_set_tile_coder`, used by the `_described` saves
+    /// and checked by loads.
+    coder: Option<QMeta>,
 }
 
 impl core::fmt::Debug for tdt_agent {
@@ -111,9 +118,34 @@ fn table_len(bits: u32) -> Result<usize, Fail> {
 }
 
 impl tdt_agent {
-    /// The learner, its generator and log2 of its table size, for the episode runner.
-    pub(crate) fn parts(&mut self) -> (&mut Learner, &mut Xoshiro256PlusPlus, u32) {
-        (&mut self.learner, &mut self.rng, self.table_bits)
+    /// The learner, its generator and log2 of its table size, for the episode runner
+    /// (which learns, so it refuses an agent whose learning is off).
+    pub(crate) fn parts(&mut self) -> Result<(&mut Learner, &mut Xoshiro256PlusPlus, u32), Fail> {
+        if !self.learning {
+            return Err(Fail::new(
+                tdt_status::InvalidParameter,
+                format_args!("the agent's learning is off (tdt_agent_set_learning)"),
+            ));
+        }
+        Ok((&mut self.learner, &mut self.rng, self.table_bits))
+    }
+
+    /// An action drawn ε-greedily from the combined values of `obs`, without learning.
+    fn act(&mut self, obs: Observation<'_>, epsilon: f64) -> Result<u32, Fail> {
+        let mut q = [0.0; TDT_MAX_ACTIONS];
+        let q = &mut q[..self.learner.config().num_actions];
+        self.learner.q_values(obs, q)?;
+        Ok(epsilon_greedy(q, epsilon, &mut self.rng) as u32)
+    }
+
+    /// The tile coder set by `tdt_agent_set_tile_coder`.
+    fn coder(&self) -> Result<QMeta, Fail> {
+        self.coder.ok_or_else(|| {
+            Fail::new(
+                tdt_status::EpisodeState,
+                format_args!("no tile coder described: call tdt_agent_set_tile_coder first"),
+            )
+        })
     }
 
     fn build(config: SarsaConfig, weights: Option<Vec<f64>>, bits: u32) -> Result<Learner, Fail> {
@@ -220,9 +252,22 @@ impl tdt_agent {
                 ),
             ));
         }
+        if let Some(coder) = self.coder
+            && coder != meta
+        {
+            return Err(Fail::new(
+                tdt_status::SnapshotMismatch,
+                format_args!(
+                    "the snapshot's tile coder (layout, tilings or widths) is not the one set with tdt_agent_set_tile_coder"
+                ),
+            ));
+        }
         let mut weights = try_vec("weights", 0.0, meta.num_weights())?;
         snapshot::decode_weights(bytes, &mut weights)?;
-        self.learner = Self::build(config, Some(weights), self.table_bits)?;
+        let epsilon = self.learner.epsilon();
+        let mut learner = Self::build(config, Some(weights), self.table_bits)?;
+        learner.set_epsilon(epsilon)?;
+        self.learner = learner;
         Ok(())
     }
 }
@@ -299,6 +344,8 @@ pub unsafe extern "C" fn tdt_agent_new(
             learner,
             rng: Xoshiro256PlusPlus::seed_from_u64(config.seed),
             table_bits: config.table_bits,
+            learning: true,
+            coder: None,
         };
         // Safety: checked by `Out::new`; valid by the caller's promise.
         unsafe { out.set(into_handle(agent)) };
@@ -322,6 +369,10 @@ pub unsafe extern "C" fn tdt_agent_free(agent: *mut tdt_agent) {
 /// `tdt_action_tiles_hashed`). `offsets` is NULL or `num_actions` values added to every
 /// action's Q (a transfer method's offsets, from `tdt_transfer_offsets`); `n_offsets` is
 /// ignored when it is NULL.
+///
+/// With learning off (`tdt_agent_set_learning`) the action is drawn ε-greedily from the
+/// current values and no episode is started or needed (the same holds for `_step`,
+/// `_truncate_episode` and `_end_episode`, which then learn nothing).
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (an episode is running),
 /// `TDT_STATUS_LENGTH_MISMATCH`, `TDT_STATUS_INVALID_PARAMETER` (a tile index outside the
@@ -347,11 +398,14 @@ pub unsafe extern "C" fn tdt_agent_start_episode(
         // Safety: as above.
         let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
         let out = Out::new("out_action", out_action)?;
-        let action = agent
-            .learner
-            .start_episode(observation(features, offsets), &mut agent.rng)?;
+        let obs = observation(features, offsets);
+        let action = if agent.learning {
+            agent.learner.start_episode(obs, &mut agent.rng)? as u32
+        } else {
+            agent.act(obs, agent.learner.epsilon())?
+        };
         // Safety: checked by `Out::new`; valid by the caller's promise.
-        unsafe { out.set(action as u32) };
+        unsafe { out.set(action) };
         Ok(())
     })
 }
@@ -388,14 +442,14 @@ pub unsafe extern "C" fn tdt_agent_step(
         // Safety: as above.
         let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
         let out = Out::new("out_action", out_action)?;
-        let action = agent.learner.step(
-            reward,
-            duration,
-            observation(features, offsets),
-            &mut agent.rng,
-        )?;
+        let obs = observation(features, offsets);
+        let action = if agent.learning {
+            agent.learner.step(reward, duration, obs, &mut agent.rng)? as u32
+        } else {
+            agent.act(obs, agent.learner.epsilon())?
+        };
         // Safety: checked by `Out::new`; valid by the caller's promise.
-        unsafe { out.set(action as u32) };
+        unsafe { out.set(action) };
         Ok(())
     })
 }
@@ -414,7 +468,9 @@ pub unsafe extern "C" fn tdt_agent_end_episode(agent: *mut tdt_agent, reward: f6
     guard(|| {
         // Safety: the caller promises a live handle.
         let agent = unsafe { handle_mut("agent", agent) }?;
-        agent.learner.end_episode(reward)?;
+        if agent.learning {
+            agent.learner.end_episode(reward)?;
+        }
         Ok(())
     })
 }
@@ -445,12 +501,17 @@ pub unsafe extern "C" fn tdt_agent_truncate_episode(
         let features = unsafe { input("features", features, n_features) }?;
         // Safety: as above.
         let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
-        agent.learner.truncate_episode(
-            reward,
-            duration,
-            observation(features, offsets),
-            &mut agent.rng,
-        )?;
+        let obs = observation(features, offsets);
+        if agent.learning {
+            agent
+                .learner
+                .truncate_episode(reward, duration, obs, &mut agent.rng)?;
+        } else {
+            agent.learner.q_values(
+                obs,
+                &mut [0.0; TDT_MAX_ACTIONS][..agent.learner.config().num_actions],
+            )?;
+        }
         Ok(())
     })
 }
@@ -745,6 +806,195 @@ pub unsafe extern "C" fn tdt_agent_load_file(
 /// # Safety
 /// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
 /// `TDT_STATUS_NULL_POINTER`).
+/// Sets the exploration rate ε of the agent's policy to `epsilon` (0 = greedy); it keeps
+/// decaying by the configured factor at every episode end. A later load keeps it.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (outside `[0, 1]`, NaN
+/// included; ε is then unchanged).
+///
+/// # Safety
+/// `agent` must be NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_set_epsilon(agent: *mut tdt_agent, epsilon: f64) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        agent.learner.set_epsilon(epsilon)?;
+        Ok(())
+    })
+}
+
+/// Turns learning on or off. Off, `tdt_agent_start_episode` and `tdt_agent_step` draw
+/// actions ε-greedily (set ε to 0 for a greedy policy) without changing a weight, and
+/// `tdt_agent_end_episode` and `tdt_agent_truncate_episode` do nothing but check their
+/// arguments; turning learning off abandons a running episode as `tdt_agent_abort_episode`
+/// does. Back on, the next episode starts with `tdt_agent_start_episode`. The episode
+/// runners (`tdt_mc_run_episode`, …) refuse an agent whose learning is off. New agents
+/// learn.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_set_learning(
+    agent: *mut tdt_agent,
+    learning: bool,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        if !learning {
+            agent.learner.abort_episode();
+        }
+        agent.learning = learning;
+        Ok(())
+    })
+}
+
+/// Stores in `*out` whether the agent learns (`tdt_agent_set_learning`).
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_learning(agent: *const tdt_agent, out: *mut bool) -> tdt_status {
+    // Safety: the caller's promises are passed on.
+    unsafe { getter(agent, out, |a| a.learning) }
+}
+
+/// Stores in `*out_action` a greedy action for the state described by `features` (and
+/// `offsets`, as in `tdt_agent_start_episode`): one with the largest combined value, ties
+/// broken uniformly at random from the agent's generator. Changes no weight, trace or
+/// episode, in any phase.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`,
+/// `TDT_STATUS_INVALID_PARAMETER` (a tile index outside the table),
+/// `TDT_STATUS_NON_FINITE` (an offset). On error nothing is written.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; the arrays valid for their lengths;
+/// `out_action` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_greedy_action(
+    agent: *mut tdt_agent,
+    features: *const u32,
+    n_features: usize,
+    offsets: *const f64,
+    n_offsets: usize,
+    out_action: *mut u32,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises valid arrays.
+        let features = unsafe { input("features", features, n_features) }?;
+        // Safety: as above.
+        let offsets = unsafe { optional_input("offsets", offsets, n_offsets) }?;
+        let out = Out::new("out_action", out_action)?;
+        let action = agent.act(observation(features, offsets), 0.0)?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(action) };
+        Ok(())
+    })
+}
+
+/// Describes the agent's tile coder once (as `tdt_agent_save` takes it: a
+/// `TDT_LAYOUT_*`, the number of tilings and one width per state variable), so that
+/// `tdt_agent_save_described` and `tdt_agent_save_file_described` need no description and
+/// every later load must match it (`TDT_STATUS_SNAPSHOT_MISMATCH` otherwise).
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (as
+/// `tdt_agent_snapshot_len`). On error the description is unchanged.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_set_tile_coder(
+    agent: *mut tdt_agent,
+    layout: u32,
+    num_tilings: u32,
+    tile_widths: *const f64,
+    n_inputs: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises a valid array.
+        let widths = unsafe { input("tile_widths", tile_widths, n_inputs) }?;
+        agent.coder = Some(agent.meta(layout, num_tilings, widths)?);
+        Ok(())
+    })
+}
+
+/// As `tdt_agent_save` with the tile coder of `tdt_agent_set_tile_coder`; with `buf`
+/// NULL and `buf_len` 0 it only stores the length needed in `*out_len`.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (no tile coder set),
+/// `TDT_STATUS_BUFFER_TOO_SMALL` (nothing written but `*out_len`, the length needed),
+/// `TDT_STATUS_OUT_OF_MEMORY`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `buf` valid for `buf_len` writes (NULL with 0);
+/// `out_len` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_save_described(
+    agent: *const tdt_agent,
+    buf: *mut u8,
+    buf_len: usize,
+    out_len: *mut usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        // Safety: the caller promises a valid array.
+        let buf = unsafe { output("buf", buf, buf_len) }?;
+        let out = Out::new("out_len", out_len)?;
+        let meta = agent.coder()?;
+        let needed = snapshot::encoded_len(&meta);
+        if buf.len() < needed {
+            // Safety: checked by `Out::new`; valid by the caller's promise.
+            unsafe { out.set(needed) };
+            return Err(Fail::new(
+                tdt_status::BufferTooSmall,
+                format_args!(
+                    "output buffer has {} bytes, the snapshot needs {needed}",
+                    buf.len()
+                ),
+            ));
+        }
+        let written = snapshot::encode(&meta, &agent.current_weights()?, buf)?;
+        // Safety: as above.
+        unsafe { out.set(written) };
+        Ok(())
+    })
+}
+
+/// As `tdt_agent_save_file` with the tile coder of `tdt_agent_set_tile_coder`.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_EPISODE_STATE` (no tile coder set),
+/// `TDT_STATUS_INVALID_PARAMETER` (a path that is not UTF-8), `TDT_STATUS_IO_ERROR`,
+/// `TDT_STATUS_OUT_OF_MEMORY`. The file is replaced atomically, or left as it was.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `path` NULL or a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_save_file_described(
+    agent: *const tdt_agent,
+    path: *const c_char,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle("agent", agent) }?;
+        // Safety: the caller promises a NUL-terminated string.
+        let path = unsafe { self::path("path", path) }?;
+        let meta = agent.coder()?;
+        io::write_atomic(&path, &agent.encode(&meta)?)
+    })
+}
+
 unsafe fn getter<T>(
     agent: *const tdt_agent,
     out: *mut T,

@@ -10,7 +10,7 @@ use crate::status::{Fail, tdt_status};
 use crate::transfer::{method, tdt_source};
 use rand_core::SeedableRng;
 use tdt_core::Xoshiro256PlusPlus;
-use tdt_core::keepaway::learn::{KeepawayTiles, NUM_TILINGS, sarsa_config};
+use tdt_core::keepaway::learn::{KeepawayTiles, NUM_TILINGS, framework_tile_widths, sarsa_config};
 use tdt_core::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use tdt_core::keepaway::state::check_counts;
 use tdt_core::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
@@ -540,6 +540,85 @@ pub unsafe extern "C" fn tdt_keepaway_features(
         let out = unsafe { output("out", out, out_len) }?;
         let (k, t) = counts(keepers, takers)?;
         let tiles = KeepawayTiles::new(k, t)?;
+        let mut indexer = HashedTiles::new(hash_bits)?;
+        let mut tmp = try_vec("features", 0u32, out.len())?;
+        tiles.features(&mut indexer, state, &mut tmp)?;
+        out.copy_from_slice(&tmp);
+        Ok(())
+    })
+}
+
+/// Writes the tile widths the UT keepaway framework gives its learner for `keepers` v
+/// `takers` (`WorldModel::keeperStateRangesAndResolutions`, with its integer divisions:
+/// for 3v2 `2, 2, 3, 2, 3, 2, 3, 3, 3, 4, 4, 10, 10`; where the framework divides by zero,
+/// for 2 keepers or 1 taker, 3 m) into `out` (`4K + 2T − 3` values, m or degrees), the
+/// core's `keepaway::learn::framework_tile_widths`. Pass them to
+/// `tdt_keepaway_features_with_widths`, or take the framework's own `resolutions`.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts),
+/// `TDT_STATUS_LENGTH_MISMATCH`. On error `out` is not written.
+///
+/// # Safety
+/// `out` must be valid for `out_len` writes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_keepaway_framework_tile_widths(
+    keepers: u32,
+    takers: u32,
+    out: *mut f64,
+    out_len: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a valid array.
+        let out = unsafe { output("out", out, out_len) }?;
+        let (k, t) = counts(keepers, takers)?;
+        let mut tmp = [0.0; tdt_core::qfunction::MAX_INPUTS];
+        let n = KeepawayTiles::new(k, t)?.widths().len();
+        let tmp = &mut tmp[..n];
+        framework_tile_widths(k, t, tmp)?;
+        if out.len() != n {
+            return Err(tdt_core::Error::LengthMismatch {
+                what: "tile widths",
+                expected: n,
+                actual: out.len(),
+            }
+            .into());
+        }
+        out.copy_from_slice(tmp);
+        Ok(())
+    })
+}
+
+/// As `tdt_keepaway_features`, with the caller's tile width for each of the `4K + 2T − 3`
+/// state variables (`widths`, m or degrees, finite and positive; for example the
+/// framework's `resolutions` or `tdt_keepaway_framework_tile_widths`) instead of 3 m / 10°.
+///
+/// Errors: those of `tdt_keepaway_features`; `TDT_STATUS_LENGTH_MISMATCH` (widths);
+/// `TDT_STATUS_INVALID_PARAMETER` (a width that is not finite and positive). On error
+/// `out` is not written.
+///
+/// # Safety
+/// The arrays must be valid for their lengths.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_keepaway_features_with_widths(
+    keepers: u32,
+    takers: u32,
+    hash_bits: u32,
+    widths: *const f64,
+    widths_len: usize,
+    state: *const f64,
+    state_len: usize,
+    out: *mut u32,
+    out_len: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises valid arrays.
+        let widths = unsafe { input("widths", widths, widths_len) }?;
+        // Safety: as above.
+        let state = unsafe { input("state", state, state_len) }?;
+        // Safety: as above.
+        let out = unsafe { output("out", out, out_len) }?;
+        let (k, t) = counts(keepers, takers)?;
+        let tiles = KeepawayTiles::with_widths(k, t, widths)?;
         let mut indexer = HashedTiles::new(hash_bits)?;
         let mut tmp = try_vec("features", 0u32, out.len())?;
         tiles.features(&mut indexer, state, &mut tmp)?;

@@ -40,7 +40,7 @@ fn episode<E: Environment>(
     transfer: Option<&mut tdt_transfer>,
     features: fn(u32, HashedTiles) -> Result<JointFeatures<HashedTiles>, tdt_core::Error>,
 ) -> Result<u32, Fail> {
-    let (learner, rng, bits) = agent.parts();
+    let (learner, rng, bits) = agent.parts()?;
     let config = *learner.config();
     if config.num_actions != env.num_actions() {
         return Err(Fail::new(

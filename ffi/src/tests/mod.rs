@@ -2,6 +2,7 @@
 
 mod bad_input;
 mod files;
+mod framework;
 mod header_docs;
 mod keepaway;
 mod safe_save;
