@@ -9,6 +9,8 @@
 # 4. ffi/install.sh installs into a temporary prefix and a host is built with pkg-config.
 # 5. .ci/sanitizers.sh: the hosts under AddressSanitizer + UBSan (leak detection on) and
 #    under valgrind, and the ffi crate's tests under valgrind and AddressSanitizer.
+# 6. .ci/framework.sh: the UT keepaway framework's drop-in agents played through the
+#    framework's call sequence, natively, under ASan + UBSan and under valgrind.
 #
 # Environment: FFI_EPISODES="SOURCE TARGET" (default "50 30") sets the Mountain Car runs,
 # FFI_KEEPAWAY_EPISODES="SOURCE TARGET" (default "600 300") the keepaway 3v2 -> 4v3 run.
@@ -128,6 +130,9 @@ fi
 
 step "sanitizers and valgrind (.ci/sanitizers.sh)"
 bash .ci/sanitizers.sh
+
+step "the keepaway framework's drop-in agents (.ci/framework.sh)"
+bash .ci/framework.sh
 
 if [ ${#skipped[@]} -gt 0 ]; then
   printf '\nffi.sh passed, but SKIPPED:\n'
