@@ -1,15 +1,17 @@
-// Keepaway 3v2 -> 4v3 with Value-Addition, through a drop-in SMDPAgent.
+// Keepaway 3v2 -> 4v3 with Value-Addition, through an SMDPAgent-like class.
 //
 // Usage: keepaway_smdp [source_episodes=600] [target_episodes=300] [seed=1] [dir=.]
 //                      [baseline=0]
 //
-// TdtSmdpAgent has exactly the methods of the UT keepaway framework's SMDPAgent
+// TdtSmdpAgent has methods named as the UT keepaway framework's SMDPAgent's
 // (startEpisode, step, endEpisode), backed by td-transfer: a Sarsa agent with the
 // framework's LinearSarsaAgent settings, the keepaway tile features (32 one-dimensional
 // tilings per variable, 3 m / 10 degrees) and, optionally, Value-Addition over all the
-// subset mappings from a smaller source task. A keepaway player would construct one per
-// keeper and, for transfer, hand it the positions it sees (setPositions) before each
-// call; here our simulator plays that part:
+// subset mappings from a smaller source task. It is not an SMDPAgent: it has no base
+// class, no setParams, another constructor, rewards in seconds (the framework gives
+// cycles) and an endEpisode that the host must call only on keepers that acted. The
+// drop-in for the framework, which derives from SMDPAgent and is loaded with ext=, is
+// examples/keepaway-framework. Here our simulator plays the player's part:
 //   1. train 3v2 keepers for source_episodes episodes and save each keeper's snapshot;
 //   2. load the snapshots as frozen sources and train 4v3 keepers with Value-Addition
 //      (mean) over the C(3,2) * C(3,2) = 9 mappings, keeper i using source i mod 3;
@@ -30,7 +32,7 @@
 
 namespace {
 
-/// A keepaway learner with the framework's SMDPAgent interface.
+/// A keepaway learner with methods named as SMDPAgent's (not one: see the top comment).
 class TdtSmdpAgent {
   public:
     /// `numFeatures` state variables (4K + 2T - 3) and `numActions` actions (K) of a
@@ -58,13 +60,15 @@ class TdtSmdpAgent {
         return static_cast<int>(agent_.start_episode(features(state), offsets));
     }
 
-    /// `reward` is the time since the last decision in seconds (the framework's reward);
-    /// the SMDP duration is that time in 100 ms cycles.
+    /// `reward` is the time since the last decision in seconds (the framework's
+    /// keeperReward is in cycles, 10 a second); the SMDP duration is that time in 100 ms
+    /// cycles.
     int step(double reward, double state[]) {
         std::vector<double> offsets = transferOffsets();
         return static_cast<int>(agent_.step(reward, features(state), offsets, cycles(reward)));
     }
 
+    /// Only for a keeper that acted in the episode (throws tdt::Error otherwise).
     void endEpisode(double reward) { agent_.end_episode(reward); }
 
     /// The snapshot of the learned Q-function, for use as a transfer source.
