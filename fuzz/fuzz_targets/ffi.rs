@@ -253,7 +253,10 @@ fn unchanged_on_overflow(agent: &Agent, s: tdt_status, before: &[f64]) {
     let after = finite_weights(agent);
     if s == tdt_status::WeightOverflow {
         assert!(
-            before.iter().zip(&after).all(|(a, b)| a.to_bits() == b.to_bits()),
+            before
+                .iter()
+                .zip(&after)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
             "a refused update changed the weights"
         );
     }
