@@ -2,10 +2,12 @@
 
 mod bad_input;
 mod files;
+mod framework;
 mod header_docs;
 mod keepaway;
 mod safe_save;
 mod same_numbers;
+mod weight_overflow;
 
 use crate::agent::*;
 use crate::mountain_car::*;
