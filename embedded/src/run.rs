@@ -10,14 +10,16 @@ use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, MountainCarTransfer, TransferMethod};
 use td_transfer::{Error, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
+/// Bits of the weight tables the storage holds: `2^STORAGE_BITS` weights per task.
+pub const STORAGE_BITS: u32 = 12;
 /// Bits of the hashed tile tables: `2^TABLE_BITS` weights per task.
 #[cfg(not(feature = "bad-config"))]
-pub const TABLE_BITS: u32 = 11;
+pub const TABLE_BITS: u32 = STORAGE_BITS;
 /// One bit too many for the storage (the `bad-config` feature).
 #[cfg(feature = "bad-config")]
-pub const TABLE_BITS: u32 = 12;
+pub const TABLE_BITS: u32 = STORAGE_BITS + 1;
 /// Weights the storage holds per task.
-pub const TABLE: usize = 1 << 11;
+pub const TABLE: usize = 1 << STORAGE_BITS;
 /// Tilings of both tasks (`TDT_TILINGS` at build time, default the paper's 14).
 pub const TILINGS: u32 = parse_or(option_env!("TDT_TILINGS"), 14) as u32;
 /// Episodes of source (MC2D) training (`TDT_SOURCE_EPISODES` at build time, default 30).
@@ -54,6 +56,9 @@ pub const SEED: u64 = 2014;
 /// minimum trace of 0.01) times the tiles set per step (one per tiling). Less is the
 /// core's typed error; more is stack for nothing (each entry is 8 bytes).
 pub const TRACE_CAP: usize = 90 * TILINGS as usize;
+
+/// The learner of both tasks, over the caller's weight and position tables.
+type Agent<'a> = SarsaLambda<&'a mut [f64], &'a mut [u32], TRACE_CAP>;
 
 const SRC_TILES: usize = MountainCar2D::ACTIONS * TILINGS as usize;
 const TGT_TILES: usize = MountainCar3D::ACTIONS * TILINGS as usize;
@@ -96,8 +101,19 @@ fn table<T>(storage: &mut [T], bits: u32) -> Result<&mut [T], Error> {
     let n = 1usize.checked_shl(bits).unwrap_or(usize::MAX);
     storage.get_mut(..n).ok_or(Error::InvalidParameter {
         name: "table bits",
-        expected: "a weight table that fits the board's storage (at most 2^11 weights)",
+        expected: "a weight table that fits the board's storage (at most 2^12 weights)",
     })
+}
+
+/// The agent that `SarsaLambda::new` wrote into `built`, borrowed where it lies, or its
+/// error.
+///
+/// The learner is about 18 KiB on the board (the 1260-entry trace ring and the two
+/// per-step tables of the lazy traces); `SarsaLambda::new(..)?` would move it out of the
+/// `Result` into a second stack slot of the same size, and that copy is what kept tables
+/// of 2^12 weights (80 KiB of statics) from fitting beside the stack in 128 KiB.
+fn in_place<T>(built: &mut Result<T, Error>) -> Result<&mut T, Error> {
+    built.as_mut().map_err(|e| *e)
 }
 
 /// Trains the source agent on MC2D in `storage.source`, reporting its episode lengths.
@@ -113,11 +129,12 @@ fn train_source<O: Write>(
     let mut features = MountainCar2D::features(TILINGS, HashedTiles::new(TABLE_BITS)?)?;
     let meta = features.meta();
     let config = SarsaConfig::new(MountainCar2D::ACTIONS, TILINGS as usize);
-    let mut agent: SarsaLambda<&mut [f64], &mut [u32], TRACE_CAP> = SarsaLambda::new(
+    let mut built: Result<Agent<'_>, Error> = SarsaLambda::new(
         config,
         table(&mut storage.source, TABLE_BITS)?,
         table(&mut storage.positions, TABLE_BITS)?,
-    )?;
+    );
+    let agent = in_place(&mut built)?;
     let mut env = MountainCar2D::new(MAX_STEPS)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(derive_seed(SEED, 0));
     let mut stepper = Stepper::new([0u32; SRC_TILES], [0.0; MountainCar2D::ACTIONS]);
@@ -126,7 +143,7 @@ fn train_source<O: Write>(
     for _ in 0..SOURCE_EPISODES {
         let n = episodes.run(
             &mut env,
-            &mut agent,
+            agent,
             &mut stepper,
             &mut features,
             &mut NoTransfer,
@@ -184,11 +201,12 @@ fn learn_target<O: Write>(
     )?;
     let mut config = SarsaConfig::new(MountainCar3D::ACTIONS, TILINGS as usize);
     config.alpha = 0.2;
-    let mut agent: SarsaLambda<&mut [f64], &mut [u32], TRACE_CAP> = SarsaLambda::new(
+    let mut built: Result<Agent<'_>, Error> = SarsaLambda::new(
         config,
         table(&mut storage.target, TABLE_BITS)?,
         table(&mut storage.positions, TABLE_BITS)?,
-    )?;
+    );
+    let agent = in_place(&mut built)?;
     let mut features = MountainCar3D::features(TILINGS, HashedTiles::new(TABLE_BITS)?)?;
     let mut env = MountainCar3D::new(MAX_STEPS)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(derive_seed(SEED, 1));
@@ -198,7 +216,7 @@ fn learn_target<O: Write>(
     for _ in 0..TARGET_EPISODES {
         let n = episodes.run(
             &mut env,
-            &mut agent,
+            agent,
             &mut stepper,
             &mut features,
             &mut transfer,
