@@ -46,8 +46,12 @@ const fn parse_or(s: Option<&str>, default: usize) -> usize {
     }
     n
 }
-/// The longest episode, in steps (the paper's cap).
-pub const MAX_STEPS: u32 = td_transfer::mountain_car::PAPER_MAX_STEPS;
+/// The longest episode, in steps (`TDT_MAX_STEPS` at build time, default the paper's cap
+/// of 5000; `embedded/softfloat.sh` shortens it to profile a few hundred steps).
+pub const MAX_STEPS: u32 = parse_or(
+    option_env!("TDT_MAX_STEPS"),
+    td_transfer::mountain_car::PAPER_MAX_STEPS as usize,
+) as u32;
 /// The seed of the run; the source learns from `derive_seed(SEED, 0)`, the target from
 /// `derive_seed(SEED, 1)`.
 pub const SEED: u64 = 2014;
