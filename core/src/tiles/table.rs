@@ -1,24 +1,25 @@
-//! [`HashedTiles`] with the per-variable tiles of a fixed shape read from a table.
-//!
-//! In a [`super::PerVariableTiling`] of `n` tilings, variable `v`'s tiling `t` has the
-//! one coordinate `⌊(q + t) / n⌋` of the quantised `q = ⌊x · n⌋`: writing `q = c·n + r`
-//! (`0 ≤ r < n`), tilings `t < n − r` sit at `c` and the others at `c + 1`. So the hashed
-//! index of (tiling, coordinate, action, variable) is all a decision needs, and for
-//! coordinates in `0..coords` [`TabulatedTiles`] computes each once, when it is built. The
-//! tiles of a variable are then two copies from the rows of `c` and `c + 1` instead of
-//! `n` hash chains per action. Other shapes, and values whose coordinates fall outside the
-//! table, are hashed as [`HashedTiles`] does, so the indices are always its indices
-//! (`tests/tabulated_tiles.rs`).
-//!
-//! Keepaway 6v5 (31 variables, 6 actions, 32 tilings) with coordinates `0..19` (values up
-//! to 18 tile widths) takes 31 × 19 × 6 × 32 `u32`s (452 KB).
+//! [`TabulatedTiles`]: [`HashedTiles`] with the per-variable tiles of a fixed shape read
+//! from a table.
 
 use super::{HashedTiles, TileIndexer, check_feature_output, fast, quantize};
 use crate::error::{Error, check_len};
 
 /// [`HashedTiles`] whose per-variable tiles for `num_vars` variables, `num_actions`
 /// actions and `num_tilings` tilings, at coordinates below `coords`, come from caller
-/// storage (see the [module](self)).
+/// storage.
+///
+/// In a [`super::PerVariableTiling`] of `n` tilings, variable `v`'s tiling `t` has the
+/// one coordinate `⌊(q + t) / n⌋` of the quantised `q = ⌊x · n⌋`: writing `q = c·n + r`
+/// (`0 ≤ r < n`), tilings `t < n − r` sit at `c` and the others at `c + 1`. So the hashed
+/// index of (tiling, coordinate, action, variable) is all a decision needs, and for
+/// coordinates in `0..coords` [`TabulatedTiles`] computes each once, when it is built. The
+/// tiles of a variable are then two copies from the rows of `c` and `c + 1` instead of
+/// `n` hash chains per action. Other shapes, and values whose coordinates fall outside the
+/// table, are hashed as [`HashedTiles`] does, so the indices are always its indices
+/// (`tests/tabulated_tiles.rs`).
+///
+/// Keepaway 6v5 (31 variables, 6 actions, 32 tilings) with coordinates `0..19` (values up
+/// to 18 tile widths) takes 31 × 19 × 6 × 32 `u32`s (452 KB).
 #[derive(Debug, Clone)]
 pub struct TabulatedTiles<S> {
     hashed: HashedTiles,
