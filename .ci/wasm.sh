@@ -73,8 +73,10 @@ else
       skip "the Chromium e2e test (npm ci in wasm/e2e failed)"
     else
       cargo build -q -p td-transfer-wasm --example serve || die "serve example build"
-      # E2E_FPS_SECONDS=180 for the 3-minute frame-rate check (default 45 s).
-      (cd wasm/e2e && SERVE_BIN="$PWD/../../target/debug/examples/serve" node e2e.mjs) \
+      # The check: frame rate over the last minute of a 3-minute max-speed run
+      # against the first (E2E_FPS_SECONDS=45 for a quicker local run).
+      (cd wasm/e2e && E2E_FPS_SECONDS="${E2E_FPS_SECONDS:-180}" \
+        SERVE_BIN="$PWD/../../target/debug/examples/serve" node e2e.mjs) \
         || die "Chromium e2e test"
       echo "screenshots (CI artefacts): target/wasm-e2e-{mc,keepaway}-{1280x800,390x844}.png"
     fi
