@@ -54,6 +54,8 @@ skip=(
   arbitrary_bytes_never_panic
   # core, policy.rs: 10^4 tie-breaking draws
   greedy_breaks_ties_uniformly
+  # ffi: spawns `mkfifo` (Miri runs no processes and does not emulate open flags)
+  a_fifo_is_refused_without_blocking
   # ffi: whole learning runs through the C functions, compared with the Rust runs
   keepaway_3v2_then_value_addition_on_4v3_through_c_is_the_core_run_bit_for_bit
   mc2d_through_c_is_the_rust_run_bit_for_bit

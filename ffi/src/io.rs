@@ -20,10 +20,12 @@ const HEADER_LEN: usize = 24;
 
 /// Opens `path` for reading without blocking: `O_NONBLOCK` on Unix, so that a FIFO put in
 /// place of a checked regular file between the check and the open cannot hang the call.
+/// Miri does not emulate open flags, so under Miri the file is opened plainly (the FIFO
+/// test, which also spawns `mkfifo`, is skipped there: `.ci/miri.sh`).
 fn open_nonblocking(path: &Path) -> std::io::Result<fs::File> {
     let mut options = fs::OpenOptions::new();
     options.read(true);
-    #[cfg(unix)]
+    #[cfg(all(unix, not(miri)))]
     std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NONBLOCK);
     options.open(path)
 }
