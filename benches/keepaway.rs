@@ -59,15 +59,8 @@ fn decision(c: &mut Bench) {
             })
         },
     );
-}
-
-fn decision_term_table(c: &mut Bench) {
-    let d = Decision6v5::new();
     let table = d.table();
     let mut va = d.transfer_from(&table);
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
-    let mut out = [0.0; 6];
-    let mut i = 0;
     c.bench_function(
         "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_term_table",
         |b| {
@@ -81,5 +74,5 @@ fn decision_term_table(c: &mut Bench) {
     );
 }
 
-criterion_group!(benches, simulation, decision, decision_term_table);
+criterion_group!(benches, simulation, decision);
 criterion_main!(benches);

@@ -18,7 +18,7 @@
 //! distances up to 54 m) needs 13 × 18 × 32 × 3 = 22,464 values (180 KB) per keeper.
 
 use crate::error::{Error, check_finite, check_len};
-use crate::qfunction::{MAX_INPUTS, QMeta, TileLayout};
+use crate::qfunction::{QMeta, TileLayout};
 use crate::sarsa::MAX_ACTIONS;
 use crate::tiles::quantize;
 use crate::transfer::{FrozenQ, SourceQ};
@@ -129,7 +129,6 @@ where
         check_len("source state", self.num_inputs(), state.len())?;
         check_len("source values", self.num_actions(), out.len())?;
         check_finite("source state", state)?;
-        debug_assert!(state.len() <= MAX_INPUTS);
         out.fill(0.0);
         let mut term = [0.0; MAX_ACTIONS];
         let term = &mut term[..out.len()];

@@ -539,13 +539,22 @@ pub unsafe extern "C" fn tdt_keepaway_features(
         // Safety: as above.
         let out = unsafe { output("out", out, out_len) }?;
         let (k, t) = counts(keepers, takers)?;
-        let tiles = KeepawayTiles::new(k, t)?;
-        let mut indexer = HashedTiles::new(hash_bits)?;
-        let mut tmp = try_vec("features", 0u32, out.len())?;
-        tiles.features(&mut indexer, state, &mut tmp)?;
-        out.copy_from_slice(&tmp);
-        Ok(())
+        write_features(&KeepawayTiles::new(k, t)?, hash_bits, state, out)
     })
+}
+
+/// The tiles of `state` under `tiles` into `out`, which is written only on success.
+fn write_features(
+    tiles: &KeepawayTiles,
+    hash_bits: u32,
+    state: &[f64],
+    out: &mut [u32],
+) -> Result<(), Fail> {
+    let mut indexer = HashedTiles::new(hash_bits)?;
+    let mut tmp = try_vec("features", 0u32, out.len())?;
+    tiles.features(&mut indexer, state, &mut tmp)?;
+    out.copy_from_slice(&tmp);
+    Ok(())
 }
 
 /// Writes the tile widths the UT keepaway framework gives its learner for `keepers` v
@@ -618,12 +627,12 @@ pub unsafe extern "C" fn tdt_keepaway_features_with_widths(
         // Safety: as above.
         let out = unsafe { output("out", out, out_len) }?;
         let (k, t) = counts(keepers, takers)?;
-        let tiles = KeepawayTiles::with_widths(k, t, widths)?;
-        let mut indexer = HashedTiles::new(hash_bits)?;
-        let mut tmp = try_vec("features", 0u32, out.len())?;
-        tiles.features(&mut indexer, state, &mut tmp)?;
-        out.copy_from_slice(&tmp);
-        Ok(())
+        write_features(
+            &KeepawayTiles::with_widths(k, t, widths)?,
+            hash_bits,
+            state,
+            out,
+        )
     })
 }
 

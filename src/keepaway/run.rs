@@ -8,6 +8,7 @@ use td_transfer::keepaway::learn::{
     sarsa_config,
 };
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
+use td_transfer::keepaway::state::{check_counts, state_len};
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::term_table::TermTable;
@@ -178,7 +179,8 @@ pub fn freeze(
 /// # Errors
 /// [`Error::InvalidParameter`] for counts outside 2..=6 keepers, 1..=5 takers.
 pub fn keeper_indexer(keepers: usize, takers: usize) -> Result<TabulatedTiles<Vec<u32>>, Error> {
-    let vars = KeepawayTiles::new(keepers, takers)?.tiles_per_action() / NUM_TILINGS as usize;
+    check_counts(keepers, takers)?;
+    let vars = state_len(keepers, takers);
     // Coordinates 0..=TERM_TABLE_WIDTHS: every value below that many widths.
     let coords = TERM_TABLE_WIDTHS as usize + 1;
     let len = TabulatedTiles::<Vec<u32>>::storage_len(NUM_TILINGS, vars, keepers, coords).ok_or(
