@@ -287,6 +287,14 @@ try {
   await phone.close();
 
   // ---- the Keepaway view, both sizes ---------------------------------------------------
+  // Pixels of canvas `id` within 30 of colour `rgb` in every channel.
+  const pixels = (page, id, rgb) => page.evaluate(([id, rgb]) => {
+    const c = document.getElementById(id), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - rgb[0]) < 30 && Math.abs(d[i + 1] - rgb[1]) < 30 && Math.abs(d[i + 2] - rgb[2]) < 30) n++;
+    return n;
+  }, [id, rgb]);
+  const RING = [0xff, 0xd7, 0x40];
   for (const [w, h, scale, kv] of [[1280, 800, 1, '4v3'], [390, 844, 3, '6v5']]) {
     const kp = await browser.newPage({ viewport: { width: w, height: h }, deviceScaleFactor: scale });
     watch(kp);
@@ -302,25 +310,32 @@ try {
     await kp.keyboard.press('Enter');   // the focused button is now Pause
     await kp.waitForSelector('body[data-ka-state="paused"]');
     await kp.waitForTimeout(400);
+    // A pause between an episode's start and its first decision shows no mapping (the
+    // kept players of the last episode would ring the wrong players): then nothing is
+    // ringed, and the page runs on until a pause lands after a decision.
+    for (let tries = 0; tries < 20 && Number(await kp.$eval('body', (b) => b.dataset.kaKept)) === 0; tries++) {
+      const rings = await pixels(kp, 'ka-field-va', RING);
+      expect(rings === 0, `no rings while no decision of the episode has a mapping (${rings} ring pixels)`);
+      await kp.keyboard.press('Enter');
+      await kp.waitForSelector('body[data-ka-state="running"]');
+      await kp.waitForTimeout(150 + 37 * tries);
+      await kp.keyboard.press('Enter');
+      await kp.waitForSelector('body[data-ka-state="paused"]');
+      await kp.waitForTimeout(400);
+    }
     const [k, t] = kv.split('v').map(Number);
-    const r = await kp.evaluate(() => {
-      const count = (id, rgb) => {
-        const c = document.getElementById(id), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-        let n = 0;
-        for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - rgb[0]) < 30 && Math.abs(d[i + 1] - rgb[1]) < 30 && Math.abs(d[i + 2] - rgb[2]) < 30) n++;
-        return n;
-      };
-      return {
+    const r = {
+      ...await kp.evaluate(() => ({
         kept: Number(document.body.dataset.kaKept),
         focus: document.activeElement?.id,
-        ringPixels: count('ka-field-va', [0xff, 0xd7, 0x40]),
-        scratchRings: count('ka-field-scratch', [0xff, 0xd7, 0x40]),
-        keeperPixels: count('ka-field-scratch', [0x2a, 0x5d, 0xb0]),
-        curveA: count('ka-curves', [0xe0, 0x7b, 0x39]), curveB: count('ka-curves', [0x2a, 0x77, 0xb8]),
         search: location.search,
         scrollWidth: document.documentElement.scrollWidth, innerWidth: innerWidth,
-      };
-    });
+      })),
+      ringPixels: await pixels(kp, 'ka-field-va', RING),
+      scratchRings: await pixels(kp, 'ka-field-scratch', RING),
+      keeperPixels: await pixels(kp, 'ka-field-scratch', [0x2a, 0x5d, 0xb0]),
+      curveA: await pixels(kp, 'ka-curves', [0xe0, 0x7b, 0x39]), curveB: await pixels(kp, 'ka-curves', [0x2a, 0x77, 0xb8]),
+    };
     console.log(`keepaway ${kv} at ${w} × ${h}: ${JSON.stringify(r)}`);
     expect(r.kept === 3 + 2, `the mapping keeps 3 keepers and 2 takers of ${kv} (${r.kept})`);
     expect(r.ringPixels > 50 && r.scratchRings === 0, 'kept players ringed on the Value-Addition field only');
