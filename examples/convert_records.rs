@@ -50,12 +50,12 @@ fn mc_v1(text: &str) -> Result<(RecordSettings, Vec<TrialResult>), String> {
         match f.next() {
             None => {}
             Some("settings") => {
-                settings = Some(RecordSettings {
-                    source_episodes: one(f.next(), "source episodes").map_err(at)?,
-                    target_episodes: one(f.next(), "target episodes").map_err(at)?,
-                    base_seed: one(f.next(), "seed").map_err(at)?,
-                    clamp_source_states: one::<u8>(f.next(), "clamp flag").map_err(at)? == 1,
-                });
+                settings = Some(RecordSettings::paper(
+                    one(f.next(), "source episodes").map_err(at)?,
+                    one(f.next(), "target episodes").map_err(at)?,
+                    one(f.next(), "seed").map_err(at)?,
+                    one::<u8>(f.next(), "clamp flag").map_err(at)? == 1,
+                ));
             }
             Some("source") => trials.push(TrialResult {
                 trial: one(f.next(), "trial").map_err(at)?,

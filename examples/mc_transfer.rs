@@ -17,10 +17,12 @@ use td_transfer_lab::formats::read_record_files;
 use td_transfer_lab::mountain_car::analysis::analyse;
 use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
 use td_transfer_lab::mountain_car::records::{
-    RecordSettings, merge, part_from_str, records_to_string, shard_records_to_string,
+    PAPER_SOURCE_BITS, RecordSettings, merge, part_from_str, records_to_string,
+    shard_records_to_string,
 };
 use td_transfer_lab::mountain_car::render::{report, write_outputs};
 use td_transfer_lab::progress;
+use td_transfer_lab::reading::{ReadingArgs, describe};
 use td_transfer_lab::trials::{Shard, default_threads, run_parallel};
 
 /// The paper's Mountain Car 2D → 3D transfer experiment (§5.1): five agents, time to
@@ -67,6 +69,13 @@ struct Args {
     /// method)
     #[arg(long = "clamp-source-states")]
     clamp: bool,
+    /// log2 of the source's weight table, 4..=24 (the paper does not say; 20 is this
+    /// project's default)
+    #[arg(long, value_name = "BITS", default_value_t = PAPER_SOURCE_BITS,
+          value_parser = clap::value_parser!(u32).range(4..=24))]
+    source_bits: u32,
+    #[command(flatten)]
+    reading: ReadingArgs,
 }
 
 fn main() -> ExitCode {
@@ -86,22 +95,22 @@ fn run(args: Args) -> Result<(), String> {
         let n_trials = args.trials.unwrap_or(if args.full { 15 } else { 8 });
         let episodes = args.episodes.unwrap_or(if args.full { 1000 } else { 600 });
         let record = RecordSettings {
-            source_episodes: args.source_episodes,
-            target_episodes: episodes,
-            base_seed: args.seed,
-            clamp_source_states: args.clamp,
+            source_bits: args.source_bits,
+            reading: args.reading.reading(),
+            ..RecordSettings::paper(args.source_episodes, episodes, args.seed, args.clamp)
         };
-        let mut settings = Settings::paper(args.source_episodes, episodes);
-        settings.clamp_source_states = args.clamp;
+        let settings = Settings::of(&record);
         let mine: Vec<usize> = (0..n_trials)
             .filter(|&i| args.shard.is_none_or(|s| s.contains(i)))
             .collect();
         eprintln!(
-            "mc_transfer: {} of {n_trials} trials, source {} episodes, target {episodes} episodes, seed {}, {} threads",
+            "mc_transfer: {} of {n_trials} trials, source {} episodes (2^{} weights), target {episodes} episodes, seed {}, {} threads; Value-Addition: {}",
             mine.len(),
             args.source_episodes,
+            args.source_bits,
             args.seed,
-            args.threads
+            args.threads,
+            describe(record.reading)
         );
         let bar = progress::bar("trials", mine.len());
         let results = run_parallel(

@@ -27,6 +27,7 @@ pub mod keepaway;
 pub mod mountain_car;
 pub mod plot;
 pub mod progress;
+pub mod reading;
 pub mod snapshot_file;
 pub mod stats;
 pub mod trials;

@@ -6,6 +6,7 @@
 use rand_core::SeedableRng;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::MountainCar3D;
+use td_transfer::recognition::NoVisits;
 use td_transfer::rng::{uniform_below, uniform_f64};
 use td_transfer::tiles::HashedTiles;
 use td_transfer::traces::{Eager, Lazy, TraceStrategy, Traces, trace_lifetime};
@@ -260,6 +261,7 @@ fn mc3d_curve<S: TraceStrategy>(seed: u64, episodes: usize) -> Vec<f64> {
                 &mut agent,
                 &mut features,
                 &mut NoTransfer,
+                NoVisits,
                 &mut rng,
             );
             f64::from(steps.unwrap())

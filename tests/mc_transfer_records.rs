@@ -10,12 +10,7 @@ use td_transfer_lab::mountain_car::records::{
 use td_transfer_lab::trials::Shard;
 
 fn settings() -> RecordSettings {
-    RecordSettings {
-        source_episodes: 3,
-        target_episodes: 2,
-        base_seed: 42,
-        clamp_source_states: false,
-    }
+    RecordSettings::paper(3, 2, 42, false)
 }
 
 fn trial(i: usize) -> TrialResult {

@@ -87,12 +87,7 @@ fn reduced_mountain_car_run_keeps_its_numbers() {
     let trials: Vec<TrialResult> = (0..2)
         .map(|i| run_trial(&settings, 11, i).unwrap())
         .collect();
-    let record = RecordSettings {
-        source_episodes: 40,
-        target_episodes: 30,
-        base_seed: 11,
-        clamp_source_states: false,
-    };
+    let record = RecordSettings::paper(40, 30, 11, false);
     let (_, back) = mr::records_from_str(&mr::records_to_string(&record, &trials)).unwrap();
     assert_eq!(back, trials);
     let fp = mc_fingerprint(&back);

@@ -138,12 +138,7 @@ fn a_file_with_trials_not_its_shards_is_refused() {
 }
 
 fn settings(base_seed: u64) -> RecordSettings {
-    RecordSettings {
-        source_episodes: 3,
-        target_episodes: 2,
-        base_seed,
-        clamp_source_states: false,
-    }
+    RecordSettings::paper(3, 2, base_seed, false)
 }
 
 fn trial(i: usize) -> TrialResult {

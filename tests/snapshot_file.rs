@@ -10,6 +10,7 @@ use rand_core::SeedableRng;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH};
 use td_transfer::qfunction::{QMeta, TileLayout};
+use td_transfer::recognition::NoVisits;
 use td_transfer::snapshot::SnapshotError;
 use td_transfer::tiles::{HashedTiles, JointTiling};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
@@ -51,6 +52,7 @@ fn trained_agent() -> HeapSarsa {
             &mut agent,
             &mut features,
             &mut NoTransfer,
+            NoVisits,
             &mut rng,
         )
         .unwrap();

@@ -20,9 +20,10 @@
 //! This is the one place that order is specified. In an episode driven by [`Episodes`]:
 //! 1. [`Environment::reset`] (start of an episode) or [`Environment::step`] may draw;
 //! 2. at a decision, the [`OffsetSource`] is asked first (only
-//!    [`crate::transfer::TransferMethod::RandomMapping`] draws: one
-//!    [`crate::rng::uniform_below`]); then [`Features`] writes the tiles (tile coders draw
-//!    nothing);
+//!    [`crate::transfer::TransferMethod::RandomMapping`] draws, one
+//!    [`crate::rng::uniform_below`], and Value-Addition under
+//!    [`crate::reading::Ties::Random`], one when mappings tie); then [`Features`] writes
+//!    the tiles (tile coders draw nothing);
 //! 3. the learner draws for its ε-greedy choice ([`crate::policy::epsilon_greedy`]), in
 //!    [`crate::SarsaLambda::start_episode`], [`crate::SarsaLambda::step`] and
 //!    [`crate::SarsaLambda::truncate_episode`] alike;
@@ -35,6 +36,7 @@
 //! - Fachantidis et al., SETN 2014, Algorithm 1 (offsets computed at every decision).
 
 use crate::error::{Error, check_len};
+use crate::recognition::{NoVisits, VisitRecorder};
 use crate::sarsa::{Observation, SarsaLambda};
 use crate::traces::TraceStrategy;
 use rand_core::Rng;
@@ -147,11 +149,16 @@ impl<X: ?Sized, T: OffsetSource<X> + ?Sized> OffsetSource<X> for &mut T {
 /// `B` holds `num_actions · tiles_per_action` tile indices and `O` one offset per action:
 /// arrays, slices or `Vec`s, as the caller provides. One stepper can serve several
 /// learners that decide in turn (the keepers of a keepaway team).
+///
+/// `V` records the tiles of every action the learner takes ([`Stepper::with_visits`]):
+/// a [`crate::recognition::VisitMap`] of a source's training, for
+/// [`crate::reading::Recognition::Visited`]. The default [`NoVisits`] records nothing.
 #[derive(Debug, Clone)]
-pub struct Stepper<B, O> {
+pub struct Stepper<B, O, V = NoVisits> {
     features: B,
     offsets: O,
     last_mapping: Option<usize>,
+    visits: V,
 }
 
 impl<B, O> Stepper<B, O>
@@ -162,10 +169,43 @@ where
     /// A stepper over `features` (as long as the tile coder writes) and `offsets` (one per
     /// action). The lengths are checked at every decision.
     pub fn new(features: B, offsets: O) -> Self {
+        Self::with_visits(features, offsets, NoVisits)
+    }
+}
+
+impl<B, O, V> Stepper<B, O, V>
+where
+    B: AsRef<[u32]> + AsMut<[u32]>,
+    O: AsRef<[f64]> + AsMut<[f64]>,
+    V: VisitRecorder,
+{
+    /// [`Stepper::new`] recording into `visits`, at every decision of
+    /// [`Stepper::start`] and [`Stepper::step`], the tiles of the action the learner
+    /// chose (every tile a TD update then reaches). A tile the recorder has no room for
+    /// fails the decision before the learner sees it.
+    pub fn with_visits(features: B, offsets: O, visits: V) -> Self {
         Self {
             features,
             offsets,
             last_mapping: None,
+            visits,
+        }
+    }
+
+    /// The visit recorder.
+    pub fn visits(&self) -> &V {
+        &self.visits
+    }
+
+    /// The stepper's parts: features, offsets and the visit recorder.
+    pub fn into_parts(self) -> (B, O, V) {
+        (self.features, self.offsets, self.visits)
+    }
+
+    /// Records the tiles of `action` from the last observation, `n` tiles per action.
+    fn record(&mut self, action: usize, n: usize) {
+        if let Some(tiles) = self.features.as_ref().get(action * n..(action + 1) * n) {
+            self.visits.record(tiles);
         }
     }
 
@@ -187,6 +227,7 @@ where
         check_len("offsets", actions, self.offsets.as_ref().len())?;
         self.last_mapping = offsets.offsets(x, rng, self.offsets.as_mut())?;
         features.write(x, self.features.as_mut())?;
+        self.visits.fits(self.features.as_ref())?;
         let obs = Observation::new(self.features.as_ref());
         Ok(match self.last_mapping {
             Some(_) => obs.with_offset(self.offsets.as_ref()),
@@ -216,7 +257,9 @@ where
         R: Rng + ?Sized,
     {
         let obs = self.observe(x, features, offsets, rng)?;
-        agent.start_episode(obs, rng)
+        let action = agent.start_episode(obs, rng)?;
+        self.record(action, features.tiles_per_action());
+        Ok(action)
     }
 
     /// The next decision of `agent` in `x`, reached `duration` steps after the last one
@@ -245,7 +288,9 @@ where
         R: Rng + ?Sized,
     {
         let obs = self.observe(x, features, offsets, rng)?;
-        agent.step(reward, duration, obs, rng)
+        let action = agent.step(reward, duration, obs, rng)?;
+        self.record(action, features.tiles_per_action());
+        Ok(action)
     }
 
     /// Ends `agent`'s episode at a time limit in the non-terminal `x`, bootstrapping from
@@ -309,11 +354,11 @@ impl Episodes {
     /// call starts a new one; an error while starting one (for example a learner that is
     /// already in an episode of its own) leaves the learner as it was.
     #[allow(clippy::too_many_arguments)]
-    pub fn step<E, W, P, const CAP: usize, S, B, O, F, T, R>(
+    pub fn step<E, W, P, const CAP: usize, S, B, O, V, F, T, R>(
         &mut self,
         env: &mut E,
         agent: &mut SarsaLambda<W, P, CAP, S>,
-        stepper: &mut Stepper<B, O>,
+        stepper: &mut Stepper<B, O, V>,
         features: &mut F,
         offsets: &mut T,
         rng: &mut R,
@@ -325,6 +370,7 @@ impl Episodes {
         S: TraceStrategy,
         B: AsRef<[u32]> + AsMut<[u32]>,
         O: AsRef<[f64]> + AsMut<[f64]>,
+        V: VisitRecorder,
         F: Features<[f64]> + ?Sized,
         T: OffsetSource<[f64]> + ?Sized,
         R: Rng + ?Sized,
@@ -367,11 +413,11 @@ impl Episodes {
     ///
     /// # Errors
     /// As [`Episodes::step`].
-    pub fn run<E, W, P, const CAP: usize, S, B, O, F, T, R>(
+    pub fn run<E, W, P, const CAP: usize, S, B, O, V, F, T, R>(
         &mut self,
         env: &mut E,
         agent: &mut SarsaLambda<W, P, CAP, S>,
-        stepper: &mut Stepper<B, O>,
+        stepper: &mut Stepper<B, O, V>,
         features: &mut F,
         offsets: &mut T,
         rng: &mut R,
@@ -383,6 +429,7 @@ impl Episodes {
         S: TraceStrategy,
         B: AsRef<[u32]> + AsMut<[u32]>,
         O: AsRef<[f64]> + AsMut<[f64]>,
+        V: VisitRecorder,
         F: Features<[f64]> + ?Sized,
         T: OffsetSource<[f64]> + ?Sized,
         R: Rng + ?Sized,

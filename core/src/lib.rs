@@ -36,6 +36,8 @@ pub mod mapping;
 pub mod mountain_car;
 pub mod policy;
 pub mod qfunction;
+pub mod reading;
+pub mod recognition;
 pub mod rng;
 pub mod sarsa;
 pub mod snapshot;

@@ -76,6 +76,7 @@ use crate::episode::{Environment, Transition};
 use crate::error::{Error, check_finite};
 use crate::mapping::{ActionMapping, ClampedStateMapping, IndexStateMapping, InterTaskMapping};
 use crate::qfunction::JointFeatures;
+use crate::recognition::ObservationBox;
 use crate::tiles::TileIndexer;
 use rand_core::Rng;
 
@@ -279,6 +280,16 @@ impl MountainCar2D {
     /// The tile width of each state variable: [`POSITION_TILE_WIDTH`],
     /// [`VELOCITY_TILE_WIDTH`].
     pub const TILE_WIDTHS: [f64; 2] = [POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH];
+
+    /// The task's declared state space: x ∈ [[`MIN_POSITION`], [`MAX_POSITION`]],
+    /// ẋ ∈ [−[`MAX_SPEED`], [`MAX_SPEED`]] (the box of
+    /// [`crate::transfer::Recognition::InSourceBounds`]).
+    pub fn observation_box() -> ObservationBox {
+        match ObservationBox::new(&[MIN_POSITION, -MAX_SPEED], &[MAX_POSITION, MAX_SPEED]) {
+            Ok(b) => b,
+            Err(_) => unreachable!("two finite ordered bounds"),
+        }
+    }
 
     /// A state in tile units: each variable divided by its [`MountainCar2D::TILE_WIDTHS`]
     /// entry.

@@ -14,6 +14,8 @@ use crate::episode::OffsetSource;
 use crate::error::{Error, check_finite, check_len};
 use crate::mapping::{InterTaskMapping, StateMapping};
 use crate::qfunction::{LinearQ, MAX_INPUTS, QMeta, TileLayout};
+use crate::reading::{Chosen, Reading, Recognition, Scan};
+use crate::recognition::{ObservationBox, VisitMap};
 use crate::rng::uniform_below;
 use crate::sarsa::MAX_ACTIONS;
 pub use crate::term_cache::TERM_CACHE_ENTRIES;
@@ -73,6 +75,39 @@ pub trait SourceQ {
             expected: "separable values (a per-variable tile layout)",
         })
     }
+
+    /// Whether the source can answer [`SourceQ::recognizes`] for `recognition`:
+    /// [`Recognition::None`] always, the others when it holds what they need. `false`
+    /// for all but `None` unless overridden.
+    fn can_recognize(&self, recognition: Recognition) -> bool {
+        recognition == Recognition::None
+    }
+
+    /// Whether the source recognizes `state` under `recognition`
+    /// ([`crate::reading::Recognition`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] when [`SourceQ::can_recognize`] is `false`;
+    /// [`Error::LengthMismatch`] for a wrong length, [`Error::NonFinite`] for a NaN state.
+    fn recognizes(&self, state: &[f64], recognition: Recognition) -> Result<bool, Error> {
+        check_len("source state", self.num_inputs(), state.len())?;
+        check_finite("source state", state)?;
+        match recognition {
+            Recognition::None => Ok(true),
+            _ => Err(unable(recognition)),
+        }
+    }
+}
+
+/// The error of a recognition the source holds nothing for.
+fn unable(recognition: Recognition) -> Error {
+    Error::InvalidParameter {
+        name: "recognition",
+        expected: match recognition {
+            Recognition::InSourceBounds => "a source with an observation box for in-source-bounds",
+            _ => "a source with a visit map for visited",
+        },
+    }
 }
 
 impl<T: SourceQ + ?Sized> SourceQ for &T {
@@ -91,14 +126,26 @@ impl<T: SourceQ + ?Sized> SourceQ for &T {
     fn variable_term(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
         (**self).variable_term(variable, x, out)
     }
+    fn can_recognize(&self, recognition: Recognition) -> bool {
+        (**self).can_recognize(recognition)
+    }
+    fn recognizes(&self, state: &[f64], recognition: Recognition) -> Result<bool, Error> {
+        (**self).recognizes(state, recognition)
+    }
 }
 
 /// A trained linear Q-function over hashed tiles, frozen: the form in which a source task
 /// is transferred (usually loaded from a [`crate::snapshot`]).
+///
+/// It may also carry what recognition needs ([`crate::recognition`]): its task's
+/// [`ObservationBox`] and a [`VisitMap`] of its training, stored in `V` (bytes: an array,
+/// a slice, a `Vec`).
 #[derive(Debug, Clone)]
-pub struct FrozenQ<W> {
+pub struct FrozenQ<W, V = &'static [u8]> {
     meta: QMeta,
     q: LinearQ<W>,
+    observation_box: Option<ObservationBox>,
+    visits: Option<VisitMap<V>>,
 }
 
 impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
@@ -120,9 +167,13 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
         Ok(Self {
             meta,
             q: LinearQ::from_weights(weights)?,
+            observation_box: None,
+            visits: None,
         })
     }
+}
 
+impl<W: AsRef<[f64]> + AsMut<[f64]>, V: AsRef<[u8]>> FrozenQ<W, V> {
     /// The description of the tile coder.
     pub fn meta(&self) -> &QMeta {
         &self.meta
@@ -132,9 +183,88 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
     pub fn weights(&self) -> &[f64] {
         self.q.weights()
     }
+
+    /// The source task's declared state space, if given.
+    pub fn observation_box(&self) -> Option<&ObservationBox> {
+        self.observation_box.as_ref()
+    }
+
+    /// The tiles visited in training, if recorded.
+    pub fn visits(&self) -> Option<&VisitMap<V>> {
+        self.visits.as_ref()
+    }
+
+    /// The source with its task's declared state space, for
+    /// [`Recognition::InSourceBounds`].
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless the box has one range per source input.
+    pub fn with_observation_box(mut self, observation_box: ObservationBox) -> Result<Self, Error> {
+        check_len(
+            "observation box",
+            self.meta.num_inputs as usize,
+            observation_box.len(),
+        )?;
+        self.observation_box = Some(observation_box);
+        Ok(self)
+    }
+
+    /// The source with the visit map of its training, for [`Recognition::Visited`].
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] unless the map covers the source's `2^hash_bits` weights.
+    pub fn with_visits<V2: AsRef<[u8]>>(
+        self,
+        visits: VisitMap<V2>,
+    ) -> Result<FrozenQ<W, V2>, Error> {
+        check_len(
+            "visit map weights",
+            self.meta.num_weights(),
+            visits.weights(),
+        )?;
+        Ok(FrozenQ {
+            meta: self.meta,
+            q: self.q,
+            observation_box: self.observation_box,
+            visits: Some(visits),
+        })
+    }
+
+    /// Whether every tile of every action at `scaled` (the state divided by its tile
+    /// widths) is in `visits`.
+    fn all_visited(&self, visits: &VisitMap<V>, scaled: &[f64]) -> Result<bool, Error> {
+        let actions = self.num_actions();
+        if self.meta.layout == TileLayout::PerVariable {
+            let mut q = [0i64; 1];
+            let mut all = true;
+            for (variable, &x) in scaled.iter().enumerate() {
+                crate::tiles::quantize(self.meta.num_tilings, &[x], &mut q)?;
+                fast::for_each_quantized_variable_action_tile(
+                    self.meta.hash_bits,
+                    self.meta.num_tilings,
+                    q[0],
+                    variable,
+                    actions,
+                    |_, _, i| all &= visits.contains(i),
+                );
+            }
+            return Ok(all);
+        }
+        let mut hasher = HashedTiles::new(self.meta.hash_bits)?;
+        let mut tiles = [0u32; MAX_SOURCE_TILES];
+        let tiles = &mut tiles[..self.meta.tiles_per_action()];
+        let joint = JointTiling::new(self.meta.num_tilings)?;
+        for a in 0..actions {
+            joint.tiles(&mut hasher, scaled, &[a as i64], tiles)?;
+            if !visits.contains_all(tiles) {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
 }
 
-impl<W: AsRef<[f64]> + AsMut<[f64]>> SourceQ for FrozenQ<W> {
+impl<W: AsRef<[f64]> + AsMut<[f64]>, V: AsRef<[u8]>> SourceQ for FrozenQ<W, V> {
     fn num_actions(&self) -> usize {
         self.meta.num_actions as usize
     }
@@ -212,9 +342,41 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>> SourceQ for FrozenQ<W> {
         check_finite("source state", &[x])?;
         self.term_of_scaled(variable, x / self.meta.tile_widths[variable], out)
     }
+
+    /// `true` for [`Recognition::None`], and for the others when the source holds their
+    /// observation box or visit map.
+    fn can_recognize(&self, recognition: Recognition) -> bool {
+        match recognition {
+            Recognition::None => true,
+            Recognition::InSourceBounds => self.observation_box.is_some(),
+            Recognition::Visited => self.visits.is_some(),
+        }
+    }
+
+    fn recognizes(&self, state: &[f64], recognition: Recognition) -> Result<bool, Error> {
+        check_len("source state", self.num_inputs(), state.len())?;
+        check_finite("source state", state)?;
+        match recognition {
+            Recognition::None => Ok(true),
+            Recognition::InSourceBounds => match &self.observation_box {
+                Some(b) => b.contains(state),
+                None => Err(unable(recognition)),
+            },
+            Recognition::Visited => match &self.visits {
+                Some(v) => {
+                    let mut scaled = [0.0; MAX_INPUTS];
+                    for ((s, x), w) in scaled.iter_mut().zip(state).zip(&self.meta.tile_widths) {
+                        *s = x / w;
+                    }
+                    self.all_visited(v, &scaled[..state.len()])
+                }
+                None => Err(unable(recognition)),
+            },
+        }
+    }
 }
 
-impl<W: AsRef<[f64]> + AsMut<[f64]>> FrozenQ<W> {
+impl<W: AsRef<[f64]> + AsMut<[f64]>, V: AsRef<[u8]>> FrozenQ<W, V> {
     /// The per-variable term of `variable` at `x` (already divided by its tile width) for
     /// every action ([`FrozenQ::quantized_term`] of its quantisation).
     fn term_of_scaled(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
@@ -308,13 +470,14 @@ impl TransferMethod {
 /// How often each mapping was chosen and the mean target state where it was (Table 2).
 ///
 /// Room for `M` mappings (default [`MAX_MAPPINGS`]) of target states of up to `D`
-/// variables (default [`MAX_INPUTS`]): `8·M·(D + 1) + 32` bytes, 33,816 for the defaults
-/// and 288 for Mountain Car's 7 mappings of 4 variables.
+/// variables (default [`MAX_INPUTS`]): `8·M·(D + 1) + 32` bytes, 33,824 for the defaults
+/// and 312 for Mountain Car's 7 mappings of 4 variables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MappingUsage<const M: usize = MAX_MAPPINGS, const D: usize = MAX_INPUTS> {
     chosen: [u64; M],
     state_sum: [[f64; D]; M],
     decisions: u64,
+    unrecognized: u64,
     mappings: usize,
     target_len: usize,
 }
@@ -325,6 +488,7 @@ impl<const M: usize, const D: usize> MappingUsage<M, D> {
             chosen: [0; M],
             state_sum: [[0.0; D]; M],
             decisions: 0,
+            unrecognized: 0,
             mappings,
             target_len,
         }
@@ -338,9 +502,20 @@ impl<const M: usize, const D: usize> MappingUsage<M, D> {
         }
     }
 
+    fn record_unrecognized(&mut self) {
+        self.decisions += 1;
+        self.unrecognized += 1;
+    }
+
     /// Decisions recorded.
     pub fn decisions(&self) -> u64 {
         self.decisions
+    }
+
+    /// Decisions in which no mapping was recognized, so none was chosen and nothing was
+    /// added (only under a [`crate::reading::Recognition`] other than `None`).
+    pub fn unrecognized(&self) -> u64 {
+        self.unrecognized
     }
 
     /// Number of mappings in the pool.
@@ -410,6 +585,7 @@ pub struct Transfer<
     const E: usize = TERM_CACHE_ENTRIES,
 > {
     method: TransferMethod,
+    reading: Reading,
     source: Q,
     pool: P,
     usage: MappingUsage<M, D>,
@@ -504,6 +680,7 @@ where
         }
         Ok(Self {
             method,
+            reading: Reading::PAPER,
             usage: MappingUsage::new(maps.len(), target_len),
             source,
             pool,
@@ -514,13 +691,15 @@ where
     }
 
     /// Writes the offsets for `target_state` into `out` (one per target action) and returns
-    /// the mapping used (`None` for no transfer). The choice is recorded in
+    /// the mapping used (`None` for no transfer, and for a Value-Addition decision in which
+    /// no mapping was recognized: then every offset is 0). The choice is recorded in
     /// [`Transfer::usage`].
     ///
-    /// Value-Addition starts its best score at −∞ rather than Algorithm 1's 0: with
-    /// Mountain Car's negative values a start at 0 would never leave the first mapping,
-    /// which Table 2 shows the authors' code did. Ties go to the earliest mapping. Only
-    /// [`TransferMethod::RandomMapping`] draws from `rng` (one [`uniform_below`]).
+    /// Value-Addition decides under the transfer's [`Reading`] ([`Transfer::reading`],
+    /// [`crate::reading`]); the default starts the best score at −∞, considers every
+    /// mapping and keeps the earliest of ties. Only [`TransferMethod::RandomMapping`] (one
+    /// [`uniform_below`] per decision) and a [`crate::reading::Ties::Random`] reading (one
+    /// when mappings tie) draw from `rng`.
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] for a state or `out` of the wrong length;
@@ -547,13 +726,12 @@ where
             TransferMethod::QValueReuse { mapping } => mapping,
             TransferMethod::RandomMapping => uniform_below(rng, maps.len() as u64) as usize,
             TransferMethod::ValueAddition(criterion) => {
-                let (best_i, best_values) = if self.source.is_separable() {
-                    self.best_mapping_by_terms(criterion, target_state, src_state)?
+                let (scan, best_values) = if self.source.is_separable() {
+                    self.scan_by_terms(criterion, target_state, src_state)?
                 } else {
-                    self.best_mapping_cached(criterion, target_state, src_state)?
+                    self.scan_cached(criterion, target_state, src_state)?
                 };
-                self.apply(best_i, &best_values[..n_src], target_state, out);
-                return Ok(Some(best_i));
+                return self.finish(&scan, &best_values[..n_src], target_state, rng, out);
             }
         };
         maps[chosen].state.map_state(target_state, src_state)?;
@@ -583,56 +761,62 @@ where
         let n_src = self.source.num_actions();
         let mut src_state = [0.0; MAX_INPUTS];
         let src_state = &mut src_state[..self.source.num_inputs()];
-        let mut values = [0.0; MAX_ACTIONS];
-        let mut best_values = [0.0; MAX_ACTIONS];
-        let mut best = f64::NEG_INFINITY;
-        let mut best_i = 0;
-        for (i, m) in self.pool.as_ref().iter().enumerate() {
-            m.state.map_state(target_state, src_state)?;
-            self.source.values(src_state, &mut values[..n_src])?;
-            let score = score(criterion, &values[..n_src]);
-            if score > best {
-                best = score;
-                best_i = i;
-                best_values = values;
-            }
-        }
-        self.apply(best_i, &best_values[..n_src], target_state, out);
-        Ok(Some(best_i))
+        let (scan, best_values) = self.scan_naive(criterion, target_state, src_state)?;
+        self.finish(&scan, &best_values[..n_src], target_state, rng, out)
     }
 
-    /// The best mapping and its source values, computing the source values once per
-    /// distinct mapped source state (states compared bit for bit), then scoring every
-    /// mapping in pool order exactly as the naive loop does. Pools of more than
-    /// [`VALUE_ADDITION_CACHE`] mappings take the naive loop.
-    fn best_mapping_cached(
+    /// Whether the source recognizes `src_state` under the reading.
+    fn recognized(&self, src_state: &[f64]) -> Result<bool, Error> {
+        match self.reading.recognition {
+            Recognition::None => Ok(true),
+            r => self.source.recognizes(src_state, r),
+        }
+    }
+
+    /// Every mapping's source values in pool order, as Algorithm 1 writes it.
+    fn scan_naive(
         &self,
         criterion: Criterion,
         target_state: &[f64],
         src_state: &mut [f64],
-    ) -> Result<(usize, [f64; MAX_ACTIONS]), Error> {
+    ) -> Result<(Scan<M>, [f64; MAX_ACTIONS]), Error> {
+        let n_src = self.source.num_actions();
+        let mut scan = Scan::new(self.reading.start);
+        let mut values = [0.0; MAX_ACTIONS];
+        let mut best_values = [0.0; MAX_ACTIONS];
+        for (i, m) in self.pool.as_ref().iter().enumerate() {
+            m.state.map_state(target_state, src_state)?;
+            let score = if self.recognized(src_state)? {
+                self.source.values(src_state, &mut values[..n_src])?;
+                Some(score(criterion, &values[..n_src]))
+            } else {
+                None
+            };
+            if scan.offer(i, score) {
+                best_values = values;
+            }
+        }
+        Ok((scan, best_values))
+    }
+
+    /// The scan of [`Transfer::scan_naive`], computing the source values (and the
+    /// recognition) once per distinct mapped source state (states compared bit for bit).
+    /// Pools of more than [`VALUE_ADDITION_CACHE`] mappings take the naive loop.
+    fn scan_cached(
+        &self,
+        criterion: Criterion,
+        target_state: &[f64],
+        src_state: &mut [f64],
+    ) -> Result<(Scan<M>, [f64; MAX_ACTIONS]), Error> {
+        let maps = self.pool.as_ref();
+        if maps.len() > VALUE_ADDITION_CACHE {
+            return self.scan_naive(criterion, target_state, src_state);
+        }
         let n_src = self.source.num_actions();
         let d = src_state.len();
-        let maps = self.pool.as_ref();
-        let mut best = f64::NEG_INFINITY;
-        let mut best_i = 0usize;
-        if maps.len() > VALUE_ADDITION_CACHE {
-            let mut values = [0.0; MAX_ACTIONS];
-            let mut best_values = [0.0; MAX_ACTIONS];
-            for (i, m) in maps.iter().enumerate() {
-                m.state.map_state(target_state, src_state)?;
-                self.source.values(src_state, &mut values[..n_src])?;
-                let score = score(criterion, &values[..n_src]);
-                if score > best {
-                    best = score;
-                    best_i = i;
-                    best_values = values;
-                }
-            }
-            return Ok((best_i, best_values));
-        }
+        let mut scan = Scan::new(self.reading.start);
         let mut states = [[0.0f64; MAX_INPUTS]; VALUE_ADDITION_CACHE];
-        let mut scores = [0.0f64; VALUE_ADDITION_CACHE];
+        let mut scores = [None; VALUE_ADDITION_CACHE];
         let mut values = [[0.0f64; MAX_ACTIONS]; VALUE_ADDITION_CACHE];
         let mut distinct = 0usize;
         let mut best_k = 0usize;
@@ -651,39 +835,42 @@ where
                     let k = distinct;
                     distinct += 1;
                     states[k][..d].copy_from_slice(src_state);
-                    self.source.values(src_state, &mut values[k][..n_src])?;
-                    scores[k] = score(criterion, &values[k][..n_src]);
+                    if self.recognized(src_state)? {
+                        self.source.values(src_state, &mut values[k][..n_src])?;
+                        scores[k] = Some(score(criterion, &values[k][..n_src]));
+                    }
                     k
                 }
             };
-            if scores[k] > best {
-                best = scores[k];
-                best_i = i;
+            if scan.offer(i, scores[k]) {
                 best_k = k;
             }
         }
-        Ok((best_i, values[best_k]))
+        Ok((scan, values[best_k]))
     }
 
-    /// The best mapping and its source values for a separable source: every mapping's
+    /// The scan of [`Transfer::scan_naive`] for a separable source: every mapping's
     /// values are summed from per-variable terms in variable order, as
     /// [`SourceQ::values`] sums them, with each distinct (variable, value) term computed
     /// once per decision.
-    fn best_mapping_by_terms(
+    fn scan_by_terms(
         &mut self,
         criterion: Criterion,
         target_state: &[f64],
         src_state: &mut [f64],
-    ) -> Result<(usize, [f64; MAX_ACTIONS]), Error> {
+    ) -> Result<(Scan<M>, [f64; MAX_ACTIONS]), Error> {
         let n_src = self.source.num_actions();
-        let mut best = f64::NEG_INFINITY;
-        let mut best_i = 0usize;
+        let mut scan = Scan::new(self.reading.start);
         let mut best_values = [0.0; MAX_ACTIONS];
         let mut scratch = [0.0; MAX_ACTIONS];
         self.terms.clear(n_src);
         for (i, m) in self.pool.as_ref().iter().enumerate() {
             m.state.map_state(target_state, src_state)?;
             check_finite("mapped source state", src_state)?;
+            if !self.recognized(src_state)? {
+                scan.offer(i, None);
+                continue;
+            }
             let mut values = [0.0; MAX_ACTIONS];
             for (v, &x) in src_state.iter().enumerate() {
                 let source = &self.source;
@@ -692,14 +879,46 @@ where
                         source.variable_term(v, x, t)
                     })?;
             }
-            let score = score(criterion, &values[..n_src]);
-            if score > best {
-                best = score;
-                best_i = i;
+            if scan.offer(i, Some(score(criterion, &values[..n_src]))) {
                 best_values = values;
             }
         }
-        Ok((best_i, best_values))
+        Ok((scan, best_values))
+    }
+
+    /// Applies a scan's decision: the kept values of the best mapping, the values of a
+    /// mapping drawn from a tie or of the zero start's fallback, or nothing.
+    fn finish<R: Rng + ?Sized>(
+        &mut self,
+        scan: &Scan<M>,
+        best_values: &[f64],
+        target_state: &[f64],
+        rng: &mut R,
+        out: &mut [f64],
+    ) -> Result<Option<usize>, Error> {
+        match scan.finish(self.reading.ties, |k| uniform_below(rng, k)) {
+            Chosen::Best(i) => {
+                self.apply(i, best_values, target_state, out);
+                Ok(Some(i))
+            }
+            Chosen::Other(i) => {
+                let mut src_state = [0.0; MAX_INPUTS];
+                let src_state = &mut src_state[..self.source.num_inputs()];
+                let mut values = [0.0; MAX_ACTIONS];
+                let values = &mut values[..self.source.num_actions()];
+                self.pool.as_ref()[i]
+                    .state
+                    .map_state(target_state, src_state)?;
+                self.source.values(src_state, values)?;
+                self.apply(i, values, target_state, out);
+                Ok(Some(i))
+            }
+            Chosen::Nothing => {
+                out.fill(0.0);
+                self.usage.record_unrecognized();
+                Ok(None)
+            }
+        }
     }
 
     /// Distinct (variable, value) source terms the last Value-Addition decision over a
@@ -728,6 +947,26 @@ where
     /// The method.
     pub fn method(&self) -> TransferMethod {
         self.method
+    }
+
+    /// The transfer deciding Value-Addition under `reading` instead of the default
+    /// [`Reading::PAPER`] (other methods ignore the reading).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] when the reading's recognition needs what the source
+    /// does not hold ([`SourceQ::can_recognize`]): an observation box for
+    /// [`Recognition::InSourceBounds`], a visit map for [`Recognition::Visited`].
+    pub fn with_reading(mut self, reading: Reading) -> Result<Self, Error> {
+        if !self.source.can_recognize(reading.recognition) {
+            return Err(unable(reading.recognition));
+        }
+        self.reading = reading;
+        Ok(self)
+    }
+
+    /// The reading Value-Addition decides under.
+    pub fn reading(&self) -> Reading {
+        self.reading
     }
 
     /// The mapping usage so far.

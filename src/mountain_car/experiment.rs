@@ -7,8 +7,13 @@
 //!
 //! Seeds: trial `i` of base seed `b` has seed `t = b + i`; its source learns from
 //! [`derive_seed`]`(t, 0)` and agent `k` (in [`AGENTS`] order) from `derive_seed(t, k + 1)`.
+//!
+//! Every source carries MC2D's [`MountainCar2D::observation_box`] and the visit map of
+//! its training, so that any [`Reading`] can be run; the two Value-Addition agents decide
+//! under [`Settings::reading`] (the other agents have no decision to read).
 
-use crate::mountain_car::run::{LearningRun, learn_with};
+use crate::mountain_car::records::RecordSettings;
+use crate::mountain_car::run::{LearningRun, Memory, learn_recording, learn_with};
 use td_transfer::Error;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
@@ -16,6 +21,8 @@ use td_transfer::mountain_car::{
     MountainCar2D, MountainCar3D, TABLE_1_MAPPING, clamped_mapping_pool, mapping_pool,
 };
 use td_transfer::qfunction::QMeta;
+use td_transfer::reading::Reading;
+use td_transfer::recognition::VisitMap;
 use td_transfer::rng::derive_seed;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
@@ -50,18 +57,37 @@ pub struct Settings {
     /// Use [`td_transfer::mountain_car::clamped_mapping_pool`] instead of the paper's
     /// unclamped pool (an investigation, not the paper's method).
     pub clamp_source_states: bool,
+    /// The reading of Algorithm 1 the Value-Addition agents decide under.
+    pub reading: Reading,
 }
 
 impl Settings {
-    /// The paper's settings with `source_episodes` and `target_episodes`.
+    /// The paper's settings with `source_episodes` and `target_episodes`, under
+    /// [`Reading::PAPER`].
     pub fn paper(source_episodes: usize, target_episodes: usize) -> Self {
         Self {
             source: LearningRun::paper_mc2d(source_episodes),
             target: LearningRun::paper_mc3d(target_episodes),
             clamp_source_states: false,
+            reading: Reading::PAPER,
         }
     }
+
+    /// The settings a record file describes: the paper's, with its episodes, source table
+    /// size, clamping and reading.
+    pub fn of(record: &RecordSettings) -> Self {
+        let mut s = Self::paper(record.source_episodes, record.target_episodes);
+        s.source.memory = Memory::Hashed {
+            bits: record.source_bits,
+        };
+        s.clamp_source_states = record.clamp_source_states;
+        s.reading = record.reading;
+        s
+    }
 }
+
+/// A frozen MC2D source with its observation box and the visit map of its training.
+pub type Source = FrozenQ<Vec<f64>, Vec<u8>>;
 
 /// How one agent's mapping choices were spread over the pool in one trial.
 #[derive(Debug, Clone, PartialEq)]
@@ -155,18 +181,21 @@ pub fn source_meta(source: &LearningRun) -> Result<QMeta, Error> {
     Ok(MountainCar2D::features(source.num_tilings, HashedTiles::new(bits)?)?.meta())
 }
 
-/// Trains a source agent from `seed` and freezes it.
+/// Trains a source agent from `seed` and freezes it, with MC2D's observation box and
+/// the tiles its training visited (recording changes no number of the training).
 ///
 /// # Errors
 /// Any error of learning, or a non-hashed source memory.
-pub fn train_source(
-    source: &LearningRun,
-    seed: u64,
-) -> Result<(FrozenQ<Vec<f64>>, Vec<u32>), Error> {
+pub fn train_source(source: &LearningRun, seed: u64) -> Result<(Source, Vec<u32>), Error> {
     let meta = source_meta(source)?;
-    let (agent, result) = learn_with::<MountainCar2D, _>(source, seed, &mut NoTransfer)?;
-    let weights = agent.q_function().weights().to_vec();
-    Ok((FrozenQ::new(meta, weights)?, result.steps))
+    let weights = meta.num_weights();
+    let mut visits = VisitMap::new(vec![0u8; VisitMap::<Vec<u8>>::bytes_for(weights)], weights)?;
+    let (agent, result) =
+        learn_recording::<MountainCar2D, _, _>(source, seed, &mut NoTransfer, &mut visits)?;
+    let frozen = FrozenQ::new(meta, agent.q_function().weights().to_vec())?
+        .with_observation_box(MountainCar2D::observation_box())?
+        .with_visits(visits)?;
+    Ok((frozen, result.steps))
 }
 
 /// Runs one agent on the target task with `source` frozen.
@@ -175,7 +204,7 @@ pub fn train_source(
 /// Any error of learning or transfer.
 pub fn run_agent(
     method: TransferMethod,
-    source: &FrozenQ<Vec<f64>>,
+    source: &Source,
     settings: &Settings,
     seed: u64,
 ) -> Result<(Vec<u32>, Usage), Error> {
@@ -184,22 +213,31 @@ pub fn run_agent(
             method,
             source,
             &settings.target,
+            settings.reading,
             seed,
             &clamped_mapping_pool(),
         )
     } else {
-        run_with_pool(method, source, &settings.target, seed, &mapping_pool())
+        run_with_pool(
+            method,
+            source,
+            &settings.target,
+            settings.reading,
+            seed,
+            &mapping_pool(),
+        )
     }
 }
 
 fn run_with_pool<S: StateMapping>(
     method: TransferMethod,
-    source: &FrozenQ<Vec<f64>>,
+    source: &Source,
     target: &LearningRun,
+    reading: Reading,
     seed: u64,
     pool: &[InterTaskMapping<S>],
 ) -> Result<(Vec<u32>, Usage), Error> {
-    let mut transfer = Transfer::new(method, source, pool)?;
+    let mut transfer = Transfer::new(method, source, pool)?.with_reading(reading)?;
     let (_, result) = learn_with::<MountainCar3D, _>(target, seed, &mut transfer)?;
     let u = transfer.usage();
     let mut usage = Usage::empty();

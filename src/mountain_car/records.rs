@@ -20,6 +20,8 @@
 //! | `target_episodes` | integer | MC3D target episodes per agent |
 //! | `base_seed` | integer | base seed (0 to 2⁶⁴ − 1) |
 //! | `clamp_source_states` | boolean | mapped source states clamped to MC2D's bounds |
+//! | `source_bits` | integer | log2 of the source's weight table; absent: 20 |
+//! | `start`, `recognition`, `ties` | strings | Value-Addition's reading ([`crate::reading`]); each absent when the default's (`negative-infinity`, `none`, `first`) |
 //! | `trials` | integer | shard files only: trials of the whole experiment |
 //! | `shard` | string | shard files only: `"I/N"`, the `--shard` that wrote the file |
 //!
@@ -55,6 +57,7 @@ use crate::formats::{Real, RecordsError, read_json_lines, write_json_lines};
 use crate::mountain_car::experiment::{AgentRun, POOL_SIZE, TrialResult, Usage};
 use crate::trials::{Shard, ShardPart, check_shard_set};
 use serde::{Deserialize, Serialize};
+use td_transfer::reading::Reading;
 
 /// The `"format"` of the header line.
 pub const FORMAT: &str = "td-transfer/mc_transfer-records";
@@ -73,6 +76,47 @@ pub struct RecordSettings {
     pub base_seed: u64,
     /// Whether mapped source states were clamped to MC2D's bounds.
     pub clamp_source_states: bool,
+    /// log2 of the source's weight table (the paper's setup: 20, left out of the header
+    /// then).
+    #[serde(
+        default = "paper_source_bits",
+        skip_serializing_if = "is_paper_source_bits"
+    )]
+    pub source_bits: u32,
+    /// Value-Addition's reading ([`crate::reading::header`]).
+    #[serde(flatten, with = "crate::reading::header")]
+    pub reading: Reading,
+}
+
+impl RecordSettings {
+    /// The paper's setup (2^20 source weights, [`Reading::PAPER`]) with these episodes,
+    /// seed and clamping.
+    pub fn paper(
+        source_episodes: usize,
+        target_episodes: usize,
+        base_seed: u64,
+        clamp_source_states: bool,
+    ) -> Self {
+        Self {
+            source_episodes,
+            target_episodes,
+            base_seed,
+            clamp_source_states,
+            source_bits: PAPER_SOURCE_BITS,
+            reading: Reading::PAPER,
+        }
+    }
+}
+
+/// log2 of the paper's source table size.
+pub const PAPER_SOURCE_BITS: u32 = 20;
+
+fn paper_source_bits() -> u32 {
+    PAPER_SOURCE_BITS
+}
+
+fn is_paper_source_bits(bits: &u32) -> bool {
+    *bits == PAPER_SOURCE_BITS
 }
 
 /// The header's settings (after `format`, `version` and `lines`); the shard fields are
@@ -267,6 +311,8 @@ pub fn merge(parts: Vec<Part>) -> Result<(RecordSettings, Vec<TrialResult>), Rec
                     ("target_episodes", s.target_episodes.to_string()),
                     ("base_seed", s.base_seed.to_string()),
                     ("clamp_source_states", s.clamp_source_states.to_string()),
+                    ("source_bits", s.source_bits.to_string()),
+                    ("reading", crate::reading::describe(s.reading)),
                 ],
                 trials: p.trials.iter().map(|t| t.trial).collect(),
             }

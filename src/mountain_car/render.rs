@@ -6,10 +6,13 @@
 use crate::formats::{Ordered, to_json_pretty, write_csv};
 use crate::mountain_car::analysis::{AgentAnalysis, Analysis, Claim, Evidence, Outcome, Verdict};
 use crate::mountain_car::experiment::{THRESHOLD_WINDOW, THRESHOLDS, TrialResult};
+use crate::mountain_car::records::PAPER_SOURCE_BITS;
 use crate::plot::{Plot, Series};
+use crate::reading::describe;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
+use td_transfer::reading::Reading;
 
 fn fmt_p(p: Option<f64>) -> String {
     match p {
@@ -66,7 +69,7 @@ fn write_header(text: &mut String, a: &Analysis) {
     let settings = &a.settings;
     let _ = writeln!(
         text,
-        "Mountain Car 2D -> 3D transfer: {} trials, source {} episodes, target {} episodes, base seed {}{}\n",
+        "Mountain Car 2D -> 3D transfer: {} trials, source {} episodes, target {} episodes, base seed {}{}{}{}\n",
         a.trials,
         settings.source_episodes,
         settings.target_episodes,
@@ -75,6 +78,17 @@ fn write_header(text: &mut String, a: &Analysis) {
             ", mapped source states clamped to MC2D's bounds (not the paper's method)"
         } else {
             ""
+        },
+        if settings.source_bits == PAPER_SOURCE_BITS {
+            String::new()
+        } else {
+            format!(", source table 2^{}", settings.source_bits)
+        },
+        // The default reading is left unsaid, so that reports of it read as before.
+        if settings.reading == Reading::PAPER {
+            String::new()
+        } else {
+            format!("\nValue-Addition reading: {}", describe(settings.reading))
         }
     );
 }
@@ -215,7 +229,15 @@ struct SettingsJson {
     base_seed: String,
     trials: usize,
     clamp_source_states: bool,
+    #[serde(skip_serializing_if = "is_paper_bits")]
+    source_bits: u32,
+    #[serde(flatten, with = "crate::reading::header")]
+    reading: Reading,
     thresholds: &'static [f64],
+}
+
+fn is_paper_bits(bits: &u32) -> bool {
+    *bits == PAPER_SOURCE_BITS
 }
 
 #[derive(Debug, Serialize)]
@@ -300,6 +322,8 @@ pub fn results_json<'a>(a: &Analysis, trials: &'a [TrialResult]) -> ResultsJson<
             base_seed: settings.base_seed.to_string(),
             trials: a.trials,
             clamp_source_states: settings.clamp_source_states,
+            source_bits: settings.source_bits,
+            reading: settings.reading,
             thresholds: &THRESHOLDS,
         },
         verdicts: a

@@ -5,6 +5,7 @@ use rand_core::{Rng, SeedableRng};
 use td_transfer::episode::{Environment, Episodes, NoTransfer, OffsetSource, Stepper};
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS};
 use td_transfer::qfunction::JointFeatures;
+use td_transfer::recognition::{NoVisits, VisitRecorder};
 use td_transfer::tiles::{HashedTiles, IndexHashTable, PythonModTiles, TileIndexer};
 use td_transfer::traces::TraceStrategy;
 use td_transfer::{Error, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
@@ -167,28 +168,34 @@ impl Task for MountainCar3D {
 
 /// Runs one episode through the core's stepper ([`td_transfer::episode`]) and returns
 /// its length in steps. `offsets` is consulted at every decision, in the order the
-/// stepper specifies, and its values join the agent's. Any trace strategy (the lazy default or the eager
+/// stepper specifies, and its values join the agent's; `visits` records the tiles of
+/// every action taken ([`td_transfer::episode::Stepper::with_visits`]; recording draws
+/// nothing and changes no number). Any trace strategy (the lazy default or the eager
 /// reference) learns the same way.
 ///
 /// # Errors
-/// Any error of the task, the tiling, the offsets or the agent.
-pub fn run_episode<E, I, O, S, R>(
+/// Any error of the task, the tiling, the offsets or the agent; a visit map smaller than
+/// the tile table.
+pub fn run_episode<E, I, O, V, S, R>(
     env: &mut E,
     agent: &mut SarsaLambda<Vec<f64>, Vec<u32>, TRACE_CAP, S>,
     features: &mut JointFeatures<I>,
     offsets: &mut O,
+    visits: V,
     rng: &mut R,
 ) -> Result<u32, Error>
 where
     E: Environment,
     I: TileIndexer,
     O: OffsetSource<[f64]> + ?Sized,
+    V: VisitRecorder,
     S: TraceStrategy,
     R: Rng + ?Sized,
 {
-    let mut stepper = Stepper::new(
+    let mut stepper = Stepper::with_visits(
         vec![0u32; agent.config().num_actions * agent.config().tiles_per_action],
         vec![0.0; agent.config().num_actions],
+        visits,
     );
     Episodes::new().run(env, agent, &mut stepper, features, offsets, rng)
 }
@@ -210,6 +217,19 @@ pub fn learn_with<T: Task, O: OffsetSource<[f64]> + ?Sized>(
     settings: &LearningRun,
     seed: u64,
     offsets: &mut O,
+) -> Result<(HeapSarsa, RunResult), Error> {
+    learn_recording::<T, _, _>(settings, seed, offsets, &mut NoVisits)
+}
+
+/// [`learn_with`] recording into `visits` the tiles of every action the agent takes.
+///
+/// # Errors
+/// As [`learn_with`]; a visit map smaller than the tile table.
+pub fn learn_recording<T: Task, O: OffsetSource<[f64]> + ?Sized, V: VisitRecorder>(
+    settings: &LearningRun,
+    seed: u64,
+    offsets: &mut O,
+    visits: &mut V,
 ) -> Result<(HeapSarsa, RunResult), Error> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut env = T::with_cap(settings.max_steps)?;
@@ -241,6 +261,7 @@ pub fn learn_with<T: Task, O: OffsetSource<[f64]> + ?Sized>(
             &mut agent,
             &mut features,
             offsets,
+            &mut *visits,
             &mut rng,
         )?);
     }
