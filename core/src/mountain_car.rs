@@ -283,7 +283,7 @@ impl MountainCar2D {
 
     /// The task's declared state space: x ∈ [[`MIN_POSITION`], [`MAX_POSITION`]],
     /// ẋ ∈ [−[`MAX_SPEED`], [`MAX_SPEED`]] (the box of
-    /// [`crate::transfer::Recognition::InSourceBounds`]).
+    /// [`crate::reading::Recognition::InSourceBounds`]).
     pub fn observation_box() -> ObservationBox {
         match ObservationBox::new(&[MIN_POSITION, -MAX_SPEED], &[MAX_POSITION, MAX_SPEED]) {
             Ok(b) => b,

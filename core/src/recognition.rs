@@ -7,7 +7,7 @@
 //! as velocities reach 17 times the source's velocity range) or fall on tiles the source
 //! never trained, whose value is the initial 0: in Mountain Car, where every learned value
 //! is negative, the best score there is. The two readings of recognition offered by
-//! [`crate::transfer::Recognition`] rest on the two facts this module holds:
+//! [`crate::reading::Recognition`] rest on the two facts this module holds:
 //!
 //! - [`ObservationBox`]: the per-variable `[low, high]` ranges the source task declares
 //!   (for Mountain Car 2D, [`crate::mountain_car::MountainCar2D::observation_box`]);
@@ -23,7 +23,7 @@ use crate::qfunction::MAX_INPUTS;
 
 /// The per-variable ranges `[low, high]` of a task's state variables, in the variables'
 /// own units: the box a source state must lie in to be recognized under
-/// [`crate::transfer::Recognition::InSourceBounds`].
+/// [`crate::reading::Recognition::InSourceBounds`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObservationBox {
     low: [f64; MAX_INPUTS],
