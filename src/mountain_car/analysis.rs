@@ -8,7 +8,7 @@ use crate::mountain_car::experiment::{
 };
 use crate::mountain_car::records::RecordSettings;
 use crate::stats::Summary;
-use crate::stats::welch_t_test;
+use crate::stats::{paired_t_test, welch_t_test};
 use td_transfer::mountain_car::MAPPING_KINDS;
 
 /// The agent every other one is tested against: Value-Addition with the mean criterion.
@@ -165,8 +165,9 @@ pub enum Outcome {
 /// The numbers behind a verdict.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Evidence {
-    /// Mean [`score`]s (environment steps) of the two agents compared and the Welch
-    /// two-sided p.
+    /// Mean [`score`]s (environment steps) of the two agents compared and the two-sided
+    /// p of Welch's test and of the paired test (a trial's agents share its source, so
+    /// trials pair them).
     Scores {
         /// The claim's first agent.
         a: f64,
@@ -174,6 +175,8 @@ pub enum Evidence {
         b: f64,
         /// Welch two-sided p (`None` when undefined).
         p: Option<f64>,
+        /// Paired two-sided p over trials (`None` when undefined).
+        p_paired: Option<f64>,
     },
     /// The share (0..=1) of [`VA_MEAN`]'s decisions that chose the claim's mappings.
     Share(f64),
@@ -184,8 +187,10 @@ pub enum Evidence {
 pub struct Verdict {
     /// The claim.
     pub claim: Claim,
-    /// The outcome.
+    /// The outcome, by Welch's test where a test decides it.
     pub outcome: Outcome,
+    /// The outcome by the paired test (the same as `outcome` for the usage claims).
+    pub outcome_paired: Outcome,
     /// The numbers behind it.
     pub evidence: Evidence,
 }
@@ -213,11 +218,18 @@ pub struct Analysis {
     pub learning_curves: Vec<Vec<(f64, f64)>>,
 }
 
-fn compare(a: &str, b: &str, trials: &[TrialResult]) -> (Summary, Summary, Option<f64>) {
+/// The two agents' score summaries with the Welch and the paired two-sided p.
+fn compare(
+    a: &str,
+    b: &str,
+    trials: &[TrialResult],
+) -> (Summary, Summary, Option<f64>, Option<f64>) {
+    // Runs come in trial order, one per agent and trial, so index i pairs trial i's.
     let sa: Vec<f64> = runs_of(trials, a).iter().map(|r| score(&r.steps)).collect();
     let sb: Vec<f64> = runs_of(trials, b).iter().map(|r| score(&r.steps)).collect();
     let p = welch_t_test(&sa, &sb).map(|w| w.p_two_sided);
-    (Summary::of(&sa), Summary::of(&sb), p)
+    let p_paired = paired_t_test(&sa, &sb).map(|t| t.p_two_sided);
+    (Summary::of(&sa), Summary::of(&sb), p, p_paired)
 }
 
 fn reached(runs: &[&AgentRun], threshold: f64) -> Reached {
@@ -268,7 +280,7 @@ fn comparison(name: &'static str, trials: &[TrialResult]) -> Comparison {
             welch_t_test(&a, &b).map(|w| w.p_two_sided)
         })
         .collect();
-    let (_, _, p_score) = compare(VA_MEAN, name, trials);
+    let (_, _, p_score, _) = compare(VA_MEAN, name, trials);
     Comparison {
         name,
         p_at_threshold,
@@ -304,41 +316,55 @@ fn verdicts(trials: &[TrialResult], usage: &Usage) -> Vec<Verdict> {
         (true, _) => Outcome::DirectionNotSignificant,
         (false, _) => Outcome::NotReproduced,
     };
-    let scores = |a: &Summary, b: &Summary, p| Evidence::Scores {
-        a: a.mean,
-        b: b.mean,
-        p,
-    };
     let mut out = Vec::new();
-    let (va, nt, p) = compare(VA_MEAN, NO_TRANSFER, trials);
-    out.push(Verdict {
-        claim: Claim::ValueAdditionBeatsNoTransfer,
-        outcome: significance(va.mean < nt.mean, p),
-        evidence: scores(&va, &nt, p),
-    });
-    let (rm, nt, p) = compare(RANDOM, NO_TRANSFER, trials);
-    out.push(Verdict {
-        claim: Claim::RandomMappingWorse,
-        outcome: significance(rm.mean > nt.mean, p),
-        evidence: scores(&rm, &nt, p),
-    });
-    let (va, mx, p) = compare(VA_MEAN, VA_MAX, trials);
-    out.push(Verdict {
-        claim: Claim::MeanBeatsMax,
-        outcome: significance(va.mean < mx.mean, p),
-        evidence: scores(&va, &mx, p),
-    });
-    let (va, qr, p) = compare(VA_MEAN, REUSE, trials);
-    out.push(Verdict {
-        claim: Claim::AtLeastAsGoodAsReuse,
-        outcome: if va.mean <= qr.mean {
+    // A claim that `a` beats `b` (lower score) or, with `worse`, that it is worse.
+    let mut better = |claim, a: &str, b: &str, worse: bool| {
+        let (sa, sb, p, p_paired) = compare(a, b, trials);
+        let holds = if worse {
+            sa.mean > sb.mean
+        } else {
+            sa.mean < sb.mean
+        };
+        out.push(Verdict {
+            claim,
+            outcome: significance(holds, p),
+            outcome_paired: significance(holds, p_paired),
+            evidence: Evidence::Scores {
+                a: sa.mean,
+                b: sb.mean,
+                p,
+                p_paired,
+            },
+        });
+    };
+    better(
+        Claim::ValueAdditionBeatsNoTransfer,
+        VA_MEAN,
+        NO_TRANSFER,
+        false,
+    );
+    better(Claim::RandomMappingWorse, RANDOM, NO_TRANSFER, true);
+    better(Claim::MeanBeatsMax, VA_MEAN, VA_MAX, false);
+    let (va, qr, p, p_paired) = compare(VA_MEAN, REUSE, trials);
+    let at_least = |p: Option<f64>| {
+        if va.mean <= qr.mean {
             Outcome::Reproduced
         } else if p.is_some_and(|p| p < 0.05) {
             Outcome::NotReproduced
         } else {
             Outcome::NotReproducedNotSignificant
+        }
+    };
+    out.push(Verdict {
+        claim: Claim::AtLeastAsGoodAsReuse,
+        outcome: at_least(p),
+        outcome_paired: at_least(p_paired),
+        evidence: Evidence::Scores {
+            a: va.mean,
+            b: qr.mean,
+            p,
+            p_paired,
         },
-        evidence: scores(&va, &qr, p),
     });
     let non_intuitive_actions: f64 = [5, 6].iter().map(|&i| usage.share(i)).sum();
     let intuitive: f64 = (0..4).map(|i| usage.share(i)).sum();
@@ -349,14 +375,18 @@ fn verdicts(trials: &[TrialResult], usage: &Usage) -> Vec<Verdict> {
             Outcome::NotReproduced
         }
     };
+    let none_non_intuitive = reproduced_if(usage.chosen[5] + usage.chosen[6] == 0);
     out.push(Verdict {
         claim: Claim::NoNonIntuitiveActions,
-        outcome: reproduced_if(usage.chosen[5] + usage.chosen[6] == 0),
+        outcome: none_non_intuitive,
+        outcome_paired: none_non_intuitive,
         evidence: Evidence::Share(non_intuitive_actions),
     });
+    let mostly = reproduced_if(intuitive > 0.5);
     out.push(Verdict {
         claim: Claim::MostlyIntuitive,
-        outcome: reproduced_if(intuitive > 0.5),
+        outcome: mostly,
+        outcome_paired: mostly,
         evidence: Evidence::Share(intuitive),
     });
     out

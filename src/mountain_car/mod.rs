@@ -16,3 +16,4 @@ pub mod experiment;
 pub mod records;
 pub mod render;
 pub mod run;
+pub mod sensitivity;

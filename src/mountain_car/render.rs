@@ -55,8 +55,17 @@ pub fn outcome_text(outcome: Outcome) -> &'static str {
 /// The numbers behind a verdict, as one phrase.
 pub fn evidence_text(v: &Verdict) -> String {
     match (v.claim, v.evidence) {
-        (_, Evidence::Scores { a, b, p }) => {
-            format!("score {a:.0} vs {b:.0} steps, Welch p = {}", fmt_p(p))
+        (_, Evidence::Scores { a, b, p, p_paired }) => {
+            let paired = if v.outcome_paired == v.outcome {
+                String::new()
+            } else {
+                format!(" ({} by the paired test)", outcome_text(v.outcome_paired))
+            };
+            format!(
+                "score {a:.0} vs {b:.0} steps, Welch p = {}, paired p = {}{paired}",
+                fmt_p(p),
+                fmt_p(p_paired)
+            )
         }
         (Claim::NoNonIntuitiveActions, Evidence::Share(s)) => {
             format!("mappings 5 and 6 chosen in {:.2}% of decisions", 100.0 * s)
@@ -244,6 +253,7 @@ fn is_paper_bits(bits: &u32) -> bool {
 struct VerdictJson {
     claim: &'static str,
     verdict: &'static str,
+    verdict_paired: &'static str,
     evidence: String,
 }
 
@@ -332,6 +342,7 @@ pub fn results_json<'a>(a: &Analysis, trials: &'a [TrialResult]) -> ResultsJson<
             .map(|v| VerdictJson {
                 claim: claim_text(v.claim),
                 verdict: outcome_text(v.outcome),
+                verdict_paired: outcome_text(v.outcome_paired),
                 evidence: evidence_text(v),
             })
             .collect(),
