@@ -23,6 +23,7 @@ use std::time::Instant;
 use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::MountainCar3D;
+use td_transfer::reading::Reading;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
@@ -453,7 +454,7 @@ fn keepaway_rows() -> Result<(), td_transfer::Error> {
         };
         let src = source.map(|task| (trained[0].3.as_slice(), task));
         let start = Instant::now();
-        target_run(target, src, method, HOURS, 1)?;
+        target_run(target, src, method, Reading::PAPER, HOURS, 1)?;
         let per_hour = start.elapsed().as_secs_f64() / HOURS;
         let label = match source {
             Some((k, t)) => format!("{}v{} from {k}v{t} {}", target.0, target.1, method.name()),

@@ -128,6 +128,8 @@ fn keepaway_v1(text: &str) -> Result<Records, String> {
         seed,
         trials,
         max_hours,
+        // Version-1 files predate the readings: they were made under the default.
+        reading: td_transfer::reading::Reading::PAPER,
         sources: Vec::new(),
         runs: Vec::new(),
     };

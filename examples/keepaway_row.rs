@@ -10,6 +10,7 @@
 use clap::{Parser, ValueEnum};
 use std::process::ExitCode;
 use std::time::Instant;
+use td_transfer::reading::Reading;
 use td_transfer_lab::keepaway::experiment::{Method, parse_hours, target_run, train_source};
 
 /// A keepaway task `KvT` from a command-line argument.
@@ -82,7 +83,14 @@ fn main() -> ExitCode {
     let source_s = start.elapsed().as_secs_f64();
     let src = trained.first().map(|f| (f.3.as_slice(), args.source));
     let start = Instant::now();
-    match target_run(args.target, src, method, args.hours, args.seed + 1) {
+    match target_run(
+        args.target,
+        src,
+        method,
+        Reading::PAPER,
+        args.hours,
+        args.seed + 1,
+    ) {
         Ok(cycles) => {
             println!(
                 "source {source_s:.2} s wall; target {:.2} s wall for {} h ({} episodes)",

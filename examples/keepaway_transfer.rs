@@ -23,6 +23,7 @@ use td_transfer_lab::keepaway::records::{
 };
 use td_transfer_lab::keepaway::render::{report, write_outputs};
 use td_transfer_lab::progress;
+use td_transfer_lab::reading::{ReadingArgs, describe};
 use td_transfer_lab::trials::{Shard, default_threads};
 
 /// The paper's Keepaway transfer experiments (§5.2, Tables 3–6): time-to-threshold and
@@ -61,6 +62,8 @@ struct Args {
     /// the records')
     #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with = "shard")]
     merge: Vec<PathBuf>,
+    #[command(flatten)]
+    reading: ReadingArgs,
 }
 
 /// The default output directory of table `table`.
@@ -88,14 +91,15 @@ fn run(args: Args) -> Result<(), String> {
             .collect();
         let out = args.out.clone().unwrap_or_else(|| default_out(spec.table));
         eprintln!(
-            "keepaway_transfer: Table {}, {} of {} trials, {} conditions, {} simulated h per target run, seed {}, {} threads",
+            "keepaway_transfer: Table {}, {} of {} trials, {} conditions, {} simulated h per target run, seed {}, {} threads; multiple mappings: {}",
             spec.table,
             mine.len(),
             args.trials,
             spec.conditions.len(),
             args.max_hours,
             args.seed,
-            args.threads
+            args.threads,
+            describe(args.reading.reading())
         );
         let jobs = mine.len() * (spec.conditions.len() + source_checkpoints(spec).len());
         let bar = progress::bar("source and target runs", jobs);
@@ -104,6 +108,7 @@ fn run(args: Args) -> Result<(), String> {
             spec,
             args.seed,
             &mine,
+            args.reading.reading(),
             args.max_hours,
             args.threads,
             &|| bar.inc(1),
@@ -116,6 +121,7 @@ fn run(args: Args) -> Result<(), String> {
             seed: args.seed,
             trials: args.trials,
             max_hours: args.max_hours,
+            reading: args.reading.reading(),
             sources,
             runs,
         };

@@ -1,5 +1,6 @@
 //! The mapping-usage study reruns the table's own runs and counts every choice.
 
+use td_transfer::reading::Reading;
 use td_transfer_lab::keepaway::experiment::{Condition, Method, TableSpec, run_trials};
 use td_transfer_lab::keepaway::usage::{effective_mappings, mapping_usage, summarise};
 
@@ -28,7 +29,7 @@ fn reduced_spec() -> TableSpec {
 fn usage_runs_are_the_tables_runs_and_count_every_choice() {
     let spec = reduced_spec();
     let (seed, hours) = (7, 0.08);
-    let (_, runs) = run_trials(&spec, seed, &[0, 1], hours, 2, &|| {}).unwrap();
+    let (_, runs) = run_trials(&spec, seed, &[0, 1], Reading::PAPER, hours, 2, &|| {}).unwrap();
     let usage = mapping_usage(&spec, seed, &[0, 1], hours, 2, &|| {}).unwrap();
     // Only the MM conditions, once per trial.
     assert_eq!(usage.len(), 4);

@@ -19,25 +19,28 @@
 
 use crate::error::{Error, check_finite, check_len};
 use crate::qfunction::{QMeta, TileLayout};
+use crate::reading::Recognition;
 use crate::sarsa::MAX_ACTIONS;
 use crate::tiles::quantize;
 use crate::transfer::{FrozenQ, SourceQ};
 
 /// A [`FrozenQ`] with a per-variable layout whose terms for values in
 /// `[0, widths)` tile widths are read from caller storage (see the [module](self)).
+/// Recognition ([`SourceQ::recognizes`]) is the source's.
 #[derive(Debug, Clone)]
-pub struct TermTable<'a, W, S> {
-    source: &'a FrozenQ<W>,
+pub struct TermTable<'a, W, S, V = &'static [u8]> {
+    source: &'a FrozenQ<W, V>,
     /// Quantised values tabulated per variable: `q` in `0..quanta`.
     quanta: usize,
     /// `terms[(v · quanta + q) · actions + a]`.
     terms: S,
 }
 
-impl<'a, W, S> TermTable<'a, W, S>
+impl<'a, W, S, V> TermTable<'a, W, S, V>
 where
     W: AsRef<[f64]> + AsMut<[f64]>,
     S: AsRef<[f64]> + AsMut<[f64]>,
+    V: AsRef<[u8]>,
 {
     /// Values of storage a table of `widths` tile widths over a source described by
     /// `meta` needs: `num_inputs · widths · num_tilings · num_actions`; `None` on overflow.
@@ -55,7 +58,7 @@ where
     /// [`Error::InvalidParameter`] when the source is not per-variable or `widths` is 0
     /// or too large to index; [`Error::LengthMismatch`] unless `terms` has
     /// [`TermTable::storage_len`] values.
-    pub fn new(source: &'a FrozenQ<W>, widths: u32, mut terms: S) -> Result<Self, Error> {
+    pub fn new(source: &'a FrozenQ<W, V>, widths: u32, mut terms: S) -> Result<Self, Error> {
         let meta = source.meta();
         let too_large = Error::InvalidParameter {
             name: "term table widths",
@@ -89,7 +92,7 @@ where
     }
 
     /// The source whose terms are tabulated.
-    pub fn source(&self) -> &'a FrozenQ<W> {
+    pub fn source(&self) -> &'a FrozenQ<W, V> {
         self.source
     }
 
@@ -110,10 +113,11 @@ where
     }
 }
 
-impl<W, S> SourceQ for TermTable<'_, W, S>
+impl<W, S, V> SourceQ for TermTable<'_, W, S, V>
 where
     W: AsRef<[f64]> + AsMut<[f64]>,
     S: AsRef<[f64]> + AsMut<[f64]>,
+    V: AsRef<[u8]>,
 {
     fn num_actions(&self) -> usize {
         self.source.num_actions()
@@ -155,5 +159,13 @@ where
         check_len("source term", self.num_actions(), out.len())?;
         check_finite("source state", &[x])?;
         self.term(variable, x, out)
+    }
+
+    fn can_recognize(&self, recognition: Recognition) -> bool {
+        self.source.can_recognize(recognition)
+    }
+
+    fn recognizes(&self, state: &[f64], recognition: Recognition) -> Result<bool, Error> {
+        self.source.recognizes(state, recognition)
     }
 }

@@ -26,6 +26,7 @@ use rand_core::SeedableRng;
 use td_transfer::keepaway::learn::{KeepawayTiles, run_episode, run_episode_with};
 use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
+use td_transfer::reading::Reading;
 use td_transfer::rng::derive_seed;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
@@ -244,14 +245,17 @@ pub fn train_source(
 }
 
 /// Learns `target` for `max_hours` simulated hours from `seed`, using `source` (frozen
-/// keepers of a `(Ks, Ts)` task) as `method` says; returns the episode durations in cycles.
+/// keepers of a `(Ks, Ts)` task) as `method` says, multiple mappings deciding under
+/// `reading`; returns the episode durations in cycles.
 ///
 /// # Errors
-/// The simulator's, learners' and transfer's errors.
+/// The simulator's, learners' and transfer's errors; a reading whose recognition the
+/// sources cannot answer ([`td_transfer::transfer::Transfer::with_reading`]).
 pub fn target_run(
     target: (usize, usize),
     source: Option<Source<'_>>,
     method: Method,
+    reading: Reading,
     max_hours: f64,
     seed: u64,
 ) -> Result<Vec<u32>, Error> {
@@ -259,7 +263,15 @@ pub fn target_run(
         on_offsets: &mut |_| {},
         after_episode: &mut |_, _| {},
     };
-    target_run_observed(target, source, method, max_hours, seed, &mut observer)
+    target_run_observed(
+        target,
+        source,
+        method,
+        reading,
+        max_hours,
+        seed,
+        &mut observer,
+    )
 }
 
 /// What [`target_run_observed`] reports while it runs.
@@ -288,6 +300,7 @@ pub fn target_run_observed(
     target: (usize, usize),
     source: Option<Source<'_>>,
     method: Method,
+    reading: Reading,
     max_hours: f64,
     seed: u64,
     observer: &mut Observer<'_>,
@@ -319,7 +332,10 @@ pub fn target_run_observed(
             ),
         };
         for i in 0..k {
-            transfers.push(Transfer::new(tm, &tables[i % tables.len()], pool.clone())?);
+            transfers.push(
+                Transfer::new(tm, &tables[i % tables.len()], pool.clone())?
+                    .with_reading(reading)?,
+            );
         }
     }
     let on_offsets = &mut *observer.on_offsets;
@@ -446,7 +462,8 @@ pub fn target_seed(seed: u64, trial: usize) -> u64 {
 }
 
 /// Runs `trials` (trial indices) of `spec` on `threads` threads: the sources first, then
-/// every target run; `on_done` is called after each job (sources and runs).
+/// every target run, multiple mappings deciding under `reading`; `on_done` is called
+/// after each job (sources and runs).
 ///
 /// # Errors
 /// The first error of any job.
@@ -454,6 +471,7 @@ pub fn run_trials(
     spec: &TableSpec,
     seed: u64,
     trials: &[usize],
+    reading: Reading,
     max_hours: f64,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
@@ -470,7 +488,14 @@ pub fn run_trials(
             let (tr, ci) = runs[j];
             let c = &spec.conditions[ci];
             let src = sources.source(tr, c);
-            target_run(spec.target, src, c.method, max_hours, target_seed(seed, tr))
+            target_run(
+                spec.target,
+                src,
+                c.method,
+                reading,
+                max_hours,
+                target_seed(seed, tr),
+            )
         },
         on_done,
     );

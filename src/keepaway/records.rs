@@ -20,6 +20,7 @@
 //! | `seed` | integer | base seed (0 to 2⁶⁴ − 1) |
 //! | `trials` | integer | trials of the whole experiment (a shard holds some of them) |
 //! | `max_hours` | float | length of every target run, simulated hours |
+//! | `start`, `recognition`, `ties` | strings | the multiple-mapping rows' Value-Addition reading ([`crate::reading`]); each absent when the default's |
 //! | `shard` | string | shard files only: `"I/N"`, the `--shard` that wrote the file |
 //!
 //! A file without `shard` holds a whole run. A merge ([`merge`]) uses it to refuse a set
@@ -55,6 +56,7 @@ use crate::keepaway::experiment::{source_checkpoints, table_spec};
 use crate::trials::{Shard, ShardPart, ShardSetError, check_shard_set};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use td_transfer::reading::Reading;
 
 /// The `"format"` of the header line.
 pub const FORMAT: &str = "td-transfer/keepaway-records";
@@ -103,6 +105,8 @@ pub struct Records {
     pub trials: usize,
     /// Length of every target run, simulated hours.
     pub max_hours: f64,
+    /// Value-Addition's reading for the multiple-mapping rows.
+    pub reading: Reading,
     /// Frozen sources.
     pub sources: Vec<SourceRecord>,
     /// Target runs.
@@ -126,6 +130,8 @@ struct Header {
     trials: usize,
     #[serde(with = "crate::formats::real")]
     max_hours: f64,
+    #[serde(flatten, with = "crate::reading::header")]
+    reading: Reading,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     shard: Option<Shard>,
 }
@@ -164,6 +170,7 @@ fn write_records(r: &Records, shard: Option<Shard>) -> String {
         seed: r.seed,
         trials: r.trials,
         max_hours: r.max_hours,
+        reading: r.reading,
         shard,
     };
     let lines: Vec<LineRef<'_>> = r
@@ -204,6 +211,7 @@ pub fn part_from_str(text: &str) -> Result<Part, RecordsError> {
         seed: h.seed,
         trials: h.trials,
         max_hours: h.max_hours,
+        reading: h.reading,
         sources: Vec::new(),
         runs: Vec::new(),
     };
@@ -249,6 +257,7 @@ pub fn merge(parts: Vec<Part>) -> Result<Records, RecordsError> {
                 ("table", p.records.table.to_string()),
                 ("seed", p.records.seed.to_string()),
                 ("max_hours", p.records.max_hours.to_string()),
+                ("reading", crate::reading::describe(p.records.reading)),
             ],
             trials: whole_trials(&p.records, shard)?,
         });
@@ -318,6 +327,7 @@ mod tests {
             seed: u64::MAX,
             trials: 2,
             max_hours: 0.5,
+            reading: Reading::PAPER,
             sources: vec![SourceRecord {
                 trial: 1,
                 task: (3, 2),
@@ -338,6 +348,28 @@ mod tests {
                 },
             ],
         }
+    }
+
+    #[test]
+    fn a_non_default_reading_is_named_in_the_header() {
+        let default = records_to_string(&sample());
+        assert!(!default.lines().next().unwrap().contains("start"));
+        let mut r = sample();
+        r.reading = Reading {
+            ties: td_transfer::reading::Ties::Random,
+            ..Reading::LITERAL
+        };
+        let text = records_to_string(&r);
+        let head = text.lines().next().unwrap();
+        assert!(head.contains(r#""start":"zero""#) && head.contains(r#""ties":"random""#));
+        assert!(
+            !head.contains("recognition"),
+            "the default recognition is left out"
+        );
+        assert_eq!(records_from_str(&text).unwrap(), r);
+        let bad = text.replacen(r#""start":"zero""#, r#""start":"one""#, 1);
+        let e = records_from_str(&bad).unwrap_err().to_string();
+        assert!(e.contains("zero, negative-infinity"), "{e}");
     }
 
     #[test]
@@ -435,6 +467,7 @@ mod tests {
             seed: 3,
             trials,
             max_hours: 0.25,
+            reading: Reading::PAPER,
             sources: Vec::new(),
             runs: Vec::new(),
         };

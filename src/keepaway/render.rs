@@ -33,6 +33,14 @@ pub fn report(a: &Analysis, rec: &Records) -> String {
         rec.seed,
         rec.max_hours
     );
+    // The default reading is left unsaid, so that reports of it read as before.
+    if rec.reading != td_transfer::reading::Reading::PAPER {
+        let _ = writeln!(
+            s,
+            "multiple mappings decide under the reading: {}",
+            crate::reading::describe(rec.reading)
+        );
+    }
     let _ = writeln!(
         s,
         "thresholds: paper = {} s (the paper's); calibrated = {:.3} s (mean no-transfer 1000-episode average at {:.2} h; the paper's no-transfer time-to-threshold is {} h)",
@@ -178,6 +186,9 @@ struct ResultsJson<'a> {
     /// Written as the `f64` nearest the seed, as the first results files were.
     seed: f64,
     max_hours: f64,
+    /// The multiple-mapping rows' reading, each field absent when the default's.
+    #[serde(flatten, with = "crate::reading::header")]
+    reading: td_transfer::reading::Reading,
     window: usize,
     calibration_hour: f64,
     thresholds: Vec<ThresholdJson<'a>>,
@@ -284,6 +295,7 @@ pub fn write_outputs(dir: &Path, a: &Analysis, rec: &Records) -> std::io::Result
         target: format!("{}v{}", spec.target.0, spec.target.1),
         seed: rec.seed as f64,
         max_hours: rec.max_hours,
+        reading: rec.reading,
         window: WINDOW,
         calibration_hour: a.calibration_hour,
         thresholds: a

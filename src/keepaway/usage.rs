@@ -27,6 +27,7 @@ use crate::keepaway::run::KeeperTransfer;
 use crate::stats::Summary;
 use td_transfer::Error;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
+use td_transfer::reading::Reading;
 
 /// Simulated cycles (of 100 ms) in one hour.
 const CYCLES_PER_HOUR: u64 = 36_000;
@@ -129,6 +130,7 @@ pub fn mapping_usage(
                 spec.target,
                 sources.source(tr, c),
                 c.method,
+                Reading::PAPER,
                 max_hours,
                 target_seed(seed, tr),
                 &mut observer,
