@@ -251,3 +251,45 @@ fn readings_need_what_the_source_holds() {
         "a box of another dimension"
     );
 }
+
+#[test]
+fn the_keepaway_box_is_the_declared_table() {
+    use td_transfer::keepaway::KeepawayConfig;
+    let b = KeepawayConfig::new(3, 2).observation_box().unwrap();
+    let (d, h) = (
+        25.0 * std::f64::consts::SQRT_2,
+        12.5 * std::f64::consts::SQRT_2,
+    );
+    let want = [h, d, d, d, d, h, h, h, h, d, d, 180.0, 180.0];
+    assert_eq!(b.high().len(), want.len());
+    for (got, want) in b.high().iter().zip(want) {
+        assert!((got - want).abs() < 1e-12, "{:?}", b.high());
+    }
+    assert!(b.low().iter().all(|&l| l == 0.0));
+    assert!(KeepawayConfig::new(7, 2).observation_box().is_err());
+}
+
+#[test]
+fn keepaway_sources_recognize_in_bounds_through_the_term_table() {
+    use td_transfer_lab::keepaway::run::{freeze, keeper_agents, term_tables};
+    let agents = keeper_agents(3, 2).unwrap();
+    let frozen = freeze(&agents, 3, 2).unwrap();
+    let tables = term_tables(&frozen).unwrap();
+    let inside = [5.0; 13];
+    let mut outside = inside;
+    outside[0] = 30.0;
+    assert!(
+        tables[0]
+            .recognizes(&inside, Recognition::InSourceBounds)
+            .unwrap()
+    );
+    assert!(
+        !tables[0]
+            .recognizes(&outside, Recognition::InSourceBounds)
+            .unwrap()
+    );
+    assert!(
+        !tables[0].can_recognize(Recognition::Visited),
+        "keepaway sources record no visits"
+    );
+}

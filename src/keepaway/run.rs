@@ -156,7 +156,8 @@ pub fn train(
     Ok((eps, agents))
 }
 
-/// The frozen Q-functions of trained keepers of a `keepers` v `takers` task.
+/// The frozen Q-functions of trained keepers of a `keepers` v `takers` task, with the
+/// task's observation box on the 25 × 25 m region ([`KeepawayConfig::observation_box`]).
 ///
 /// # Errors
 /// The errors of [`KeepawayTiles::q_meta`] and [`FrozenQ::new`].
@@ -166,9 +167,13 @@ pub fn freeze(
     takers: usize,
 ) -> Result<Vec<FrozenQ<Vec<f64>>>, Error> {
     let meta = KeepawayTiles::new(keepers, takers)?.q_meta(TABLE_BITS)?;
+    // The sources learn on the paper's 25 × 25 m region (`KeepawayConfig::new`).
+    let bounds = KeepawayConfig::new(keepers, takers).observation_box()?;
     agents
         .iter()
-        .map(|a| FrozenQ::new(meta, a.q_function().weights().to_vec()))
+        .map(|a| {
+            FrozenQ::new(meta, a.q_function().weights().to_vec())?.with_observation_box(bounds)
+        })
         .collect()
 }
 

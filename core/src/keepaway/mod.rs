@@ -153,6 +153,34 @@ impl KeepawayConfig {
         }
     }
 
+    /// The declared ranges of the keeper state variables (the table of the
+    /// [module docs](self)): distances to the centre up to half the region's diagonal,
+    /// between players up to the diagonal, angles up to 180°. The box of
+    /// [`crate::reading::Recognition::InSourceBounds`] for a keepaway source; a state with
+    /// a player outside the region can lie outside it.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for counts out of range.
+    pub fn observation_box(&self) -> Result<crate::recognition::ObservationBox, Error> {
+        let (k, t) = (self.keepers, self.takers);
+        check_counts(k, t)?;
+        let diagonal = libm::hypot(self.length, self.width);
+        let half = 0.5 * diagonal;
+        let n = state_len(k, t);
+        let mut high = [0.0; MAX_STATE];
+        for (i, h) in high[..n].iter_mut().enumerate() {
+            *h = if state::is_angle(k, t, i) {
+                180.0
+            } else if i == 0 || (k + t..2 * k + 2 * t - 1).contains(&i) {
+                // dist(K1, C), then dist(K_i, C) and dist(T_j, C).
+                half
+            } else {
+                diagonal
+            };
+        }
+        crate::recognition::ObservationBox::new(&[0.0; MAX_STATE][..n], &high[..n])
+    }
+
     /// The same task with a `size × size` m region.
     pub fn with_region(self, size: f64) -> Self {
         Self {
