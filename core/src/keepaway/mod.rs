@@ -601,7 +601,8 @@ impl Keepaway {
     fn keeper_command(
         &self,
         i: usize,
-        fastest: (usize, u32),
+        scene: &skills::Scene,
+        fastest: (usize, u32, Vec2),
         field: &skills::OpenField,
     ) -> (Command, bool) {
         let view = self.view();
@@ -619,7 +620,8 @@ impl Keepaway {
             return (cmd, true);
         }
         if fastest.0 == i {
-            (skills::intercept(p, &self.ball, self.takers()), false)
+            // The interception point is the one the fastest-to-ball scan found.
+            (scene.keeper_intercept(&view, i, fastest.2), false)
         } else {
             (skills::get_open(&view, i, field), false)
         }
@@ -627,16 +629,21 @@ impl Keepaway {
 
     fn run_cycle<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         let (k, t) = (self.config.keepers, self.config.takers);
-        let fastest = skills::fastest_to_ball(self.keepers(), &self.ball);
-        let field =
-            skills::OpenField::new(&self.view(), skills::pass_origin(&self.ball, fastest.1));
+        // Every command is chosen from the state at the start of the cycle, so what
+        // several skills read (the ball's roll-out, distances to the ball, the keepers'
+        // interception scans) is computed once here.
+        let view = self.view();
+        let scene = skills::Scene::new(&view);
+        let fastest = scene.fastest_keeper(&view);
+        let field = skills::OpenField::new(&view, scene.path().at(fastest.1));
         let mut kc = [(Command::None, false); MAX_KEEPERS];
         for (i, c) in kc.iter_mut().enumerate().take(k) {
-            *c = self.keeper_command(i, fastest, &field);
+            *c = self.keeper_command(i, &scene, fastest, &field);
         }
         let mut tc = [Command::None; MAX_TAKERS];
+        let mut mark = None;
         for (j, c) in tc.iter_mut().enumerate().take(t) {
-            *c = skills::taker(&self.view(), j, fastest.0);
+            *c = scene.taker(&view, j, fastest.0, &mut mark);
         }
         for (i, &(c, _)) in kc.iter().enumerate().take(k) {
             physics::apply_command(&mut self.keepers[i], &mut self.ball, c, rng);

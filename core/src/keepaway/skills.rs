@@ -73,58 +73,135 @@ pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
 /// a sixth of the kickable margin): the turns needed, then dashes at full power from its
 /// current forward speed, each speed capped at 1.05 m/cycle and decayed by 0.4.
 pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
-    count_cycles_to_reach(p, target, u32::MAX)
+    Runner::new(p).count(target, u32::MAX)
 }
 
-/// [`cycles_to_reach`], counting no further than `limit + 1`: the interception scan only
-/// asks whether the count is at most `limit`, and stopping there saves most of the loop.
-fn count_cycles_to_reach(p: &Player, target: Vec2, limit: u32) -> u32 {
-    let rel = target - p.body.pos;
-    let reach = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
-    let mut left = rel.norm() - reach;
-    if left <= 0.0 {
-        return 0;
+/// A player as the interception scan sees it: what [`cycles_to_reach`] needs of it that
+/// does not depend on the target, computed once per scan instead of once per cycle of the
+/// ball's roll-out.
+#[derive(Debug, Clone, Copy)]
+struct Runner {
+    pos: Vec2,
+    angle: f64,
+    /// `|velocity|`, m/cycle.
+    speed: f64,
+    /// `Some(e)` when no sequence of turns and dashes covers more than `n + e` m in `n`
+    /// cycles (see [`Runner::new`]); `None` for a speed above 1.05 m/cycle, which only
+    /// an external push gives and for which the bound is not proven.
+    excess: Option<f64>,
+}
+
+impl Runner {
+    fn new(p: &Player) -> Self {
+        let speed = p.body.vel.norm();
+        // Without turns the k-th dash covers f_k = min(0.4·f_{k−1} + 0.6, 1.05) with
+        // f_0 = speed, so f_k − 1 ≤ 0.4^(k−1)·(speed − 0.4) and n dashes cover at most
+        // n + (speed − 0.4)·(1 − 0.4^n)/0.6 ≤ n + excess. With turns first (a turn covers
+        // speed·0.4^(k−1) ≤ f_k when speed ≤ 1.05, and dashes from rest then cover no more
+        // than those of the turn-free sequence at the same cycle) the cover is smaller.
+        let excess = (speed <= PLAYER_SPEED_MAX).then(|| {
+            let e = speed - PLAYER_DECAY;
+            if e >= 0.0 { e / (1.0 - PLAYER_DECAY) } else { e }
+        });
+        Self {
+            pos: p.body.pos,
+            angle: p.angle,
+            speed,
+            excess,
+        }
     }
-    let mut speed = p.body.vel.norm();
-    // Every cycle below shortens `left` by at most the larger of the current and the
-    // maximum speed, so a target farther than `limit` such steps is out of reach without
-    // the direction (an atan2) or the loops; the margin covers the loops' rounding.
-    if limit < u32::MAX && left > f64::from(limit) * speed.max(PLAYER_SPEED_MAX) + 1e-9 {
-        return limit.saturating_add(1);
+
+    /// [`cycles_to_reach`], counting no further than `limit + 1`: the interception scan
+    /// only asks whether the count is at most `limit`, and stopping there saves most of
+    /// the loop.
+    fn count(&self, target: Vec2, limit: u32) -> u32 {
+        let rel = target - self.pos;
+        let reach = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
+        let mut left = rel.norm() - reach;
+        if left <= 0.0 {
+            return 0;
+        }
+        let mut speed = self.speed;
+        // Every cycle below shortens `left` by at most the larger of the current and the
+        // maximum speed, and `limit` cycles by at most `limit + excess`, so a target
+        // farther than either is out of reach without the direction (an atan2) or the
+        // loops; the margin (1e-9 m) covers the loops' rounding (below 1e-13 m).
+        if limit < u32::MAX {
+            let bound = f64::from(limit);
+            if left > bound * speed.max(PLAYER_SPEED_MAX) + 1e-9
+                || self.excess.is_some_and(|e| left > bound + e + 1e-9)
+            {
+                return limit.saturating_add(1);
+            }
+        }
+        let ang = libm::fabs(normalize_deg(rel.dir() - self.angle));
+        let mut cycles = 0;
+        let mut ang_left = if ang > GET_OPEN_TURN_DEG { ang } else { 0.0 };
+        while ang_left > 0.0 && cycles < 4 {
+            ang_left -= MAX_MOMENT / (1.0 + INERTIA_MOMENT * speed);
+            left -= speed;
+            speed *= PLAYER_DECAY;
+            cycles += 1;
+        }
+        let mut forward = if ang_left <= 0.0 && cycles == 0 {
+            speed
+        } else {
+            0.0
+        };
+        while left > 0.0 && cycles < 200 && cycles <= limit {
+            forward = (forward + MAX_POWER * DASH_POWER_RATE).min(PLAYER_SPEED_MAX);
+            left -= forward;
+            forward *= PLAYER_DECAY;
+            cycles += 1;
+        }
+        cycles
     }
-    let ang = libm::fabs(normalize_deg(rel.dir() - p.angle));
-    let mut cycles = 0;
-    let mut ang_left = if ang > GET_OPEN_TURN_DEG { ang } else { 0.0 };
-    while ang_left > 0.0 && cycles < 4 {
-        ang_left -= MAX_MOMENT / (1.0 + INERTIA_MOMENT * speed);
-        left -= speed;
-        speed *= PLAYER_DECAY;
-        cycles += 1;
+
+    /// [`intercept_point`] with the ball's position after `i` cycles given by `ball_at`.
+    fn intercept_point(&self, ball_at: impl Fn(u32) -> Vec2) -> (u32, Vec2) {
+        for i in 1..=INTERCEPT_HORIZON {
+            let b = ball_at(i);
+            if self.count(b, i) <= i {
+                return (i, b);
+            }
+        }
+        (INTERCEPT_HORIZON + 1, ball_at(INTERCEPT_HORIZON))
     }
-    let mut forward = if ang_left <= 0.0 && cycles == 0 {
-        speed
-    } else {
-        0.0
-    };
-    while left > 0.0 && cycles < 200 && cycles <= limit {
-        forward = (forward + MAX_POWER * DASH_POWER_RATE).min(PLAYER_SPEED_MAX);
-        left -= forward;
-        forward *= PLAYER_DECAY;
-        cycles += 1;
+}
+
+/// The ball's free roll-out over the interception horizon, [`predict_ball`] for 0 to 30
+/// cycles: computed once per cycle, read by every player's interception scan.
+#[derive(Debug, Clone)]
+pub struct BallPath {
+    at: [Vec2; INTERCEPT_HORIZON as usize + 1],
+}
+
+impl BallPath {
+    /// The roll-out of `ball`.
+    pub fn new(ball: &Body) -> Self {
+        let mut at = [Vec2::default(); INTERCEPT_HORIZON as usize + 1];
+        for (n, a) in (0..).zip(at.iter_mut()) {
+            *a = predict_ball(ball, n);
+        }
+        Self { at }
     }
-    cycles
+
+    /// [`predict_ball`] after `n ≤ 30` cycles (the position after 30 cycles for a larger
+    /// `n`).
+    pub fn at(&self, n: u32) -> Vec2 {
+        self.at[n.min(INTERCEPT_HORIZON) as usize]
+    }
 }
 
 /// The first cycle `i ≤ 30` at which `p` can reach the ball's predicted position, and that
 /// position (the last scanned one when none is reachable: `(31, ball after 30 cycles)`).
 pub fn intercept_point(p: &Player, ball: &Body) -> (u32, Vec2) {
-    for i in 1..=INTERCEPT_HORIZON {
-        let b = predict_ball(ball, i);
-        if count_cycles_to_reach(p, b, i) <= i {
-            return (i, b);
-        }
-    }
-    (INTERCEPT_HORIZON + 1, predict_ball(ball, INTERCEPT_HORIZON))
+    Runner::new(p).intercept_point(|i| predict_ball(ball, i))
+}
+
+/// [`intercept_point`] on a precomputed roll-out of the ball.
+pub fn intercept_point_on(p: &Player, path: &BallPath) -> (u32, Vec2) {
+    Runner::new(p).intercept_point(|i| path.at(i))
 }
 
 /// `intercept`: if the ball will be kickable next cycle anyway, turn toward it; if an
@@ -132,29 +209,48 @@ pub fn intercept_point(p: &Player, ball: &Body) -> (u32, Vec2) {
 /// to where the ball is, since its free roll-out does not predict a dribbled ball; otherwise
 /// move to the interception point.
 pub fn intercept(p: &Player, ball: &Body, opponents: &[Player]) -> Command {
-    let me = next_pos(p);
-    let b1 = predict_ball(ball, 1);
-    if me.dist(b1) < KICKABLE_AREA - KICKABLE_MARGIN / 6.0 {
-        return turn_body_to(p, b1);
-    }
     let controlled = opponents
         .iter()
         .any(|o| o.body.pos.dist(ball.pos) < KICKABLE_AREA);
+    intercept_with(p, ball, predict_ball(ball, 1), controlled, || {
+        intercept_point(p, ball).1
+    })
+}
+
+/// [`intercept`] given the ball's position next cycle, whether an opponent controls the
+/// ball, and the interception point (asked for only when needed).
+fn intercept_with(
+    p: &Player,
+    ball: &Body,
+    next_ball: Vec2,
+    controlled: bool,
+    point: impl FnOnce() -> Vec2,
+) -> Command {
+    let me = next_pos(p);
+    if me.dist(next_ball) < KICKABLE_AREA - KICKABLE_MARGIN / 6.0 {
+        return turn_body_to(p, next_ball);
+    }
     if controlled {
         return move_to(p, ball.pos, GET_OPEN_TURN_DEG);
     }
-    let (_, target) = intercept_point(p, ball);
-    move_to(p, target, GET_OPEN_TURN_DEG)
+    move_to(p, point(), GET_OPEN_TURN_DEG)
 }
 
 /// The index of the player of `set` with the fewest interception cycles (ties: lowest
 /// index), with its cycles.
 pub fn fastest_to_ball(set: &[Player], ball: &Body) -> (usize, u32) {
-    let mut best = (0, u32::MAX);
+    let (i, c, _) = fastest_on(set, &BallPath::new(ball));
+    (i, c)
+}
+
+/// [`fastest_to_ball`] on a precomputed roll-out, with the fastest player's interception
+/// point (that of [`intercept_point`]; the ball after 30 cycles for an empty `set`).
+fn fastest_on(set: &[Player], path: &BallPath) -> (usize, u32, Vec2) {
+    let mut best = (0, u32::MAX, path.at(INTERCEPT_HORIZON));
     for (i, p) in set.iter().enumerate() {
-        let (c, _) = intercept_point(p, ball);
+        let (c, point) = intercept_point_on(p, path);
         if c < best.1 {
-            best = (i, c);
+            best = (i, c, point);
         }
     }
     best
@@ -272,18 +368,58 @@ pub fn pass_to(p: &Player, ball: &Body, target: Vec2, opponents: &[Player]) -> (
 /// projection falls between the ends, closer to `from` than `to` is, and its distance to
 /// the segment is below 0.3 × the distance of the projection from `from`.
 pub fn in_cone(from: Vec2, to: Vec2, q: Vec2) -> bool {
-    let axis = to - from;
-    let len = axis.norm();
-    if len <= 0.0 {
-        return false;
+    Cone::new(from, to).is_some_and(|c| c.contains(Seen::new(from, q)))
+}
+
+/// A point as seen from a cone's apex: its offset `q − from` and that offset's length
+/// (`q.dist(from)`), computed once per point when many cones share the apex.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    rel: Vec2,
+    dist: f64,
+}
+
+impl Seen {
+    fn new(from: Vec2, q: Vec2) -> Self {
+        let rel = q - from;
+        Self {
+            rel,
+            dist: rel.norm(),
+        }
     }
-    let u = axis * (1.0 / len);
-    let along = (q - from).dot(u);
-    if along <= 0.0 || along >= len || q.dist(from) >= len {
-        return false;
+}
+
+/// The part of [`in_cone`] that depends only on the cone: its axis length and unit axis,
+/// so that testing several players against one cone costs no square root or division.
+#[derive(Debug, Clone, Copy)]
+struct Cone {
+    len: f64,
+    u: Vec2,
+}
+
+impl Cone {
+    /// `None` for a cone of length 0 (which contains nothing).
+    fn new(from: Vec2, to: Vec2) -> Option<Self> {
+        let axis = to - from;
+        let len = axis.norm();
+        if len <= 0.0 {
+            return None;
+        }
+        Some(Self {
+            len,
+            u: axis * (1.0 / len),
+        })
     }
-    let perp = libm::fabs((q - from).x * u.y - (q - from).y * u.x);
-    perp < CONE_RATIO * along
+
+    /// [`in_cone`] for a point seen from the cone's apex, with the same operations.
+    fn contains(&self, q: Seen) -> bool {
+        let along = q.rel.dot(self.u);
+        if along <= 0.0 || along >= self.len || q.dist >= self.len {
+            return false;
+        }
+        let perp = libm::fabs(q.rel.x * self.u.y - q.rel.y * self.u.x);
+        perp < CONE_RATIO * along
+    }
 }
 
 /// The 25 GetOpen candidate points: a 5 × 5 grid over the region with a 15 % border
@@ -313,9 +449,19 @@ impl OpenField {
     /// Scores the grid of `view` for passes received at `from`.
     pub fn new(view: &View<'_>, from: Vec2) -> Self {
         let points = get_open_grid(view.half);
+        // Every lane starts at `from`: each taker's offset from it is computed once, each
+        // lane's axis once, instead of both for every (point, taker) pair.
+        let mut seen = [Seen {
+            rel: Vec2::default(),
+            dist: 0.0,
+        }; MAX_TAKERS];
+        for (s, t) in seen.iter_mut().zip(view.takers) {
+            *s = Seen::new(from, t.body.pos);
+        }
+        let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
         let mut free = [true; 25];
         for (f, &point) in free.iter_mut().zip(&points) {
-            *f = !view.takers.iter().any(|t| in_cone(from, point, t.body.pos));
+            *f = Cone::new(from, point).is_none_or(|c| !seen.iter().any(|&q| c.contains(q)));
         }
         let mut inverse = [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS];
         let players = view.keepers.iter().chain(view.takers.iter());
@@ -339,19 +485,22 @@ impl OpenField {
     /// The free point with the least congestion `Σ 1/dist` over every player but keeper
     /// `me` (ties: the first in grid order); the region's centre when no point is free.
     pub fn best_for(&self, me: usize) -> Vec2 {
-        let mut best = (f64::INFINITY, Vec2::default());
-        for (j, &point) in self.points.iter().enumerate() {
-            if !self.free[j] {
-                continue;
-            }
-            let mut congestion = 0.0;
-            for (o, row) in self.inverse[..self.players].iter().enumerate() {
-                if o != me {
-                    congestion += row[j];
+        // Every point's sum is formed row by row, each point's terms added in the same
+        // order (players by index, from 0.0) as a per-point loop would, so the sums are
+        // the same numbers; the row-wise loop over 25 contiguous values vectorises, and
+        // the sums of occupied points (all-zero rows there) are computed but never read.
+        let mut congestion = [0.0; 25];
+        for (o, row) in self.inverse[..self.players].iter().enumerate() {
+            if o != me {
+                for (c, &v) in congestion.iter_mut().zip(row) {
+                    *c += v;
                 }
             }
-            if congestion < best.0 {
-                best = (congestion, point);
+        }
+        let mut best = (f64::INFINITY, Vec2::default());
+        for ((&point, &free), &c) in self.points.iter().zip(&self.free).zip(&congestion) {
+            if free && c < best.0 {
+                best = (c, point);
             }
         }
         best.1
@@ -383,6 +532,137 @@ pub fn get_open(view: &View<'_>, me: usize, field: &OpenField) -> Command {
     }
 }
 
+/// What the players' skills read in one cycle, computed once for all of them: the ball's
+/// roll-out and every player's distance to the ball (the same numbers each skill would
+/// compute for itself; [`taker`] alone needs the takers' distances once per taker).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    path: BallPath,
+    keeper_ball: [f64; MAX_KEEPERS],
+    taker_ball: [f64; MAX_TAKERS],
+    keepers: usize,
+    takers: usize,
+}
+
+impl Scene {
+    /// The scene of `view`.
+    pub fn new(view: &View<'_>) -> Self {
+        let ball = view.ball.pos;
+        let mut keeper_ball = [0.0; MAX_KEEPERS];
+        for (d, p) in keeper_ball.iter_mut().zip(view.keepers) {
+            *d = p.body.pos.dist(ball);
+        }
+        let mut taker_ball = [0.0; MAX_TAKERS];
+        for (d, p) in taker_ball.iter_mut().zip(view.takers) {
+            *d = p.body.pos.dist(ball);
+        }
+        Self {
+            path: BallPath::new(view.ball),
+            keeper_ball,
+            taker_ball,
+            keepers: view.keepers.len().min(MAX_KEEPERS),
+            takers: view.takers.len().min(MAX_TAKERS),
+        }
+    }
+
+    /// The ball's roll-out.
+    pub fn path(&self) -> &BallPath {
+        &self.path
+    }
+
+    /// [`fastest_to_ball`] of the keepers, with the fastest keeper's interception point.
+    pub fn fastest_keeper(&self, view: &View<'_>) -> (usize, u32, Vec2) {
+        fastest_on(view.keepers, &self.path)
+    }
+
+    /// [`intercept`] for keeper `me` against the takers, given its interception point
+    /// (from [`Scene::fastest_keeper`]).
+    pub fn keeper_intercept(&self, view: &View<'_>, me: usize, point: Vec2) -> Command {
+        let controlled = self.taker_ball[..self.takers]
+            .iter()
+            .any(|&d| d < KICKABLE_AREA);
+        intercept_with(
+            &view.keepers[me],
+            view.ball,
+            self.path.at(1),
+            controlled,
+            || point,
+        )
+    }
+
+    /// [`taker`] for taker `me`; `mark` holds the marking point once a taker has needed
+    /// it (the same for every marking taker of the cycle; pass `None` at first).
+    pub fn taker(
+        &self,
+        view: &View<'_>,
+        me: usize,
+        fastest_keeper: usize,
+        mark: &mut Option<Vec2>,
+    ) -> Command {
+        let p = &view.takers[me];
+        let ball = view.ball;
+        let takers = &self.taker_ball[..self.takers];
+        let keepers = &self.keeper_ball[..self.keepers];
+        let d_me = takers[me];
+        let closer = |i: usize| {
+            let d = takers[i];
+            d < d_me || (d == d_me && i < me)
+        };
+        let rank = (0..takers.len())
+            .filter(|&i| i != me && closer(i))
+            .count();
+        if d_me < KICKABLE_AREA && rank == 0 {
+            return hold_ball(p, ball, view.keepers, 0.3);
+        }
+        if takers.len() > 2 && rank >= 2 {
+            let mark = *mark.get_or_insert_with(|| mark_point(view, fastest_keeper));
+            if p.body.pos.dist(mark) < 2.0 {
+                return turn_body_to(p, ball.pos);
+            }
+            return move_to(p, mark, 25.0);
+        }
+        let closest_player_is_taker = takers.iter().enumerate().any(|(i, &d)| {
+            i != me && d < KICKABLE_AREA && keepers.iter().all(|&k| k > d)
+        });
+        if closest_player_is_taker {
+            return turn_body_to(p, ball.pos);
+        }
+        let controlled = keepers.iter().any(|&d| d < KICKABLE_AREA);
+        intercept_with(p, ball, self.path.at(1), controlled, || {
+            intercept_point_on(p, &self.path).1
+        })
+    }
+}
+
+/// The marking point of [`taker`]'s rule 2: 4 m from the most open keeper (fewest takers
+/// in the cone from `with_ball`, the keeper fastest to the ball) toward the ball, minus
+/// the framework's 1 m in x.
+fn mark_point(view: &View<'_>, with_ball: usize) -> Vec2 {
+    let from = view.keepers[with_ball].body.pos;
+    let mut seen = [Seen {
+        rel: Vec2::default(),
+        dist: 0.0,
+    }; MAX_TAKERS];
+    for (s, t) in seen.iter_mut().zip(view.takers) {
+        *s = Seen::new(from, t.body.pos);
+    }
+    let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
+    let mut best = (usize::MAX, with_ball);
+    for (k, keeper) in view.keepers.iter().enumerate() {
+        if k == with_ball {
+            continue;
+        }
+        let n = Cone::new(from, keeper.body.pos)
+            .map_or(0, |c| seen.iter().filter(|&&q| c.contains(q)).count());
+        if n < best.0 {
+            best = (n, k);
+        }
+    }
+    let o = view.keepers[best.1].body.pos;
+    let base = o - Vec2::new(1.0, 0.0);
+    base + Vec2::polar(4.0, (view.ball.pos - base).dir())
+}
+
 /// The taker behaviour of `KeepawayPlayer::taker()` for taker `me`, given the keeper
 /// fastest to the ball ([`fastest_to_ball`] of the keepers, computed once per cycle).
 ///
@@ -394,54 +674,7 @@ pub fn get_open(view: &View<'_>, me: usize, field: &OpenField) -> Command {
 /// 3. if another taker is the player closest to the ball and can kick it, face the ball;
 /// 4. otherwise intercept.
 pub fn taker(view: &View<'_>, me: usize, fastest_keeper: usize) -> Command {
-    let p = &view.takers[me];
-    let ball = view.ball;
-    let d_me = p.body.pos.dist(ball.pos);
-    let closer = |i: usize| {
-        let d = view.takers[i].body.pos.dist(ball.pos);
-        d < d_me || (d == d_me && i < me)
-    };
-    let rank = (0..view.takers.len())
-        .filter(|&i| i != me && closer(i))
-        .count();
-    if d_me < KICKABLE_AREA && rank == 0 {
-        return hold_ball(p, ball, view.keepers, 0.3);
-    }
-    if view.takers.len() > 2 && rank >= 2 {
-        let with_ball = fastest_keeper;
-        let from = view.keepers[with_ball].body.pos;
-        let mut best = (usize::MAX, with_ball);
-        for (k, keeper) in view.keepers.iter().enumerate() {
-            if k == with_ball {
-                continue;
-            }
-            let n = view
-                .takers
-                .iter()
-                .filter(|t| in_cone(from, keeper.body.pos, t.body.pos))
-                .count();
-            if n < best.0 {
-                best = (n, k);
-            }
-        }
-        let o = view.keepers[best.1].body.pos;
-        let base = o - Vec2::new(1.0, 0.0);
-        let mark = base + Vec2::polar(4.0, (ball.pos - base).dir());
-        if p.body.pos.dist(mark) < 2.0 {
-            return turn_body_to(p, ball.pos);
-        }
-        return move_to(p, mark, 25.0);
-    }
-    let closest_player_is_taker = view.takers.iter().enumerate().any(|(i, t)| {
-        i != me && {
-            let d = t.body.pos.dist(ball.pos);
-            d < KICKABLE_AREA && view.keepers.iter().all(|k| k.body.pos.dist(ball.pos) > d)
-        }
-    });
-    if closest_player_is_taker {
-        return turn_body_to(p, ball.pos);
-    }
-    intercept(p, ball, view.keepers)
+    Scene::new(view).taker(view, me, fastest_keeper, &mut None)
 }
 
 #[cfg(test)]
