@@ -252,6 +252,9 @@ pub struct Keepaway {
     cycle: u32,
     take_time: u32,
     ended: Option<EpisodeEnd>,
+    /// The GetOpen grid of the current cycle, kept so that scoring it each cycle writes
+    /// only the entries it reads (no clearing or copying of its 2.6 KB).
+    field: skills::OpenField,
 }
 
 impl Keepaway {
@@ -272,6 +275,7 @@ impl Keepaway {
             cycle: 0,
             take_time: 0,
             ended: Some(EpisodeEnd::TimeLimit),
+            field: skills::OpenField::empty(),
         })
     }
 
@@ -632,13 +636,18 @@ impl Keepaway {
         // Every command is chosen from the state at the start of the cycle, so what
         // several skills read (the ball's roll-out, distances to the ball, the keepers'
         // interception scans) is computed once here.
-        let view = self.view();
+        let view = View {
+            ball: &self.ball,
+            keepers: &self.keepers[..k],
+            takers: &self.takers[..t],
+            half: Vec2::new(self.config.length / 2.0, self.config.width / 2.0),
+        };
         let scene = skills::Scene::new(&view);
         let fastest = scene.fastest_keeper(&view);
-        let field = skills::OpenField::new(&view, scene.path().at(fastest.1));
+        self.field.score(&view, scene.path().at(fastest.1));
         let mut kc = [(Command::None, false); MAX_KEEPERS];
         for (i, c) in kc.iter_mut().enumerate().take(k) {
-            *c = self.keeper_command(i, &scene, fastest, &field);
+            *c = self.keeper_command(i, &scene, fastest, &self.field);
         }
         let mut tc = [Command::None; MAX_TAKERS];
         let mut mark = None;

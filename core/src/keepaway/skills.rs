@@ -60,9 +60,11 @@ pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
     let ang = normalize_deg(rel.dir() - p.angle);
     // Near the target a lateral miss below 0.5 m is accepted rather than turning each
     // cycle (with full state every cycle the framework's fixed threshold makes players
-    // chasing a jiggling ball turn forever).
-    let turn_deg = turn_deg.max(libm::atan2(0.5, d).to_degrees());
-    if libm::fabs(ang) > turn_deg {
+    // chasing a jiggling ball turn forever): turn when `|ang|` exceeds both `turn_deg` and
+    // atan2(0.5, d). For d ≥ 0.05 m the latter is below 85°, so only an angle between
+    // `turn_deg` and 90° needs the atan2.
+    let off = libm::fabs(ang);
+    if off > turn_deg && (off > 90.0 || off > libm::atan2(0.5, d).to_degrees()) {
         return Command::Turn(turn_moment(p, ang));
     }
     let forward = d * libm::cos(ang.to_radians());
@@ -76,6 +78,38 @@ pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
     Runner::new(p).count(target, u32::MAX)
 }
 
+/// Speed gained by a full-power dash, m/cycle (0.6).
+const DASH_GAIN: f64 = MAX_POWER * DASH_POWER_RATE;
+
+/// Cycles of dashes whose [`dash_cover`] reads from a table (more than the scan's 30).
+const DASH_TABLE: usize = 32;
+
+/// `Σ_{k<n} 0.4^k` for `n < 32`, by repeated multiplication in a const evaluation.
+const DECAY_SUMS: [f64; DASH_TABLE] = {
+    let mut table = [0.0; DASH_TABLE];
+    let mut power = 1.0;
+    let mut n = 1;
+    while n < DASH_TABLE {
+        table[n] = table[n - 1] + power;
+        power *= PLAYER_DECAY;
+        n += 1;
+    }
+    table
+};
+
+/// How far `n < 32` full-power dashes go when the first reaches speed `1 + e` m/cycle, in
+/// exact arithmetic (to within 1e-13 m): the k-th dash goes `1 + e·0.4^(k−1)` (the speed
+/// approaches its fixed point 0.6 / (1 − 0.4) = 1 m/cycle, below the 1.05 cap once the first
+/// dash is under it), so `n` dashes go `n + e·Σ_{k<n} 0.4^k`.
+fn dash_cover(n: u32, e: f64) -> f64 {
+    f64::from(n) + e * DECAY_SUMS[n as usize]
+}
+
+/// How far the counting loops may drift from [`dash_cover`] and the turn sums through
+/// rounding (below 1e-13 m for distances under a kilometre), with a wide margin: a target
+/// within this distance of a bound is decided by the loops themselves.
+const COVER_MARGIN: f64 = 1e-9;
+
 /// A player as the interception scan sees it: what [`cycles_to_reach`] needs of it that
 /// does not depend on the target, computed once per scan instead of once per cycle of the
 /// ball's roll-out.
@@ -85,30 +119,103 @@ struct Runner {
     angle: f64,
     /// `|velocity|`, m/cycle.
     speed: f64,
-    /// `Some(e)` when no sequence of turns and dashes covers more than `n + e` m in `n`
-    /// cycles (see [`Runner::new`]); `None` for a speed above 1.05 m/cycle, which only
-    /// an external push gives and for which the bound is not proven.
-    excess: Option<f64>,
+    /// Bounds on how far the player gets in `n` cycles, whatever its direction; `None`
+    /// for a speed above 1.05 m/cycle (only an external push gives one), for which they
+    /// are not proven.
+    cover: Option<Cover>,
+}
+
+/// The bounds of [`Runner::cover`]. With `s = speed ≤ 1.05`, no turn needed gives the most
+/// cover: the dashes from speed `s`, each at least as long as the same cycle's turn
+/// (`s·0.4^(k−1)`) or dash from rest of a player that turns first. More turns give less
+/// (a turn covers less than the dash it delays), so the least cover is that of the
+/// turns needed for 180° (the largest angle) followed by dashes from rest.
+#[derive(Debug, Clone, Copy)]
+struct Cover {
+    /// `e` of [`dash_cover`] for dashes from speed `s`.
+    dash_from_speed: f64,
+    /// Turns needed for 180°.
+    turns: u32,
+    /// How far those turns go (the speed decaying), m.
+    turned: f64,
 }
 
 impl Runner {
     fn new(p: &Player) -> Self {
         let speed = p.body.vel.norm();
-        // Without turns the k-th dash covers f_k = min(0.4·f_{k−1} + 0.6, 1.05) with
-        // f_0 = speed, so f_k − 1 ≤ 0.4^(k−1)·(speed − 0.4) and n dashes cover at most
-        // n + (speed − 0.4)·(1 − 0.4^n)/0.6 ≤ n + excess. With turns first (a turn covers
-        // speed·0.4^(k−1) ≤ f_k when speed ≤ 1.05, and dashes from rest then cover no more
-        // than those of the turn-free sequence at the same cycle) the cover is smaller.
-        let excess = (speed <= PLAYER_SPEED_MAX).then(|| {
-            let e = speed - PLAYER_DECAY;
-            if e >= 0.0 { e / (1.0 - PLAYER_DECAY) } else { e }
+        let cover = (speed <= PLAYER_SPEED_MAX).then(|| {
+            let (mut ang_left, mut v, mut turns, mut turned) = (MAX_MOMENT, speed, 0, 0.0);
+            while ang_left > 0.0 && turns < 4 {
+                ang_left -= MAX_MOMENT / (1.0 + INERTIA_MOMENT * v);
+                turned += v;
+                v *= PLAYER_DECAY;
+                turns += 1;
+            }
+            Cover {
+                dash_from_speed: (speed + DASH_GAIN).min(PLAYER_SPEED_MAX) - 1.0,
+                turns,
+                turned,
+            }
         });
         Self {
             pos: p.body.pos,
             angle: p.angle,
             speed,
-            excess,
+            cover,
         }
+    }
+
+    /// Whether [`Runner::count`]`(target, limit) ≤ limit` for `limit ≤ 30`: decided from
+    /// the bounds of [`Cover`] without the direction (an atan2) or the loops unless the
+    /// target lies within [`COVER_MARGIN`] of them.
+    fn reaches(&self, target: Vec2, limit: u32) -> bool {
+        let rel = target - self.pos;
+        let left = rel.norm() - (KICKABLE_AREA - KICKABLE_MARGIN / 6.0);
+        if left <= 0.0 {
+            return true;
+        }
+        // `count`'s own bound first, so that every answer below agrees with its loops.
+        if (limit as usize) >= DASH_TABLE
+            || left > f64::from(limit) * self.speed.max(PLAYER_SPEED_MAX) + 1e-9
+        {
+            return self.count(target, limit) <= limit;
+        }
+        if let Some(c) = self.cover {
+            if left > dash_cover(limit, c.dash_from_speed) + COVER_MARGIN {
+                return false;
+            }
+            if c.turns <= limit
+                && left < c.turned + dash_cover(limit - c.turns, DASH_GAIN - 1.0) - COVER_MARGIN
+            {
+                return true;
+            }
+        }
+        // The direction decides: `count` with its dashes summed by `dash_cover` unless the
+        // sum lies within the margin of the distance left.
+        let (mut cycles, mut left, mut forward) = self.turn(rel, left);
+        if cycles > limit {
+            return false;
+        }
+        if left <= 0.0 {
+            return true;
+        }
+        let sum = dash_cover(
+            limit - cycles,
+            (forward + DASH_GAIN).min(PLAYER_SPEED_MAX) - 1.0,
+        );
+        if left < sum - COVER_MARGIN {
+            return true;
+        }
+        if left > sum + COVER_MARGIN {
+            return false;
+        }
+        while left > 0.0 && cycles <= limit {
+            forward = (forward + DASH_GAIN).min(PLAYER_SPEED_MAX);
+            left -= forward;
+            forward *= PLAYER_DECAY;
+            cycles += 1;
+        }
+        cycles <= limit
     }
 
     /// [`cycles_to_reach`], counting no further than `limit + 1`: the interception scan
@@ -117,23 +224,32 @@ impl Runner {
     fn count(&self, target: Vec2, limit: u32) -> u32 {
         let rel = target - self.pos;
         let reach = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
-        let mut left = rel.norm() - reach;
+        let left = rel.norm() - reach;
         if left <= 0.0 {
             return 0;
         }
-        let mut speed = self.speed;
+        let speed = self.speed;
         // Every cycle below shortens `left` by at most the larger of the current and the
-        // maximum speed, and `limit` cycles by at most `limit + excess`, so a target
-        // farther than either is out of reach without the direction (an atan2) or the
-        // loops; the margin (1e-9 m) covers the loops' rounding (below 1e-13 m).
-        if limit < u32::MAX {
-            let bound = f64::from(limit);
-            if left > bound * speed.max(PLAYER_SPEED_MAX) + 1e-9
-                || self.excess.is_some_and(|e| left > bound + e + 1e-9)
-            {
-                return limit.saturating_add(1);
-            }
+        // maximum speed, so a target farther than `limit` such steps is out of reach
+        // without the direction (an atan2) or the loops; the margin covers the loops'
+        // rounding.
+        if limit < u32::MAX && left > f64::from(limit) * speed.max(PLAYER_SPEED_MAX) + 1e-9 {
+            return limit.saturating_add(1);
         }
+        let (mut cycles, mut left, mut forward) = self.turn(rel, left);
+        while left > 0.0 && cycles < 200 && cycles <= limit {
+            forward = (forward + DASH_GAIN).min(PLAYER_SPEED_MAX);
+            left -= forward;
+            forward *= PLAYER_DECAY;
+            cycles += 1;
+        }
+        cycles
+    }
+
+    /// The turns toward a target at `rel` with `left` m to go: the cycles they take, the
+    /// distance left after them, and the forward speed the dashes start from.
+    fn turn(&self, rel: Vec2, mut left: f64) -> (u32, f64, f64) {
+        let mut speed = self.speed;
         let ang = libm::fabs(normalize_deg(rel.dir() - self.angle));
         let mut cycles = 0;
         let mut ang_left = if ang > GET_OPEN_TURN_DEG { ang } else { 0.0 };
@@ -143,25 +259,19 @@ impl Runner {
             speed *= PLAYER_DECAY;
             cycles += 1;
         }
-        let mut forward = if ang_left <= 0.0 && cycles == 0 {
+        let forward = if ang_left <= 0.0 && cycles == 0 {
             speed
         } else {
             0.0
         };
-        while left > 0.0 && cycles < 200 && cycles <= limit {
-            forward = (forward + MAX_POWER * DASH_POWER_RATE).min(PLAYER_SPEED_MAX);
-            left -= forward;
-            forward *= PLAYER_DECAY;
-            cycles += 1;
-        }
-        cycles
+        (cycles, left, forward)
     }
 
     /// [`intercept_point`] with the ball's position after `i` cycles given by `ball_at`.
     fn intercept_point(&self, ball_at: impl Fn(u32) -> Vec2) -> (u32, Vec2) {
         for i in 1..=INTERCEPT_HORIZON {
             let b = ball_at(i);
-            if self.count(b, i) <= i {
+            if self.reaches(b, i) {
                 return (i, b);
             }
         }
@@ -433,22 +543,50 @@ pub fn get_open_grid(half: Vec2) -> [Vec2; 25] {
     out
 }
 
+/// Relative bound on how far [`OpenField`]'s estimate of a congestion (the sum over every
+/// player, less one term) may lie from the sum over the others added in order: both err by
+/// at most 11 roundings of the sum of every term, below 2.5e-15 of it.
+const CONGESTION_TOLERANCE: f64 = 1e-12;
+
 /// The GetOpen grid scored once per cycle for every keeper that gets open: which of the
 /// 25 points have a pass lane from the receiving point free of takers (the same for every
 /// keeper), and each player's `1/dist` to each free point, from which a keeper's
 /// congestion is summed over the others in the order keepers then takers.
 #[derive(Debug, Clone)]
 pub struct OpenField {
-    points: [Vec2; 25],
-    free: [bool; 25],
+    /// The free points in grid order; the first `count` are used.
+    free: [Vec2; 25],
+    count: usize,
+    /// `inverse[o][c]`: player `o`'s `1/dist` to free point `c`, 0 on the point.
     inverse: [[f64; 25]; MAX_KEEPERS + MAX_TAKERS],
+    /// `Σ_o inverse[o][c]` over every player, in any order (only an estimate is needed).
+    total: [f64; 25],
     players: usize,
 }
 
 impl OpenField {
     /// Scores the grid of `view` for passes received at `from`.
     pub fn new(view: &View<'_>, from: Vec2) -> Self {
-        let points = get_open_grid(view.half);
+        let mut field = Self::empty();
+        field.score(view, from);
+        field
+    }
+
+    /// A field with no free point, to be scored with [`OpenField::score`].
+    pub const fn empty() -> Self {
+        Self {
+            free: [Vec2::new(0.0, 0.0); 25],
+            count: 0,
+            inverse: [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS],
+            total: [0.0; 25],
+            players: 0,
+        }
+    }
+
+    /// Scores the grid of `view` for passes received at `from` in place: only the entries
+    /// of the free points and the players present are written, and only those are read
+    /// (so a field kept from cycle to cycle is neither cleared nor copied).
+    pub fn score(&mut self, view: &View<'_>, from: Vec2) {
         // Every lane starts at `from`: each taker's offset from it is computed once, each
         // lane's axis once, instead of both for every (point, taker) pair.
         let mut seen = [Seen {
@@ -459,48 +597,66 @@ impl OpenField {
             *s = Seen::new(from, t.body.pos);
         }
         let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
-        let mut free = [true; 25];
-        for (f, &point) in free.iter_mut().zip(&points) {
-            *f = Cone::new(from, point).is_none_or(|c| !seen.iter().any(|&q| c.contains(q)));
-        }
-        let mut inverse = [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS];
-        let players = view.keepers.iter().chain(view.takers.iter());
-        for (row, o) in inverse.iter_mut().zip(players) {
-            for ((inv, &point), _) in row.iter_mut().zip(&points).zip(&free).filter(|p| *p.1) {
-                let d = o.body.pos.dist(point);
-                // A player standing exactly on a point adds nothing, as in the framework.
-                if d > 0.0 {
-                    *inv = 1.0 / d;
-                }
+        let mut count = 0;
+        for point in get_open_grid(view.half) {
+            if Cone::new(from, point).is_none_or(|c| !seen.iter().any(|&q| c.contains(q))) {
+                self.free[count] = point;
+                count += 1;
             }
         }
-        Self {
-            points,
-            free,
-            inverse,
-            players: (view.keepers.len() + view.takers.len()).min(MAX_KEEPERS + MAX_TAKERS),
+        self.count = count;
+        self.players = (view.keepers.len() + view.takers.len()).min(MAX_KEEPERS + MAX_TAKERS);
+        let (free, total) = (&self.free[..count], &mut self.total[..count]);
+        total.fill(0.0);
+        for (row, o) in self
+            .inverse
+            .iter_mut()
+            .zip(view.keepers.iter().chain(view.takers))
+        {
+            for ((inv, t), &point) in row.iter_mut().zip(total.iter_mut()).zip(free) {
+                let d = o.body.pos.dist(point);
+                // A player standing exactly on a point adds nothing, as in the framework.
+                *inv = if d > 0.0 { 1.0 / d } else { 0.0 };
+                *t += *inv;
+            }
         }
     }
 
     /// The free point with the least congestion `Σ 1/dist` over every player but keeper
     /// `me` (ties: the first in grid order); the region's centre when no point is free.
     pub fn best_for(&self, me: usize) -> Vec2 {
-        // Every point's sum is formed row by row, each point's terms added in the same
-        // order (players by index, from 0.0) as a per-point loop would, so the sums are
-        // the same numbers; the row-wise loop over 25 contiguous values vectorises, and
-        // the sums of occupied points (all-zero rows there) are computed but never read.
-        let mut congestion = [0.0; 25];
-        for (o, row) in self.inverse[..self.players].iter().enumerate() {
-            if o != me {
-                for (c, &v) in congestion.iter_mut().zip(row) {
-                    *c += v;
-                }
+        // The congestions are the sums over the others in player order (the framework's
+        // numbers). Each is first estimated as the total less `me`'s term, within
+        // `CONGESTION_TOLERANCE` of it; only the points whose estimate could be the least
+        // are summed in order, which gives the same minimum and the same first point at
+        // it. A non-finite estimate compares false and is always summed.
+        let count = self.count;
+        let mine = self.inverse.get(me).filter(|_| me < self.players);
+        let estimate = |c: usize| {
+            let t = self.total[c];
+            (mine.map_or(t, |row| t - row[c]), CONGESTION_TOLERANCE * t)
+        };
+        let mut least = f64::INFINITY;
+        for c in 0..count {
+            let (e, tol) = estimate(c);
+            if e + tol < least {
+                least = e + tol;
             }
         }
         let mut best = (f64::INFINITY, Vec2::default());
-        for ((&point, &free), &c) in self.points.iter().zip(&self.free).zip(&congestion) {
-            if free && c < best.0 {
-                best = (c, point);
+        for c in 0..count {
+            let (e, tol) = estimate(c);
+            if e - tol > least {
+                continue;
+            }
+            let mut congestion = 0.0;
+            for (o, row) in self.inverse[..self.players].iter().enumerate() {
+                if o != me {
+                    congestion += row[c];
+                }
+            }
+            if congestion < best.0 {
+                best = (congestion, self.free[c]);
             }
         }
         best.1
@@ -608,9 +764,7 @@ impl Scene {
             let d = takers[i];
             d < d_me || (d == d_me && i < me)
         };
-        let rank = (0..takers.len())
-            .filter(|&i| i != me && closer(i))
-            .count();
+        let rank = (0..takers.len()).filter(|&i| i != me && closer(i)).count();
         if d_me < KICKABLE_AREA && rank == 0 {
             return hold_ball(p, ball, view.keepers, 0.3);
         }
@@ -621,9 +775,10 @@ impl Scene {
             }
             return move_to(p, mark, 25.0);
         }
-        let closest_player_is_taker = takers.iter().enumerate().any(|(i, &d)| {
-            i != me && d < KICKABLE_AREA && keepers.iter().all(|&k| k > d)
-        });
+        let closest_player_is_taker = takers
+            .iter()
+            .enumerate()
+            .any(|(i, &d)| i != me && d < KICKABLE_AREA && keepers.iter().all(|&k| k > d));
         if closest_player_is_taker {
             return turn_body_to(p, ball.pos);
         }
@@ -711,5 +866,82 @@ mod tests {
         let ahead = cycles_to_reach(&p, Vec2::new(5.0, 0.0));
         let behind = cycles_to_reach(&p, Vec2::new(-5.0, 0.0));
         assert!(ahead >= 4 && behind == ahead + 1, "{ahead} {behind}");
+    }
+
+    /// A small deterministic generator for the equivalence tests (uniform in [0, 1)).
+    fn unit(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn random_player(state: &mut u64) -> Player {
+        // Mostly the speeds play gives (≤ 0.5 m/cycle), some pushed above the 1.05 cap.
+        let top = if unit(state) < 0.1 { 3.0 } else { 0.5 };
+        let vel = Vec2::polar(top * unit(state), 360.0 * unit(state) - 180.0);
+        let mut p = Player::default();
+        p.body.pos = Vec2::new(30.0 * unit(state) - 15.0, 30.0 * unit(state) - 15.0);
+        p.body.vel = vel;
+        p.angle = 360.0 * unit(state) - 180.0;
+        p
+    }
+
+    #[test]
+    fn reach_bounds_agree_with_the_count() {
+        let mut state = 7;
+        for _ in 0..2_000 {
+            let p = random_player(&mut state);
+            let r = Runner::new(&p);
+            let dir = 360.0 * unit(&mut state) - 180.0;
+            // A sweep through every distance band, then targets at random.
+            for step in 0..400 {
+                let t = p.body.pos + Vec2::polar(0.1 * f64::from(step), dir);
+                for limit in 0..=INTERCEPT_HORIZON {
+                    assert_eq!(
+                        r.reaches(t, limit),
+                        r.count(t, limit) <= limit,
+                        "{p:?} {t:?} {limit}"
+                    );
+                }
+            }
+            for _ in 0..50 {
+                let t = Vec2::new(
+                    40.0 * unit(&mut state) - 20.0,
+                    40.0 * unit(&mut state) - 20.0,
+                );
+                let limit = (unit(&mut state) * 31.0) as u32;
+                assert_eq!(r.reaches(t, limit), r.count(t, limit) <= limit);
+            }
+        }
+    }
+
+    #[test]
+    fn interception_on_a_path_is_the_direct_scan() {
+        let mut state = 11;
+        for _ in 0..5_000 {
+            let p = random_player(&mut state);
+            let mut ball = Body::default();
+            ball.pos = Vec2::new(
+                30.0 * unit(&mut state) - 15.0,
+                30.0 * unit(&mut state) - 15.0,
+            );
+            ball.vel = Vec2::polar(3.0 * unit(&mut state), 360.0 * unit(&mut state) - 180.0);
+            let path = BallPath::new(&ball);
+            // The reference: the scan with the full count at every cycle.
+            let mut direct = (
+                INTERCEPT_HORIZON + 1,
+                predict_ball(&ball, INTERCEPT_HORIZON),
+            );
+            for i in 1..=INTERCEPT_HORIZON {
+                let b = predict_ball(&ball, i);
+                if cycles_to_reach(&p, b) <= i {
+                    direct = (i, b);
+                    break;
+                }
+            }
+            assert_eq!(intercept_point_on(&p, &path), direct);
+            assert_eq!(intercept_point(&p, &ball), direct);
+        }
     }
 }
