@@ -358,9 +358,17 @@ pub fn fastest_to_ball(set: &[Player], ball: &Body) -> (usize, u32) {
 fn fastest_on(set: &[Player], path: &BallPath) -> (usize, u32, Vec2) {
     let mut best = (0, u32::MAX, path.at(INTERCEPT_HORIZON));
     for (i, p) in set.iter().enumerate() {
-        let (c, point) = intercept_point_on(p, path);
-        if c < best.1 {
-            best = (i, c, point);
+        // Only a player strictly faster than the best so far changes the answer, so its
+        // scan stops before the best's cycle (the first player scans the whole horizon).
+        let last = best.1.saturating_sub(1).min(INTERCEPT_HORIZON);
+        if last == 0 {
+            break;
+        }
+        let runner = Runner::new(p);
+        if let Some(c) = (1..=last).find(|&c| runner.reaches(path.at(c), c)) {
+            best = (i, c, path.at(c));
+        } else if best.1 == u32::MAX {
+            best = (i, INTERCEPT_HORIZON + 1, path.at(INTERCEPT_HORIZON));
         }
     }
     best
@@ -523,8 +531,13 @@ impl Cone {
 
     /// [`in_cone`] for a point seen from the cone's apex, with the same operations.
     fn contains(&self, q: Seen) -> bool {
+        // The distance test first: it needs no product (the three tests are pure, so
+        // their order changes nothing but the work).
+        if q.dist >= self.len {
+            return false;
+        }
         let along = q.rel.dot(self.u);
-        if along <= 0.0 || along >= self.len || q.dist >= self.len {
+        if along <= 0.0 || along >= self.len {
             return false;
         }
         let perp = libm::fabs(q.rel.x * self.u.y - q.rel.y * self.u.x);
@@ -942,6 +955,27 @@ mod tests {
             }
             assert_eq!(intercept_point_on(&p, &path), direct);
             assert_eq!(intercept_point(&p, &ball), direct);
+        }
+    }
+
+    #[test]
+    fn fastest_to_ball_is_the_least_scan() {
+        let mut state = 13;
+        for n in 0..4_000 {
+            let set: [Player; MAX_KEEPERS] = core::array::from_fn(|_| random_player(&mut state));
+            let set = &set[..1 + n % MAX_KEEPERS];
+            let mut ball = Body::default();
+            ball.pos = Vec2::new(30.0 * unit(&mut state) - 15.0, 30.0 * unit(&mut state) - 15.0);
+            ball.vel = Vec2::polar(3.0 * unit(&mut state), 360.0 * unit(&mut state) - 180.0);
+            let mut naive = (0, u32::MAX, Vec2::default());
+            for (i, p) in set.iter().enumerate() {
+                let (c, point) = intercept_point(p, &ball);
+                if c < naive.1 {
+                    naive = (i, c, point);
+                }
+            }
+            assert_eq!(fastest_on(set, &BallPath::new(&ball)), naive);
+            assert_eq!(fastest_to_ball(set, &ball), (naive.0, naive.1));
         }
     }
 }
