@@ -110,6 +110,10 @@ fn dash_cover(n: u32, e: f64) -> f64 {
 /// within this distance of a bound is decided by the loops themselves.
 const COVER_MARGIN: f64 = 1e-9;
 
+/// Distance within which [`cycles_to_reach`] counts a target reached, m: the kickable
+/// area less a sixth of the kickable margin.
+const REACH: f64 = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
+
 /// A player as the interception scan sees it: what [`cycles_to_reach`] needs of it that
 /// does not depend on the target, computed once per scan instead of once per cycle of the
 /// ball's roll-out.
@@ -165,12 +169,10 @@ impl Runner {
         }
     }
 
-    /// Whether [`Runner::count`]`(target, limit) ≤ limit` for `limit ≤ 30`: decided from
-    /// the bounds of [`Cover`] without the direction (an atan2) or the loops unless the
-    /// target lies within [`COVER_MARGIN`] of them.
-    fn reaches(&self, target: Vec2, limit: u32) -> bool {
-        let rel = target - self.pos;
-        let left = rel.norm() - (KICKABLE_AREA - KICKABLE_MARGIN / 6.0);
+    /// Whether [`Runner::count`] for a target at `rel`, `left = |rel| − REACH` m away,
+    /// is at most `limit`: decided from the bounds of [`Cover`] without the direction (an
+    /// atan2) or the loops unless the distance lies within [`COVER_MARGIN`] of them.
+    fn decide(&self, rel: Vec2, left: f64, limit: u32) -> bool {
         if left <= 0.0 {
             return true;
         }
@@ -178,7 +180,7 @@ impl Runner {
         if (limit as usize) >= DASH_TABLE
             || left > f64::from(limit) * self.speed.max(PLAYER_SPEED_MAX) + 1e-9
         {
-            return self.count(target, limit) <= limit;
+            return self.count_rel(rel, limit) <= limit;
         }
         if let Some(c) = self.cover {
             if left > dash_cover(limit, c.dash_from_speed) + COVER_MARGIN {
@@ -222,9 +224,12 @@ impl Runner {
     /// only asks whether the count is at most `limit`, and stopping there saves most of
     /// the loop.
     fn count(&self, target: Vec2, limit: u32) -> u32 {
-        let rel = target - self.pos;
-        let reach = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
-        let left = rel.norm() - reach;
+        self.count_rel(target - self.pos, limit)
+    }
+
+    /// [`Runner::count`] for a target at `rel`.
+    fn count_rel(&self, rel: Vec2, limit: u32) -> u32 {
+        let left = rel.norm() - REACH;
         if left <= 0.0 {
             return 0;
         }
@@ -267,23 +272,74 @@ impl Runner {
         (cycles, left, forward)
     }
 
-    /// [`intercept_point`] with the ball's position after `i` cycles given by `ball_at`.
-    fn intercept_point(&self, ball_at: impl Fn(u32) -> Vec2) -> (u32, Vec2) {
-        for i in 1..=INTERCEPT_HORIZON {
-            let b = ball_at(i);
-            if self.reaches(b, i) {
-                return (i, b);
+    /// The first cycle `c ≤ last` (at most 30) that [`Runner::decide`] accepts for `path.at(c)`.
+    ///
+    /// A cycle is out of reach whenever `left > c·v + 1e-9` (`count`'s first bound, `v`
+    /// the larger of the speed and 1.05 m/cycle). From one cycle to the next, `left`
+    /// shrinks by at most the ball's travel and the bound grows by `v`, so the cycles
+    /// before that slack is used up are skipped without their norms. The rounding of the
+    /// positions is below 1e-11 m for the coordinates where this is used (a [`BallPath`]
+    /// and a player within 10 km); the margin is 1e-9 m.
+    fn first_reach(&self, path: &BallPath, last: u32) -> Option<u32> {
+        let last = last.min(INTERCEPT_HORIZON);
+        let v = self.speed.max(PLAYER_SPEED_MAX);
+        let skip = path.tame && self.pos.x.abs() < 1e4 && self.pos.y.abs() < 1e4;
+        let mut c = 1;
+        while c <= last {
+            let rel = path.at(c) - self.pos;
+            let left = rel.norm() - REACH;
+            if self.decide(rel, left, c) {
+                return Some(c);
+            }
+            let mut slack = left - (f64::from(c) * v + 1e-9) - 1e-9;
+            c += 1;
+            if skip {
+                while c <= last {
+                    slack -= v + path.speed * BALL_STEPS[c as usize];
+                    if slack <= 0.0 {
+                        break;
+                    }
+                    c += 1;
+                }
             }
         }
-        (INTERCEPT_HORIZON + 1, ball_at(INTERCEPT_HORIZON))
+        None
+    }
+
+    /// [`intercept_point`] on a roll-out.
+    fn intercept_point(&self, path: &BallPath) -> (u32, Vec2) {
+        match self.first_reach(path, INTERCEPT_HORIZON) {
+            Some(c) => (c, path.at(c)),
+            None => (INTERCEPT_HORIZON + 1, path.at(INTERCEPT_HORIZON)),
+        }
     }
 }
+
+/// An upper bound on the ball's free travel from cycle `n − 1` to `n`, in units of its
+/// velocity: `0.94^(n−1)` with a relative allowance of 1e-12 for the rounding of the
+/// roll-out's table.
+const BALL_STEPS: [f64; INTERCEPT_HORIZON as usize + 1] = {
+    let mut table = [0.0; INTERCEPT_HORIZON as usize + 1];
+    let mut power = 1.0;
+    let mut n = 1;
+    while n <= INTERCEPT_HORIZON as usize {
+        table[n] = power * (1.0 + 1e-12);
+        power *= BALL_DECAY;
+        n += 1;
+    }
+    table
+};
 
 /// The ball's free roll-out over the interception horizon, [`predict_ball`] for 0 to 30
 /// cycles: computed once per cycle, read by every player's interception scan.
 #[derive(Debug, Clone)]
 pub struct BallPath {
     at: [Vec2; INTERCEPT_HORIZON as usize + 1],
+    /// `|velocity|`, m/cycle.
+    speed: f64,
+    /// Whether the coordinates are small enough (within 10 km, under 100 m/cycle) for
+    /// the skipping of [`Runner::first_reach`].
+    tame: bool,
 }
 
 impl BallPath {
@@ -293,7 +349,12 @@ impl BallPath {
         for (n, a) in (0..).zip(at.iter_mut()) {
             *a = predict_ball(ball, n);
         }
-        Self { at }
+        let speed = ball.vel.norm();
+        Self {
+            at,
+            speed,
+            tame: ball.pos.x.abs() < 1e4 && ball.pos.y.abs() < 1e4 && speed < 100.0,
+        }
     }
 
     /// [`predict_ball`] after `n ≤ 30` cycles (the position after 30 cycles for a larger
@@ -306,12 +367,12 @@ impl BallPath {
 /// The first cycle `i ≤ 30` at which `p` can reach the ball's predicted position, and that
 /// position (the last scanned one when none is reachable: `(31, ball after 30 cycles)`).
 pub fn intercept_point(p: &Player, ball: &Body) -> (u32, Vec2) {
-    Runner::new(p).intercept_point(|i| predict_ball(ball, i))
+    Runner::new(p).intercept_point(&BallPath::new(ball))
 }
 
 /// [`intercept_point`] on a precomputed roll-out of the ball.
 pub fn intercept_point_on(p: &Player, path: &BallPath) -> (u32, Vec2) {
-    Runner::new(p).intercept_point(|i| path.at(i))
+    Runner::new(p).intercept_point(path)
 }
 
 /// `intercept`: if the ball will be kickable next cycle anyway, turn toward it; if an
@@ -364,8 +425,7 @@ fn fastest_on(set: &[Player], path: &BallPath) -> (usize, u32, Vec2) {
         if last == 0 {
             break;
         }
-        let runner = Runner::new(p);
-        if let Some(c) = (1..=last).find(|&c| runner.reaches(path.at(c), c)) {
+        if let Some(c) = Runner::new(p).first_reach(path, last) {
             best = (i, c, path.at(c));
         } else if best.1 == u32::MAX {
             best = (i, INTERCEPT_HORIZON + 1, path.at(INTERCEPT_HORIZON));
@@ -900,6 +960,11 @@ mod tests {
         p
     }
 
+    fn reaches(r: &Runner, target: Vec2, limit: u32) -> bool {
+        let rel = target - r.pos;
+        r.decide(rel, rel.norm() - REACH, limit)
+    }
+
     #[test]
     fn reach_bounds_agree_with_the_count() {
         let mut state = 7;
@@ -912,7 +977,7 @@ mod tests {
                 let t = p.body.pos + Vec2::polar(0.1 * f64::from(step), dir);
                 for limit in 0..=INTERCEPT_HORIZON {
                     assert_eq!(
-                        r.reaches(t, limit),
+                        reaches(&r, t, limit),
                         r.count(t, limit) <= limit,
                         "{p:?} {t:?} {limit}"
                     );
@@ -924,7 +989,7 @@ mod tests {
                     40.0 * unit(&mut state) - 20.0,
                 );
                 let limit = (unit(&mut state) * 31.0) as u32;
-                assert_eq!(r.reaches(t, limit), r.count(t, limit) <= limit);
+                assert_eq!(reaches(&r, t, limit), r.count(t, limit) <= limit);
             }
         }
     }
@@ -965,7 +1030,10 @@ mod tests {
             let set: [Player; MAX_KEEPERS] = core::array::from_fn(|_| random_player(&mut state));
             let set = &set[..1 + n % MAX_KEEPERS];
             let mut ball = Body::default();
-            ball.pos = Vec2::new(30.0 * unit(&mut state) - 15.0, 30.0 * unit(&mut state) - 15.0);
+            ball.pos = Vec2::new(
+                30.0 * unit(&mut state) - 15.0,
+                30.0 * unit(&mut state) - 15.0,
+            );
             ball.vel = Vec2::polar(3.0 * unit(&mut state), 360.0 * unit(&mut state) - 180.0);
             let mut naive = (0, u32::MAX, Vec2::default());
             for (i, p) in set.iter().enumerate() {
