@@ -627,6 +627,9 @@ const CONGESTION_TOLERANCE: f64 = 1e-12;
 /// congestion is summed over the others in the order keepers then takers.
 #[derive(Debug, Clone)]
 pub struct OpenField {
+    /// [`get_open_grid`] of `grid_half`, kept while the region stays the same.
+    grid: [Vec2; 25],
+    grid_half: Vec2,
     /// The free points in grid order; the first `count` are used.
     free: [Vec2; 25],
     count: usize,
@@ -648,6 +651,8 @@ impl OpenField {
     /// A field with no free point, to be scored with [`OpenField::score`].
     pub const fn empty() -> Self {
         Self {
+            grid: [Vec2::new(0.0, 0.0); 25],
+            grid_half: Vec2::new(f64::NAN, f64::NAN),
             free: [Vec2::new(0.0, 0.0); 25],
             count: 0,
             inverse: [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS],
@@ -660,6 +665,10 @@ impl OpenField {
     /// of the free points and the players present are written, and only those are read
     /// (so a field kept from cycle to cycle is neither cleared nor copied).
     pub fn score(&mut self, view: &View<'_>, from: Vec2) {
+        if self.grid_half != view.half {
+            self.grid = get_open_grid(view.half);
+            self.grid_half = view.half;
+        }
         // Every lane starts at `from`: each taker's offset from it is computed once, each
         // lane's axis once, instead of both for every (point, taker) pair.
         let mut seen = [Seen {
@@ -671,8 +680,8 @@ impl OpenField {
         }
         let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
         let mut count = 0;
-        for point in get_open_grid(view.half) {
-            if Cone::new(from, point).is_none_or(|c| !seen.iter().any(|&q| c.contains(q))) {
+        for &point in &self.grid {
+            if !lane_blocked(from, point, seen) {
                 self.free[count] = point;
                 count += 1;
             }
@@ -703,27 +712,39 @@ impl OpenField {
         // `CONGESTION_TOLERANCE` of it; only the points whose estimate could be the least
         // are summed in order, which gives the same minimum and the same first point at
         // it. A non-finite estimate compares false and is always summed.
-        let count = self.count;
-        let mine = self.inverse.get(me).filter(|_| me < self.players);
-        let estimate = |c: usize| {
-            let t = self.total[c];
-            (mine.map_or(t, |row| t - row[c]), CONGESTION_TOLERANCE * t)
+        const NOBODY: [f64; 25] = [0.0; 25];
+        let count = self.count.min(25);
+        let players = self.players.min(MAX_KEEPERS + MAX_TAKERS);
+        // `t − 0.0` is `t`: a `me` who is no player subtracts nothing.
+        let mine = if me < players {
+            &self.inverse[me]
+        } else {
+            &NOBODY
         };
+        // One pass: a point whose lower bound exceeds the least upper bound so far cannot
+        // be the least (the final least upper bound is no larger); the others are kept,
+        // in grid order, and summed exactly at the end.
         let mut least = f64::INFINITY;
-        for c in 0..count {
-            let (e, tol) = estimate(c);
+        let mut kept = [(0usize, 0.0f64); 25];
+        let mut n = 0;
+        for (c, (&t, &m)) in self.total[..count].iter().zip(&mine[..count]).enumerate() {
+            let (e, tol) = (t - m, CONGESTION_TOLERANCE * t);
             if e + tol < least {
                 least = e + tol;
             }
+            let low = e - tol;
+            if !(low > least) {
+                kept[n] = (c, low);
+                n += 1;
+            }
         }
         let mut best = (f64::INFINITY, Vec2::default());
-        for c in 0..count {
-            let (e, tol) = estimate(c);
-            if e - tol > least {
+        for &(c, low) in &kept[..n] {
+            if low > least {
                 continue;
             }
             let mut congestion = 0.0;
-            for (o, row) in self.inverse[..self.players].iter().enumerate() {
+            for (o, row) in self.inverse[..players].iter().enumerate() {
                 if o != me {
                     congestion += row[c];
                 }
@@ -734,6 +755,22 @@ impl OpenField {
         }
         best.1
     }
+}
+
+/// Whether a taker seen from `from` blocks the lane to `point` ([`in_cone`] for each):
+/// no taker can when every taker is at least as far from `from` as the point, which
+/// spares the lane's unit axis (a division).
+fn lane_blocked(from: Vec2, point: Vec2, seen: &[Seen]) -> bool {
+    let axis = point - from;
+    let len = axis.norm();
+    if len <= 0.0 || !seen.iter().any(|q| q.dist < len) {
+        return false;
+    }
+    let cone = Cone {
+        len,
+        u: axis * (1.0 / len),
+    };
+    seen.iter().any(|&q| cone.contains(q))
 }
 
 /// `getOpenForPassFromInRectangle`: the grid point with the least congestion
