@@ -1083,4 +1083,74 @@ mod tests {
             assert_eq!(fastest_to_ball(set, &ball), (naive.0, naive.1));
         }
     }
+
+    /// GetOpen as first written: every (point, taker) cone tested with `in_cone`, every
+    /// free point's congestion summed over the others in player order.
+    fn get_open_point_reference(view: &View<'_>, me: usize, from: Vec2) -> Vec2 {
+        let mut best = (f64::INFINITY, Vec2::default());
+        for point in get_open_grid(view.half) {
+            if view.takers.iter().any(|t| in_cone(from, point, t.body.pos)) {
+                continue;
+            }
+            let mut congestion = 0.0;
+            for (o, p) in view.keepers.iter().chain(view.takers).enumerate() {
+                let d = p.body.pos.dist(point);
+                if o != me && d > 0.0 {
+                    congestion += 1.0 / d;
+                }
+            }
+            if congestion < best.0 {
+                best = (congestion, point);
+            }
+        }
+        best.1
+    }
+
+    #[test]
+    fn get_open_matches_the_per_point_reference() {
+        let mut state = 17;
+        let half = Vec2::new(12.5, 12.5);
+        let grid = get_open_grid(half);
+        for n in 0..20_000 {
+            let (k, t) = (2 + n % 5, 1 + n % 5);
+            let mut players = [Player::default(); MAX_KEEPERS + MAX_TAKERS];
+            for i in 0..k + t {
+                let kind = unit(&mut state);
+                players[i].body.pos = if kind < 0.1 {
+                    // On a grid point (a zero distance).
+                    grid[(unit(&mut state) * 25.0) as usize]
+                } else if kind < 0.4 && i > 0 {
+                    // The mirror image of another player (equal congestions).
+                    let q = players[i - 1].body.pos;
+                    Vec2::new(-q.x, q.y)
+                } else {
+                    Vec2::new(
+                        26.0 * unit(&mut state) - 13.0,
+                        26.0 * unit(&mut state) - 13.0,
+                    )
+                };
+            }
+            let (keepers, takers) = players[..k + t].split_at(k);
+            let ball = Body::default();
+            let view = View {
+                ball: &ball,
+                keepers,
+                takers,
+                half,
+            };
+            let from = if unit(&mut state) < 0.2 {
+                Vec2::new(0.0, 0.0)
+            } else {
+                keepers[0].body.pos
+            };
+            let field = OpenField::new(&view, from);
+            for me in 0..=k {
+                assert_eq!(
+                    field.best_for(me),
+                    get_open_point_reference(&view, me, from),
+                    "{n} {me}"
+                );
+            }
+        }
+    }
 }
