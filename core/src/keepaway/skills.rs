@@ -733,7 +733,8 @@ impl OpenField {
                 least = e + tol;
             }
             let low = e - tol;
-            if !(low > least) {
+            // (`least` is never NaN; a NaN bound is kept.)
+            if low <= least || low.is_nan() {
                 kept[n] = (c, low);
                 n += 1;
             }
@@ -1002,6 +1003,14 @@ mod tests {
         r.decide(rel, rel.norm() - REACH, limit)
     }
 
+    fn random_ball(state: &mut u64) -> Body {
+        Body {
+            pos: Vec2::new(30.0 * unit(state) - 15.0, 30.0 * unit(state) - 15.0),
+            vel: Vec2::polar(3.0 * unit(state), 360.0 * unit(state) - 180.0),
+            ..Body::default()
+        }
+    }
+
     #[test]
     fn reach_bounds_agree_with_the_count() {
         let mut state = 7;
@@ -1036,12 +1045,7 @@ mod tests {
         let mut state = 11;
         for _ in 0..5_000 {
             let p = random_player(&mut state);
-            let mut ball = Body::default();
-            ball.pos = Vec2::new(
-                30.0 * unit(&mut state) - 15.0,
-                30.0 * unit(&mut state) - 15.0,
-            );
-            ball.vel = Vec2::polar(3.0 * unit(&mut state), 360.0 * unit(&mut state) - 180.0);
+            let ball = random_ball(&mut state);
             let path = BallPath::new(&ball);
             // The reference: the scan with the full count at every cycle.
             let mut direct = (
@@ -1066,12 +1070,7 @@ mod tests {
         for n in 0..4_000 {
             let set: [Player; MAX_KEEPERS] = core::array::from_fn(|_| random_player(&mut state));
             let set = &set[..1 + n % MAX_KEEPERS];
-            let mut ball = Body::default();
-            ball.pos = Vec2::new(
-                30.0 * unit(&mut state) - 15.0,
-                30.0 * unit(&mut state) - 15.0,
-            );
-            ball.vel = Vec2::polar(3.0 * unit(&mut state), 360.0 * unit(&mut state) - 180.0);
+            let ball = random_ball(&mut state);
             let mut naive = (0, u32::MAX, Vec2::default());
             for (i, p) in set.iter().enumerate() {
                 let (c, point) = intercept_point(p, &ball);
