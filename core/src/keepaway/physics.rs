@@ -89,7 +89,14 @@ impl core::ops::AddAssign for Vec2 {
 
 /// An angle in degrees normalised into (−180, 180].
 pub fn normalize_deg(a: f64) -> f64 {
-    let mut a = libm::fmod(a, 360.0);
+    // `fmod(a, 360)` is `a` itself (sign of zero included) when `|a| < 360`, as for almost
+    // every angle here (differences of two normalised angles), so only larger or
+    // non-finite ones take the call.
+    let mut a = if libm::fabs(a) < 360.0 {
+        a
+    } else {
+        libm::fmod(a, 360.0)
+    };
     if a > 180.0 {
         a -= 360.0;
     } else if a <= -180.0 {
