@@ -302,13 +302,6 @@ pub fn collide(bodies: &mut [Body], radii: &[f64]) {
             for j in i + 1..n {
                 let min = radii[i] + radii[j];
                 let d = bodies[j].pos - bodies[i].pos;
-                // The rounded `√(dx² + dy²)` is never below `|dx|` or `|dy|` (the rounded
-                // square root of the rounded `x²` is `|x|` in binary floating point while
-                // `x²` does not underflow, and adding `y² ≥ 0` rounds no lower), so a pair
-                // this far apart along an axis is apart without the norm.
-                if min > 1e-100 && (libm::fabs(d.x) >= min || libm::fabs(d.y) >= min) {
-                    continue;
-                }
                 let dist = d.norm();
                 if dist >= min {
                     continue;
