@@ -280,6 +280,9 @@ pub struct Keepaway {
     cycle: u32,
     take_time: u32,
     ended: Option<EpisodeEnd>,
+    /// The GetOpen grid of the current cycle, kept so that scoring it each cycle writes
+    /// only the entries it reads (no clearing or copying of its 2.6 KB).
+    field: skills::OpenField,
 }
 
 impl Keepaway {
@@ -300,6 +303,7 @@ impl Keepaway {
             cycle: 0,
             take_time: 0,
             ended: Some(EpisodeEnd::TimeLimit),
+            field: skills::OpenField::empty(),
         })
     }
 
@@ -629,7 +633,8 @@ impl Keepaway {
     fn keeper_command(
         &self,
         i: usize,
-        fastest: (usize, u32),
+        scene: &skills::Scene,
+        fastest: (usize, u32, Vec2),
         field: &skills::OpenField,
     ) -> (Command, bool) {
         let view = self.view();
@@ -647,7 +652,8 @@ impl Keepaway {
             return (cmd, true);
         }
         if fastest.0 == i {
-            (skills::intercept(p, &self.ball, self.takers()), false)
+            // The interception point is the one the fastest-to-ball scan found.
+            (scene.keeper_intercept(&view, i, fastest.2), false)
         } else {
             (skills::get_open(&view, i, field), false)
         }
@@ -655,16 +661,26 @@ impl Keepaway {
 
     fn run_cycle<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         let (k, t) = (self.config.keepers, self.config.takers);
-        let fastest = skills::fastest_to_ball(self.keepers(), &self.ball);
-        let field =
-            skills::OpenField::new(&self.view(), skills::pass_origin(&self.ball, fastest.1));
+        // Every command is chosen from the state at the start of the cycle, so what
+        // several skills read (the ball's roll-out, distances to the ball, the keepers'
+        // interception scans) is computed once here.
+        let view = View {
+            ball: &self.ball,
+            keepers: &self.keepers[..k],
+            takers: &self.takers[..t],
+            half: Vec2::new(self.config.length / 2.0, self.config.width / 2.0),
+        };
+        let scene = skills::Scene::new(&view);
+        let fastest = scene.fastest_keeper(&view);
+        self.field.score(&view, scene.path().at(fastest.1));
         let mut kc = [(Command::None, false); MAX_KEEPERS];
         for (i, c) in kc.iter_mut().enumerate().take(k) {
-            *c = self.keeper_command(i, fastest, &field);
+            *c = self.keeper_command(i, &scene, fastest, &self.field);
         }
         let mut tc = [Command::None; MAX_TAKERS];
+        let mut mark = None;
         for (j, c) in tc.iter_mut().enumerate().take(t) {
-            *c = skills::taker(&self.view(), j, fastest.0);
+            *c = scene.taker(&view, j, fastest.0, &mut mark);
         }
         for (i, &(c, _)) in kc.iter().enumerate().take(k) {
             physics::apply_command(&mut self.keepers[i], &mut self.ball, c, rng);

@@ -60,9 +60,11 @@ pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
     let ang = normalize_deg(rel.dir() - p.angle);
     // Near the target a lateral miss below 0.5 m is accepted rather than turning each
     // cycle (with full state every cycle the framework's fixed threshold makes players
-    // chasing a jiggling ball turn forever).
-    let turn_deg = turn_deg.max(libm::atan2(0.5, d).to_degrees());
-    if libm::fabs(ang) > turn_deg {
+    // chasing a jiggling ball turn forever): turn when `|ang|` exceeds both `turn_deg` and
+    // atan2(0.5, d). For d ≥ 0.05 m the latter is below 85°, so only an angle between
+    // `turn_deg` and 90° needs the atan2.
+    let off = libm::fabs(ang);
+    if off > turn_deg && (off > 90.0 || off > libm::atan2(0.5, d).to_degrees()) {
         return Command::Turn(turn_moment(p, ang));
     }
     let forward = d * libm::cos(ang.to_radians());
@@ -73,58 +75,304 @@ pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
 /// a sixth of the kickable margin): the turns needed, then dashes at full power from its
 /// current forward speed, each speed capped at 1.05 m/cycle and decayed by 0.4.
 pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
-    count_cycles_to_reach(p, target, u32::MAX)
+    Runner::new(p).count(target, u32::MAX)
 }
 
-/// [`cycles_to_reach`], counting no further than `limit + 1`: the interception scan only
-/// asks whether the count is at most `limit`, and stopping there saves most of the loop.
-fn count_cycles_to_reach(p: &Player, target: Vec2, limit: u32) -> u32 {
-    let rel = target - p.body.pos;
-    let reach = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
-    let mut left = rel.norm() - reach;
-    if left <= 0.0 {
-        return 0;
+/// Speed gained by a full-power dash, m/cycle (0.6).
+const DASH_GAIN: f64 = MAX_POWER * DASH_POWER_RATE;
+
+/// Cycles of dashes whose [`dash_cover`] reads from a table (more than the scan's 30).
+const DASH_TABLE: usize = 32;
+
+/// `Σ_{k<n} 0.4^k` for `n < 32`, by repeated multiplication in a const evaluation.
+const DECAY_SUMS: [f64; DASH_TABLE] = {
+    let mut table = [0.0; DASH_TABLE];
+    let mut power = 1.0;
+    let mut n = 1;
+    while n < DASH_TABLE {
+        table[n] = table[n - 1] + power;
+        power *= PLAYER_DECAY;
+        n += 1;
     }
-    let mut speed = p.body.vel.norm();
-    // Every cycle below shortens `left` by at most the larger of the current and the
-    // maximum speed, so a target farther than `limit` such steps is out of reach without
-    // the direction (an atan2) or the loops; the margin covers the loops' rounding.
-    if limit < u32::MAX && left > f64::from(limit) * speed.max(PLAYER_SPEED_MAX) + 1e-9 {
-        return limit.saturating_add(1);
+    table
+};
+
+/// How far `n < 32` full-power dashes go when the first reaches speed `1 + e` m/cycle, in
+/// exact arithmetic (to within 1e-13 m): the k-th dash goes `1 + e·0.4^(k−1)` (the speed
+/// approaches its fixed point 0.6 / (1 − 0.4) = 1 m/cycle, below the 1.05 cap once the first
+/// dash is under it), so `n` dashes go `n + e·Σ_{k<n} 0.4^k`.
+fn dash_cover(n: u32, e: f64) -> f64 {
+    f64::from(n) + e * DECAY_SUMS[n as usize]
+}
+
+/// How far the counting loops may drift from [`dash_cover`] and the turn sums through
+/// rounding (below 1e-13 m for distances under a kilometre), with a wide margin: a target
+/// within this distance of a bound is decided by the loops themselves.
+const COVER_MARGIN: f64 = 1e-9;
+
+/// Distance within which [`cycles_to_reach`] counts a target reached, m: the kickable
+/// area less a sixth of the kickable margin.
+const REACH: f64 = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
+
+/// A player as the interception scan sees it: what [`cycles_to_reach`] needs of it that
+/// does not depend on the target, computed once per scan instead of once per cycle of the
+/// ball's roll-out.
+#[derive(Debug, Clone, Copy)]
+struct Runner {
+    pos: Vec2,
+    angle: f64,
+    /// `|velocity|`, m/cycle.
+    speed: f64,
+    /// Bounds on how far the player gets in `n` cycles, whatever its direction; `None`
+    /// for a speed above 1.05 m/cycle (only an external push gives one), for which they
+    /// are not proven.
+    cover: Option<Cover>,
+}
+
+/// The bounds of [`Runner::cover`]. With `s = speed ≤ 1.05`, no turn needed gives the most
+/// cover: the dashes from speed `s`, each at least as long as the same cycle's turn
+/// (`s·0.4^(k−1)`) or dash from rest of a player that turns first. More turns give less
+/// (a turn covers less than the dash it delays), so the least cover is that of the
+/// turns needed for 180° (the largest angle) followed by dashes from rest.
+#[derive(Debug, Clone, Copy)]
+struct Cover {
+    /// `e` of [`dash_cover`] for dashes from speed `s`.
+    dash_from_speed: f64,
+    /// Turns needed for 180°.
+    turns: u32,
+    /// How far those turns go (the speed decaying), m.
+    turned: f64,
+}
+
+impl Runner {
+    fn new(p: &Player) -> Self {
+        let speed = p.body.vel.norm();
+        let cover = (speed <= PLAYER_SPEED_MAX).then(|| {
+            let (mut ang_left, mut v, mut turns, mut turned) = (MAX_MOMENT, speed, 0, 0.0);
+            while ang_left > 0.0 && turns < 4 {
+                ang_left -= MAX_MOMENT / (1.0 + INERTIA_MOMENT * v);
+                turned += v;
+                v *= PLAYER_DECAY;
+                turns += 1;
+            }
+            Cover {
+                dash_from_speed: (speed + DASH_GAIN).min(PLAYER_SPEED_MAX) - 1.0,
+                turns,
+                turned,
+            }
+        });
+        Self {
+            pos: p.body.pos,
+            angle: p.angle,
+            speed,
+            cover,
+        }
     }
-    let ang = libm::fabs(normalize_deg(rel.dir() - p.angle));
-    let mut cycles = 0;
-    let mut ang_left = if ang > GET_OPEN_TURN_DEG { ang } else { 0.0 };
-    while ang_left > 0.0 && cycles < 4 {
-        ang_left -= MAX_MOMENT / (1.0 + INERTIA_MOMENT * speed);
-        left -= speed;
-        speed *= PLAYER_DECAY;
-        cycles += 1;
+
+    /// Whether [`Runner::count`] for a target at `rel`, `left = |rel| − REACH` m away,
+    /// is at most `limit`: decided from the bounds of [`Cover`] without the direction (an
+    /// atan2) or the loops unless the distance lies within [`COVER_MARGIN`] of them.
+    fn decide(&self, rel: Vec2, left: f64, limit: u32) -> bool {
+        if left <= 0.0 {
+            return true;
+        }
+        // `count`'s own bound first, so that every answer below agrees with its loops.
+        if (limit as usize) >= DASH_TABLE
+            || left > f64::from(limit) * self.speed.max(PLAYER_SPEED_MAX) + 1e-9
+        {
+            return self.count_rel(rel, limit) <= limit;
+        }
+        if let Some(c) = self.cover {
+            if left > dash_cover(limit, c.dash_from_speed) + COVER_MARGIN {
+                return false;
+            }
+            if c.turns <= limit
+                && left < c.turned + dash_cover(limit - c.turns, DASH_GAIN - 1.0) - COVER_MARGIN
+            {
+                return true;
+            }
+        }
+        // The direction decides: `count` with its dashes summed by `dash_cover` unless the
+        // sum lies within the margin of the distance left.
+        let (mut cycles, mut left, mut forward) = self.turn(rel, left);
+        if cycles > limit {
+            return false;
+        }
+        if left <= 0.0 {
+            return true;
+        }
+        let sum = dash_cover(
+            limit - cycles,
+            (forward + DASH_GAIN).min(PLAYER_SPEED_MAX) - 1.0,
+        );
+        if left < sum - COVER_MARGIN {
+            return true;
+        }
+        if left > sum + COVER_MARGIN {
+            return false;
+        }
+        while left > 0.0 && cycles <= limit {
+            forward = (forward + DASH_GAIN).min(PLAYER_SPEED_MAX);
+            left -= forward;
+            forward *= PLAYER_DECAY;
+            cycles += 1;
+        }
+        cycles <= limit
     }
-    let mut forward = if ang_left <= 0.0 && cycles == 0 {
-        speed
-    } else {
-        0.0
-    };
-    while left > 0.0 && cycles < 200 && cycles <= limit {
-        forward = (forward + MAX_POWER * DASH_POWER_RATE).min(PLAYER_SPEED_MAX);
-        left -= forward;
-        forward *= PLAYER_DECAY;
-        cycles += 1;
+
+    /// [`cycles_to_reach`], counting no further than `limit + 1`: the interception scan
+    /// only asks whether the count is at most `limit`, and stopping there saves most of
+    /// the loop.
+    fn count(&self, target: Vec2, limit: u32) -> u32 {
+        self.count_rel(target - self.pos, limit)
     }
-    cycles
+
+    /// [`Runner::count`] for a target at `rel`.
+    fn count_rel(&self, rel: Vec2, limit: u32) -> u32 {
+        let left = rel.norm() - REACH;
+        if left <= 0.0 {
+            return 0;
+        }
+        let speed = self.speed;
+        // Every cycle below shortens `left` by at most the larger of the current and the
+        // maximum speed, so a target farther than `limit` such steps is out of reach
+        // without the direction (an atan2) or the loops; the margin covers the loops'
+        // rounding.
+        if limit < u32::MAX && left > f64::from(limit) * speed.max(PLAYER_SPEED_MAX) + 1e-9 {
+            return limit.saturating_add(1);
+        }
+        let (mut cycles, mut left, mut forward) = self.turn(rel, left);
+        while left > 0.0 && cycles < 200 && cycles <= limit {
+            forward = (forward + DASH_GAIN).min(PLAYER_SPEED_MAX);
+            left -= forward;
+            forward *= PLAYER_DECAY;
+            cycles += 1;
+        }
+        cycles
+    }
+
+    /// The turns toward a target at `rel` with `left` m to go: the cycles they take, the
+    /// distance left after them, and the forward speed the dashes start from.
+    fn turn(&self, rel: Vec2, mut left: f64) -> (u32, f64, f64) {
+        let mut speed = self.speed;
+        let ang = libm::fabs(normalize_deg(rel.dir() - self.angle));
+        let mut cycles = 0;
+        let mut ang_left = if ang > GET_OPEN_TURN_DEG { ang } else { 0.0 };
+        while ang_left > 0.0 && cycles < 4 {
+            ang_left -= MAX_MOMENT / (1.0 + INERTIA_MOMENT * speed);
+            left -= speed;
+            speed *= PLAYER_DECAY;
+            cycles += 1;
+        }
+        let forward = if ang_left <= 0.0 && cycles == 0 {
+            speed
+        } else {
+            0.0
+        };
+        (cycles, left, forward)
+    }
+
+    /// The first cycle `c ≤ last` (at most 30) that [`Runner::decide`] accepts for `path.at(c)`.
+    ///
+    /// A cycle is out of reach whenever `left > c·v + 1e-9` (`count`'s first bound, `v`
+    /// the larger of the speed and 1.05 m/cycle). From one cycle to the next, `left`
+    /// shrinks by at most the ball's travel and the bound grows by `v`, so the cycles
+    /// before that slack is used up are skipped without their norms. The rounding of the
+    /// positions is below 1e-11 m for the coordinates where this is used (a [`BallPath`]
+    /// and a player within 10 km); the margin is 1e-9 m.
+    fn first_reach(&self, path: &BallPath, last: u32) -> Option<u32> {
+        let last = last.min(INTERCEPT_HORIZON);
+        let v = self.speed.max(PLAYER_SPEED_MAX);
+        let skip = path.tame && self.pos.x.abs() < 1e4 && self.pos.y.abs() < 1e4;
+        let mut c = 1;
+        while c <= last {
+            let rel = path.at(c) - self.pos;
+            let left = rel.norm() - REACH;
+            if self.decide(rel, left, c) {
+                return Some(c);
+            }
+            let mut slack = left - (f64::from(c) * v + 1e-9) - 1e-9;
+            c += 1;
+            if skip {
+                while c <= last {
+                    slack -= v + path.speed * BALL_STEPS[c as usize];
+                    if slack <= 0.0 {
+                        break;
+                    }
+                    c += 1;
+                }
+            }
+        }
+        None
+    }
+
+    /// [`intercept_point`] on a roll-out.
+    fn intercept_point(&self, path: &BallPath) -> (u32, Vec2) {
+        match self.first_reach(path, INTERCEPT_HORIZON) {
+            Some(c) => (c, path.at(c)),
+            None => (INTERCEPT_HORIZON + 1, path.at(INTERCEPT_HORIZON)),
+        }
+    }
+}
+
+/// An upper bound on the ball's free travel from cycle `n − 1` to `n`, in units of its
+/// velocity: `0.94^(n−1)` with a relative allowance of 1e-12 for the rounding of the
+/// roll-out's table.
+const BALL_STEPS: [f64; INTERCEPT_HORIZON as usize + 1] = {
+    let mut table = [0.0; INTERCEPT_HORIZON as usize + 1];
+    let mut power = 1.0;
+    let mut n = 1;
+    while n <= INTERCEPT_HORIZON as usize {
+        table[n] = power * (1.0 + 1e-12);
+        power *= BALL_DECAY;
+        n += 1;
+    }
+    table
+};
+
+/// The ball's free roll-out over the interception horizon, [`predict_ball`] for 0 to 30
+/// cycles: computed once per cycle, read by every player's interception scan.
+#[derive(Debug, Clone)]
+pub struct BallPath {
+    at: [Vec2; INTERCEPT_HORIZON as usize + 1],
+    /// `|velocity|`, m/cycle.
+    speed: f64,
+    /// Whether the coordinates are small enough (within 10 km, under 100 m/cycle) for
+    /// the skipping of [`Runner::first_reach`].
+    tame: bool,
+}
+
+impl BallPath {
+    /// The roll-out of `ball`.
+    pub fn new(ball: &Body) -> Self {
+        let mut at = [Vec2::default(); INTERCEPT_HORIZON as usize + 1];
+        for (n, a) in (0..).zip(at.iter_mut()) {
+            *a = predict_ball(ball, n);
+        }
+        let speed = ball.vel.norm();
+        Self {
+            at,
+            speed,
+            tame: ball.pos.x.abs() < 1e4 && ball.pos.y.abs() < 1e4 && speed < 100.0,
+        }
+    }
+
+    /// [`predict_ball`] after `n ≤ 30` cycles (the position after 30 cycles for a larger
+    /// `n`).
+    pub fn at(&self, n: u32) -> Vec2 {
+        self.at[n.min(INTERCEPT_HORIZON) as usize]
+    }
 }
 
 /// The first cycle `i ≤ 30` at which `p` can reach the ball's predicted position, and that
 /// position (the last scanned one when none is reachable: `(31, ball after 30 cycles)`).
 pub fn intercept_point(p: &Player, ball: &Body) -> (u32, Vec2) {
-    for i in 1..=INTERCEPT_HORIZON {
-        let b = predict_ball(ball, i);
-        if count_cycles_to_reach(p, b, i) <= i {
-            return (i, b);
-        }
-    }
-    (INTERCEPT_HORIZON + 1, predict_ball(ball, INTERCEPT_HORIZON))
+    Runner::new(p).intercept_point(&BallPath::new(ball))
+}
+
+/// [`intercept_point`] on a precomputed roll-out of the ball.
+pub fn intercept_point_on(p: &Player, path: &BallPath) -> (u32, Vec2) {
+    Runner::new(p).intercept_point(path)
 }
 
 /// `intercept`: if the ball will be kickable next cycle anyway, turn toward it; if an
@@ -132,29 +380,55 @@ pub fn intercept_point(p: &Player, ball: &Body) -> (u32, Vec2) {
 /// to where the ball is, since its free roll-out does not predict a dribbled ball; otherwise
 /// move to the interception point.
 pub fn intercept(p: &Player, ball: &Body, opponents: &[Player]) -> Command {
-    let me = next_pos(p);
-    let b1 = predict_ball(ball, 1);
-    if me.dist(b1) < KICKABLE_AREA - KICKABLE_MARGIN / 6.0 {
-        return turn_body_to(p, b1);
-    }
     let controlled = opponents
         .iter()
         .any(|o| o.body.pos.dist(ball.pos) < KICKABLE_AREA);
+    intercept_with(p, ball, predict_ball(ball, 1), controlled, || {
+        intercept_point(p, ball).1
+    })
+}
+
+/// [`intercept`] given the ball's position next cycle, whether an opponent controls the
+/// ball, and the interception point (asked for only when needed).
+fn intercept_with(
+    p: &Player,
+    ball: &Body,
+    next_ball: Vec2,
+    controlled: bool,
+    point: impl FnOnce() -> Vec2,
+) -> Command {
+    let me = next_pos(p);
+    if me.dist(next_ball) < KICKABLE_AREA - KICKABLE_MARGIN / 6.0 {
+        return turn_body_to(p, next_ball);
+    }
     if controlled {
         return move_to(p, ball.pos, GET_OPEN_TURN_DEG);
     }
-    let (_, target) = intercept_point(p, ball);
-    move_to(p, target, GET_OPEN_TURN_DEG)
+    move_to(p, point(), GET_OPEN_TURN_DEG)
 }
 
 /// The index of the player of `set` with the fewest interception cycles (ties: lowest
 /// index), with its cycles.
 pub fn fastest_to_ball(set: &[Player], ball: &Body) -> (usize, u32) {
-    let mut best = (0, u32::MAX);
+    let (i, c, _) = fastest_on(set, &BallPath::new(ball));
+    (i, c)
+}
+
+/// [`fastest_to_ball`] on a precomputed roll-out, with the fastest player's interception
+/// point (that of [`intercept_point`]; the ball after 30 cycles for an empty `set`).
+fn fastest_on(set: &[Player], path: &BallPath) -> (usize, u32, Vec2) {
+    let mut best = (0, u32::MAX, path.at(INTERCEPT_HORIZON));
     for (i, p) in set.iter().enumerate() {
-        let (c, _) = intercept_point(p, ball);
-        if c < best.1 {
-            best = (i, c);
+        // Only a player strictly faster than the best so far changes the answer, so its
+        // scan stops before the best's cycle (the first player scans the whole horizon).
+        let last = best.1.saturating_sub(1).min(INTERCEPT_HORIZON);
+        if last == 0 {
+            break;
+        }
+        if let Some(c) = Runner::new(p).first_reach(path, last) {
+            best = (i, c, path.at(c));
+        } else if best.1 == u32::MAX {
+            best = (i, INTERCEPT_HORIZON + 1, path.at(INTERCEPT_HORIZON));
         }
     }
     best
@@ -272,18 +546,63 @@ pub fn pass_to(p: &Player, ball: &Body, target: Vec2, opponents: &[Player]) -> (
 /// projection falls between the ends, closer to `from` than `to` is, and its distance to
 /// the segment is below 0.3 × the distance of the projection from `from`.
 pub fn in_cone(from: Vec2, to: Vec2, q: Vec2) -> bool {
-    let axis = to - from;
-    let len = axis.norm();
-    if len <= 0.0 {
-        return false;
+    Cone::new(from, to).is_some_and(|c| c.contains(Seen::new(from, q)))
+}
+
+/// A point as seen from a cone's apex: its offset `q − from` and that offset's length
+/// (`q.dist(from)`), computed once per point when many cones share the apex.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    rel: Vec2,
+    dist: f64,
+}
+
+impl Seen {
+    fn new(from: Vec2, q: Vec2) -> Self {
+        let rel = q - from;
+        Self {
+            rel,
+            dist: rel.norm(),
+        }
     }
-    let u = axis * (1.0 / len);
-    let along = (q - from).dot(u);
-    if along <= 0.0 || along >= len || q.dist(from) >= len {
-        return false;
+}
+
+/// The part of [`in_cone`] that depends only on the cone: its axis length and unit axis,
+/// so that testing several players against one cone costs no square root or division.
+#[derive(Debug, Clone, Copy)]
+struct Cone {
+    len: f64,
+    u: Vec2,
+}
+
+impl Cone {
+    /// `None` for a cone of length 0 (which contains nothing).
+    fn new(from: Vec2, to: Vec2) -> Option<Self> {
+        let axis = to - from;
+        let len = axis.norm();
+        if len <= 0.0 {
+            return None;
+        }
+        Some(Self {
+            len,
+            u: axis * (1.0 / len),
+        })
     }
-    let perp = libm::fabs((q - from).x * u.y - (q - from).y * u.x);
-    perp < CONE_RATIO * along
+
+    /// [`in_cone`] for a point seen from the cone's apex, with the same operations.
+    fn contains(&self, q: Seen) -> bool {
+        // The distance test first: it needs no product (the three tests are pure, so
+        // their order changes nothing but the work).
+        if q.dist >= self.len {
+            return false;
+        }
+        let along = q.rel.dot(self.u);
+        if along <= 0.0 || along >= self.len {
+            return false;
+        }
+        let perp = libm::fabs(q.rel.x * self.u.y - q.rel.y * self.u.x);
+        perp < CONE_RATIO * along
+    }
 }
 
 /// The 25 GetOpen candidate points: a 5 × 5 grid over the region with a 15 % border
@@ -297,65 +616,162 @@ pub fn get_open_grid(half: Vec2) -> [Vec2; 25] {
     out
 }
 
+/// Relative bound on how far [`OpenField`]'s estimate of a congestion (the sum over every
+/// player, less one term) may lie from the sum over the others added in order: both err by
+/// at most 11 roundings of the sum of every term, below 2.5e-15 of it.
+const CONGESTION_TOLERANCE: f64 = 1e-12;
+
 /// The GetOpen grid scored once per cycle for every keeper that gets open: which of the
 /// 25 points have a pass lane from the receiving point free of takers (the same for every
 /// keeper), and each player's `1/dist` to each free point, from which a keeper's
 /// congestion is summed over the others in the order keepers then takers.
 #[derive(Debug, Clone)]
 pub struct OpenField {
-    points: [Vec2; 25],
-    free: [bool; 25],
+    /// [`get_open_grid`] of `grid_half`, kept while the region stays the same.
+    grid: [Vec2; 25],
+    grid_half: Vec2,
+    /// The free points in grid order; the first `count` are used.
+    free: [Vec2; 25],
+    count: usize,
+    /// `inverse[o][c]`: player `o`'s `1/dist` to free point `c`, 0 on the point.
     inverse: [[f64; 25]; MAX_KEEPERS + MAX_TAKERS],
+    /// `Σ_o inverse[o][c]` over every player, in any order (only an estimate is needed).
+    total: [f64; 25],
     players: usize,
 }
 
 impl OpenField {
     /// Scores the grid of `view` for passes received at `from`.
     pub fn new(view: &View<'_>, from: Vec2) -> Self {
-        let points = get_open_grid(view.half);
-        let mut free = [true; 25];
-        for (f, &point) in free.iter_mut().zip(&points) {
-            *f = !view.takers.iter().any(|t| in_cone(from, point, t.body.pos));
+        let mut field = Self::empty();
+        field.score(view, from);
+        field
+    }
+
+    /// A field with no free point, to be scored with [`OpenField::score`].
+    pub const fn empty() -> Self {
+        Self {
+            grid: [Vec2::new(0.0, 0.0); 25],
+            grid_half: Vec2::new(f64::NAN, f64::NAN),
+            free: [Vec2::new(0.0, 0.0); 25],
+            count: 0,
+            inverse: [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS],
+            total: [0.0; 25],
+            players: 0,
         }
-        let mut inverse = [[0.0; 25]; MAX_KEEPERS + MAX_TAKERS];
-        let players = view.keepers.iter().chain(view.takers.iter());
-        for (row, o) in inverse.iter_mut().zip(players) {
-            for ((inv, &point), _) in row.iter_mut().zip(&points).zip(&free).filter(|p| *p.1) {
-                let d = o.body.pos.dist(point);
-                // A player standing exactly on a point adds nothing, as in the framework.
-                if d > 0.0 {
-                    *inv = 1.0 / d;
-                }
+    }
+
+    /// Scores the grid of `view` for passes received at `from` in place: only the entries
+    /// of the free points and the players present are written, and only those are read
+    /// (so a field kept from cycle to cycle is neither cleared nor copied).
+    pub fn score(&mut self, view: &View<'_>, from: Vec2) {
+        if self.grid_half != view.half {
+            self.grid = get_open_grid(view.half);
+            self.grid_half = view.half;
+        }
+        // Every lane starts at `from`: each taker's offset from it is computed once, each
+        // lane's axis once, instead of both for every (point, taker) pair.
+        let mut seen = [Seen {
+            rel: Vec2::default(),
+            dist: 0.0,
+        }; MAX_TAKERS];
+        for (s, t) in seen.iter_mut().zip(view.takers) {
+            *s = Seen::new(from, t.body.pos);
+        }
+        let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
+        let mut count = 0;
+        for &point in &self.grid {
+            if !lane_blocked(from, point, seen) {
+                self.free[count] = point;
+                count += 1;
             }
         }
-        Self {
-            points,
-            free,
-            inverse,
-            players: (view.keepers.len() + view.takers.len()).min(MAX_KEEPERS + MAX_TAKERS),
+        self.count = count;
+        self.players = (view.keepers.len() + view.takers.len()).min(MAX_KEEPERS + MAX_TAKERS);
+        let (free, total) = (&self.free[..count], &mut self.total[..count]);
+        total.fill(0.0);
+        for (row, o) in self
+            .inverse
+            .iter_mut()
+            .zip(view.keepers.iter().chain(view.takers))
+        {
+            for ((inv, t), &point) in row.iter_mut().zip(total.iter_mut()).zip(free) {
+                let d = o.body.pos.dist(point);
+                // A player standing exactly on a point adds nothing, as in the framework.
+                *inv = if d > 0.0 { 1.0 / d } else { 0.0 };
+                *t += *inv;
+            }
         }
     }
 
     /// The free point with the least congestion `Σ 1/dist` over every player but keeper
     /// `me` (ties: the first in grid order); the region's centre when no point is free.
     pub fn best_for(&self, me: usize) -> Vec2 {
+        // The congestions are the sums over the others in player order (the framework's
+        // numbers). Each is first estimated as the total less `me`'s term, within
+        // `CONGESTION_TOLERANCE` of it; only the points whose estimate could be the least
+        // are summed in order, which gives the same minimum and the same first point at
+        // it. A non-finite estimate compares false and is always summed.
+        const NOBODY: [f64; 25] = [0.0; 25];
+        let count = self.count.min(25);
+        let players = self.players.min(MAX_KEEPERS + MAX_TAKERS);
+        // `t − 0.0` is `t`: a `me` who is no player subtracts nothing.
+        let mine = if me < players {
+            &self.inverse[me]
+        } else {
+            &NOBODY
+        };
+        // One pass: a point whose lower bound exceeds the least upper bound so far cannot
+        // be the least (the final least upper bound is no larger); the others are kept,
+        // in grid order, and summed exactly at the end.
+        let mut least = f64::INFINITY;
+        let mut kept = [(0usize, 0.0f64); 25];
+        let mut n = 0;
+        for (c, (&t, &m)) in self.total[..count].iter().zip(&mine[..count]).enumerate() {
+            let (e, tol) = (t - m, CONGESTION_TOLERANCE * t);
+            if e + tol < least {
+                least = e + tol;
+            }
+            let low = e - tol;
+            // (`least` is never NaN; a NaN bound is kept.)
+            if low <= least || low.is_nan() {
+                kept[n] = (c, low);
+                n += 1;
+            }
+        }
         let mut best = (f64::INFINITY, Vec2::default());
-        for (j, &point) in self.points.iter().enumerate() {
-            if !self.free[j] {
+        for &(c, low) in &kept[..n] {
+            if low > least {
                 continue;
             }
             let mut congestion = 0.0;
-            for (o, row) in self.inverse[..self.players].iter().enumerate() {
+            for (o, row) in self.inverse[..players].iter().enumerate() {
                 if o != me {
-                    congestion += row[j];
+                    congestion += row[c];
                 }
             }
             if congestion < best.0 {
-                best = (congestion, point);
+                best = (congestion, self.free[c]);
             }
         }
         best.1
     }
+}
+
+/// Whether a taker seen from `from` blocks the lane to `point` ([`in_cone`] for each):
+/// no taker can when every taker is at least as far from `from` as the point, which
+/// spares the lane's unit axis (a division).
+fn lane_blocked(from: Vec2, point: Vec2, seen: &[Seen]) -> bool {
+    let axis = point - from;
+    let len = axis.norm();
+    if len <= 0.0 || !seen.iter().any(|q| q.dist < len) {
+        return false;
+    }
+    let cone = Cone {
+        len,
+        u: axis * (1.0 / len),
+    };
+    seen.iter().any(|&q| cone.contains(q))
 }
 
 /// `getOpenForPassFromInRectangle`: the grid point with the least congestion
@@ -383,6 +799,136 @@ pub fn get_open(view: &View<'_>, me: usize, field: &OpenField) -> Command {
     }
 }
 
+/// What the players' skills read in one cycle, computed once for all of them: the ball's
+/// roll-out and every player's distance to the ball (the same numbers each skill would
+/// compute for itself; [`taker`] alone needs the takers' distances once per taker).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    path: BallPath,
+    keeper_ball: [f64; MAX_KEEPERS],
+    taker_ball: [f64; MAX_TAKERS],
+    keepers: usize,
+    takers: usize,
+}
+
+impl Scene {
+    /// The scene of `view`.
+    pub fn new(view: &View<'_>) -> Self {
+        let ball = view.ball.pos;
+        let mut keeper_ball = [0.0; MAX_KEEPERS];
+        for (d, p) in keeper_ball.iter_mut().zip(view.keepers) {
+            *d = p.body.pos.dist(ball);
+        }
+        let mut taker_ball = [0.0; MAX_TAKERS];
+        for (d, p) in taker_ball.iter_mut().zip(view.takers) {
+            *d = p.body.pos.dist(ball);
+        }
+        Self {
+            path: BallPath::new(view.ball),
+            keeper_ball,
+            taker_ball,
+            keepers: view.keepers.len().min(MAX_KEEPERS),
+            takers: view.takers.len().min(MAX_TAKERS),
+        }
+    }
+
+    /// The ball's roll-out.
+    pub fn path(&self) -> &BallPath {
+        &self.path
+    }
+
+    /// [`fastest_to_ball`] of the keepers, with the fastest keeper's interception point.
+    pub fn fastest_keeper(&self, view: &View<'_>) -> (usize, u32, Vec2) {
+        fastest_on(view.keepers, &self.path)
+    }
+
+    /// [`intercept`] for keeper `me` against the takers, given its interception point
+    /// (from [`Scene::fastest_keeper`]).
+    pub fn keeper_intercept(&self, view: &View<'_>, me: usize, point: Vec2) -> Command {
+        let controlled = self.taker_ball[..self.takers]
+            .iter()
+            .any(|&d| d < KICKABLE_AREA);
+        intercept_with(
+            &view.keepers[me],
+            view.ball,
+            self.path.at(1),
+            controlled,
+            || point,
+        )
+    }
+
+    /// [`taker`] for taker `me`; `mark` holds the marking point once a taker has needed
+    /// it (the same for every marking taker of the cycle; pass `None` at first).
+    pub fn taker(
+        &self,
+        view: &View<'_>,
+        me: usize,
+        fastest_keeper: usize,
+        mark: &mut Option<Vec2>,
+    ) -> Command {
+        let p = &view.takers[me];
+        let ball = view.ball;
+        let takers = &self.taker_ball[..self.takers];
+        let keepers = &self.keeper_ball[..self.keepers];
+        let d_me = takers[me];
+        let closer = |i: usize| {
+            let d = takers[i];
+            d < d_me || (d == d_me && i < me)
+        };
+        let rank = (0..takers.len()).filter(|&i| i != me && closer(i)).count();
+        if d_me < KICKABLE_AREA && rank == 0 {
+            return hold_ball(p, ball, view.keepers, 0.3);
+        }
+        if takers.len() > 2 && rank >= 2 {
+            let mark = *mark.get_or_insert_with(|| mark_point(view, fastest_keeper));
+            if p.body.pos.dist(mark) < 2.0 {
+                return turn_body_to(p, ball.pos);
+            }
+            return move_to(p, mark, 25.0);
+        }
+        let closest_player_is_taker = takers
+            .iter()
+            .enumerate()
+            .any(|(i, &d)| i != me && d < KICKABLE_AREA && keepers.iter().all(|&k| k > d));
+        if closest_player_is_taker {
+            return turn_body_to(p, ball.pos);
+        }
+        let controlled = keepers.iter().any(|&d| d < KICKABLE_AREA);
+        intercept_with(p, ball, self.path.at(1), controlled, || {
+            intercept_point_on(p, &self.path).1
+        })
+    }
+}
+
+/// The marking point of [`taker`]'s rule 2: 4 m from the most open keeper (fewest takers
+/// in the cone from `with_ball`, the keeper fastest to the ball) toward the ball, minus
+/// the framework's 1 m in x.
+fn mark_point(view: &View<'_>, with_ball: usize) -> Vec2 {
+    let from = view.keepers[with_ball].body.pos;
+    let mut seen = [Seen {
+        rel: Vec2::default(),
+        dist: 0.0,
+    }; MAX_TAKERS];
+    for (s, t) in seen.iter_mut().zip(view.takers) {
+        *s = Seen::new(from, t.body.pos);
+    }
+    let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
+    let mut best = (usize::MAX, with_ball);
+    for (k, keeper) in view.keepers.iter().enumerate() {
+        if k == with_ball {
+            continue;
+        }
+        let n = Cone::new(from, keeper.body.pos)
+            .map_or(0, |c| seen.iter().filter(|&&q| c.contains(q)).count());
+        if n < best.0 {
+            best = (n, k);
+        }
+    }
+    let o = view.keepers[best.1].body.pos;
+    let base = o - Vec2::new(1.0, 0.0);
+    base + Vec2::polar(4.0, (view.ball.pos - base).dir())
+}
+
 /// The taker behaviour of `KeepawayPlayer::taker()` for taker `me`, given the keeper
 /// fastest to the ball ([`fastest_to_ball`] of the keepers, computed once per cycle).
 ///
@@ -394,54 +940,7 @@ pub fn get_open(view: &View<'_>, me: usize, field: &OpenField) -> Command {
 /// 3. if another taker is the player closest to the ball and can kick it, face the ball;
 /// 4. otherwise intercept.
 pub fn taker(view: &View<'_>, me: usize, fastest_keeper: usize) -> Command {
-    let p = &view.takers[me];
-    let ball = view.ball;
-    let d_me = p.body.pos.dist(ball.pos);
-    let closer = |i: usize| {
-        let d = view.takers[i].body.pos.dist(ball.pos);
-        d < d_me || (d == d_me && i < me)
-    };
-    let rank = (0..view.takers.len())
-        .filter(|&i| i != me && closer(i))
-        .count();
-    if d_me < KICKABLE_AREA && rank == 0 {
-        return hold_ball(p, ball, view.keepers, 0.3);
-    }
-    if view.takers.len() > 2 && rank >= 2 {
-        let with_ball = fastest_keeper;
-        let from = view.keepers[with_ball].body.pos;
-        let mut best = (usize::MAX, with_ball);
-        for (k, keeper) in view.keepers.iter().enumerate() {
-            if k == with_ball {
-                continue;
-            }
-            let n = view
-                .takers
-                .iter()
-                .filter(|t| in_cone(from, keeper.body.pos, t.body.pos))
-                .count();
-            if n < best.0 {
-                best = (n, k);
-            }
-        }
-        let o = view.keepers[best.1].body.pos;
-        let base = o - Vec2::new(1.0, 0.0);
-        let mark = base + Vec2::polar(4.0, (ball.pos - base).dir());
-        if p.body.pos.dist(mark) < 2.0 {
-            return turn_body_to(p, ball.pos);
-        }
-        return move_to(p, mark, 25.0);
-    }
-    let closest_player_is_taker = view.takers.iter().enumerate().any(|(i, t)| {
-        i != me && {
-            let d = t.body.pos.dist(ball.pos);
-            d < KICKABLE_AREA && view.keepers.iter().all(|k| k.body.pos.dist(ball.pos) > d)
-        }
-    });
-    if closest_player_is_taker {
-        return turn_body_to(p, ball.pos);
-    }
-    intercept(p, ball, view.keepers)
+    Scene::new(view).taker(view, me, fastest_keeper, &mut None)
 }
 
 #[cfg(test)]
@@ -478,5 +977,179 @@ mod tests {
         let ahead = cycles_to_reach(&p, Vec2::new(5.0, 0.0));
         let behind = cycles_to_reach(&p, Vec2::new(-5.0, 0.0));
         assert!(ahead >= 4 && behind == ahead + 1, "{ahead} {behind}");
+    }
+
+    /// A small deterministic generator for the equivalence tests (uniform in [0, 1)).
+    fn unit(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn random_player(state: &mut u64) -> Player {
+        // Mostly the speeds play gives (≤ 0.5 m/cycle), some pushed above the 1.05 cap.
+        let top = if unit(state) < 0.1 { 3.0 } else { 0.5 };
+        let vel = Vec2::polar(top * unit(state), 360.0 * unit(state) - 180.0);
+        let mut p = Player::default();
+        p.body.pos = Vec2::new(30.0 * unit(state) - 15.0, 30.0 * unit(state) - 15.0);
+        p.body.vel = vel;
+        p.angle = 360.0 * unit(state) - 180.0;
+        p
+    }
+
+    fn reaches(r: &Runner, target: Vec2, limit: u32) -> bool {
+        let rel = target - r.pos;
+        r.decide(rel, rel.norm() - REACH, limit)
+    }
+
+    fn random_ball(state: &mut u64) -> Body {
+        Body {
+            pos: Vec2::new(30.0 * unit(state) - 15.0, 30.0 * unit(state) - 15.0),
+            vel: Vec2::polar(3.0 * unit(state), 360.0 * unit(state) - 180.0),
+            ..Body::default()
+        }
+    }
+
+    #[test]
+    fn reach_bounds_agree_with_the_count() {
+        let mut state = 7;
+        for _ in 0..2_000 {
+            let p = random_player(&mut state);
+            let r = Runner::new(&p);
+            let dir = 360.0 * unit(&mut state) - 180.0;
+            // A sweep through every distance band, then targets at random.
+            for step in 0..400 {
+                let t = p.body.pos + Vec2::polar(0.1 * f64::from(step), dir);
+                for limit in 0..=INTERCEPT_HORIZON {
+                    assert_eq!(
+                        reaches(&r, t, limit),
+                        r.count(t, limit) <= limit,
+                        "{p:?} {t:?} {limit}"
+                    );
+                }
+            }
+            for _ in 0..50 {
+                let t = Vec2::new(
+                    40.0 * unit(&mut state) - 20.0,
+                    40.0 * unit(&mut state) - 20.0,
+                );
+                let limit = (unit(&mut state) * 31.0) as u32;
+                assert_eq!(reaches(&r, t, limit), r.count(t, limit) <= limit);
+            }
+        }
+    }
+
+    #[test]
+    fn interception_on_a_path_is_the_direct_scan() {
+        let mut state = 11;
+        for _ in 0..5_000 {
+            let p = random_player(&mut state);
+            let ball = random_ball(&mut state);
+            let path = BallPath::new(&ball);
+            // The reference: the scan with the full count at every cycle.
+            let mut direct = (
+                INTERCEPT_HORIZON + 1,
+                predict_ball(&ball, INTERCEPT_HORIZON),
+            );
+            for i in 1..=INTERCEPT_HORIZON {
+                let b = predict_ball(&ball, i);
+                if cycles_to_reach(&p, b) <= i {
+                    direct = (i, b);
+                    break;
+                }
+            }
+            assert_eq!(intercept_point_on(&p, &path), direct);
+            assert_eq!(intercept_point(&p, &ball), direct);
+        }
+    }
+
+    #[test]
+    fn fastest_to_ball_is_the_least_scan() {
+        let mut state = 13;
+        for n in 0..4_000 {
+            let set: [Player; MAX_KEEPERS] = core::array::from_fn(|_| random_player(&mut state));
+            let set = &set[..1 + n % MAX_KEEPERS];
+            let ball = random_ball(&mut state);
+            let mut naive = (0, u32::MAX, Vec2::default());
+            for (i, p) in set.iter().enumerate() {
+                let (c, point) = intercept_point(p, &ball);
+                if c < naive.1 {
+                    naive = (i, c, point);
+                }
+            }
+            assert_eq!(fastest_on(set, &BallPath::new(&ball)), naive);
+            assert_eq!(fastest_to_ball(set, &ball), (naive.0, naive.1));
+        }
+    }
+
+    /// GetOpen as first written: every (point, taker) cone tested with `in_cone`, every
+    /// free point's congestion summed over the others in player order.
+    fn get_open_point_reference(view: &View<'_>, me: usize, from: Vec2) -> Vec2 {
+        let mut best = (f64::INFINITY, Vec2::default());
+        for point in get_open_grid(view.half) {
+            if view.takers.iter().any(|t| in_cone(from, point, t.body.pos)) {
+                continue;
+            }
+            let mut congestion = 0.0;
+            for (o, p) in view.keepers.iter().chain(view.takers).enumerate() {
+                let d = p.body.pos.dist(point);
+                if o != me && d > 0.0 {
+                    congestion += 1.0 / d;
+                }
+            }
+            if congestion < best.0 {
+                best = (congestion, point);
+            }
+        }
+        best.1
+    }
+
+    #[test]
+    fn get_open_matches_the_per_point_reference() {
+        let mut state = 17;
+        let half = Vec2::new(12.5, 12.5);
+        let grid = get_open_grid(half);
+        for n in 0..20_000 {
+            let (k, t) = (2 + n % 5, 1 + n % 5);
+            let mut players = [Player::default(); MAX_KEEPERS + MAX_TAKERS];
+            for i in 0..k + t {
+                let kind = unit(&mut state);
+                players[i].body.pos = if kind < 0.1 {
+                    // On a grid point (a zero distance).
+                    grid[(unit(&mut state) * 25.0) as usize]
+                } else if kind < 0.4 && i > 0 {
+                    // The mirror image of another player (equal congestions).
+                    let q = players[i - 1].body.pos;
+                    Vec2::new(-q.x, q.y)
+                } else {
+                    Vec2::new(
+                        26.0 * unit(&mut state) - 13.0,
+                        26.0 * unit(&mut state) - 13.0,
+                    )
+                };
+            }
+            let (keepers, takers) = players[..k + t].split_at(k);
+            let ball = Body::default();
+            let view = View {
+                ball: &ball,
+                keepers,
+                takers,
+                half,
+            };
+            let from = if unit(&mut state) < 0.2 {
+                Vec2::new(0.0, 0.0)
+            } else {
+                keepers[0].body.pos
+            };
+            let field = OpenField::new(&view, from);
+            for me in 0..=k {
+                assert_eq!(
+                    field.best_for(me),
+                    get_open_point_reference(&view, me, from),
+                    "{n} {me}"
+                );
+            }
+        }
     }
 }
