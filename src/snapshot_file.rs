@@ -3,7 +3,9 @@
 //!
 //! [`save_q`] encodes a Q-function and replaces the file with [`write_atomic`], so a reader
 //! sees either the old snapshot or the new one, never a half-written file; [`load_q`]
-//! reads a file and validates every byte before it returns weights.
+//! reads a file and validates every byte before it returns weights. [`save_q_with`] and
+//! [`load_q_with`] do the same with a source's [`Extras`] (its observation box and visit
+//! bitmap, format version 2).
 
 use std::ffi::OsString;
 use std::fmt;
@@ -12,7 +14,11 @@ use std::io::{self, Write};
 use std::path::Path;
 
 use td_transfer::qfunction::QMeta;
-use td_transfer::snapshot::{self, SnapshotError, decode_meta, decode_weights, encoded_len};
+use td_transfer::recognition::ObservationBox;
+use td_transfer::snapshot::{
+    self, Extras, SnapshotError, decode_info, decode_meta, decode_observation_box, decode_visits,
+    decode_weights, encoded_len_with,
+};
 
 /// Why a snapshot file could not be saved or loaded.
 #[derive(Debug)]
@@ -181,10 +187,25 @@ fn write_and_sync(file: &mut File, bytes: &[u8], fault: Option<SaveFault>) -> io
 /// `meta`, the wrong number of weights, a NaN or infinite weight), checked before the
 /// file is touched; [`SnapshotFileError::Io`] with the errors of [`write_atomic`].
 pub fn save_q(path: &Path, meta: &QMeta, weights: &[f64]) -> Result<(), SnapshotFileError> {
-    // Validate first: encoded_len of an invalid meta is only a saturated bound.
+    save_q_with(path, meta, weights, Extras::NONE)
+}
+
+/// [`save_q`] with `extras`: a version-2 snapshot when an observation box or a visit
+/// bitmap is given ([`snapshot::encode_with`]), version 1 otherwise.
+///
+/// # Errors
+/// Those of [`save_q`], and of [`snapshot::encode_with`] for extras that do not fit
+/// `meta`, checked before the file is touched.
+pub fn save_q_with(
+    path: &Path,
+    meta: &QMeta,
+    weights: &[f64],
+    extras: Extras<'_>,
+) -> Result<(), SnapshotFileError> {
+    // Validate first: encoded_len_with of an invalid meta is only a saturated bound.
     snapshot::check_meta(meta)?;
-    let mut bytes = vec![0u8; encoded_len(meta)];
-    let len = snapshot::encode(meta, weights, &mut bytes)?;
+    let mut bytes = vec![0u8; encoded_len_with(meta, extras)];
+    let len = snapshot::encode_with(meta, weights, extras, &mut bytes)?;
     bytes.truncate(len);
     write_atomic(path, &bytes)?;
     Ok(())
@@ -203,4 +224,43 @@ pub fn load_q(path: &Path) -> Result<(QMeta, Vec<f64>), SnapshotFileError> {
     let mut weights = vec![0.0; meta.num_weights()];
     let meta = decode_weights(&bytes, &mut weights)?;
     Ok((meta, weights))
+}
+
+/// A snapshot file's contents with its extras ([`load_q_with`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedQ {
+    /// The Q-function's shape.
+    pub meta: QMeta,
+    /// Its `meta.num_weights()` weights, bit for bit as saved.
+    pub weights: Vec<f64>,
+    /// The source task's observation box, if the file stores one.
+    pub observation_box: Option<ObservationBox>,
+    /// The visit bitmap (`ceil(meta.num_weights() / 8)` bytes, the bytes of a
+    /// [`td_transfer::recognition::VisitMap`]), if the file stores one.
+    pub visits: Option<Vec<u8>>,
+}
+
+/// Loads the snapshot at `path`, of either format version, with its extras.
+///
+/// # Errors
+/// Those of [`load_q`].
+pub fn load_q_with(path: &Path) -> Result<LoadedQ, SnapshotFileError> {
+    let bytes = fs::read(path)?;
+    let info = decode_info(&bytes)?;
+    let mut weights = vec![0.0; info.meta.num_weights()];
+    let meta = decode_weights(&bytes, &mut weights)?;
+    let observation_box = decode_observation_box(&bytes)?;
+    let visits = if info.has_visits {
+        let mut v = vec![0u8; snapshot::visits_len(&meta)];
+        decode_visits(&bytes, &mut v)?;
+        Some(v)
+    } else {
+        None
+    };
+    Ok(LoadedQ {
+        meta,
+        weights,
+        observation_box,
+        visits,
+    })
 }

@@ -1,10 +1,15 @@
 //! Property tests of the snapshot format: encode → decode is the identity on random shapes
-//! and weights (bit for bit, −0.0 and subnormals included), re-encoding gives the same
-//! bytes, and any single flipped bit is an error.
+//! and weights (bit for bit, −0.0 and subnormals included), with or without an observation
+//! box and a visit bitmap (format version 2), re-encoding gives the same bytes, and any
+//! single flipped bit is an error.
 
 use proptest::prelude::*;
 use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
-use td_transfer::snapshot::{decode_meta, decode_weights, encode, encoded_len};
+use td_transfer::recognition::ObservationBox;
+use td_transfer::snapshot::{
+    Extras, decode_info, decode_meta, decode_observation_box, decode_visits, decode_weights,
+    encode, encode_with, encoded_len, encoded_len_with, visits_len,
+};
 
 /// Finite floats of every kind: signed zeros, subnormals, normals of every exponent.
 fn finite() -> impl Strategy<Value = f64> {
@@ -96,5 +101,61 @@ proptest! {
         let mut out = vec![0.0; s.weights.len()];
         prop_assert!(decode_weights(&buf, &mut out).is_err());
         prop_assert!(out.iter().all(|&w| w == 0.0), "out written on error");
+    }
+
+    /// Version 2: a box and a bitmap of random contents survive the round trip, the
+    /// snapshot re-encodes to the same bytes, and any flipped bit is an error.
+    #[test]
+    fn extras_round_trip_and_flips_are_errors(
+        s in snapshot(),
+        with_box in any::<bool>(),
+        with_visits in any::<bool>(),
+        lows in proptest::collection::vec(-1e6f64..1e6, MAX_INPUTS),
+        spans in proptest::collection::vec(0f64..1e6, MAX_INPUTS),
+        seed in any::<u64>(),
+        at in any::<proptest::sample::Index>(),
+        bit in 0u8..8,
+    ) {
+        let n = s.meta.num_inputs as usize;
+        let highs: Vec<f64> = lows.iter().zip(&spans).map(|(l, d)| l + d).collect();
+        let b = ObservationBox::new(&lows[..n], &highs[..n]).unwrap();
+        let w = s.weights.len();
+        let mut v: Vec<u8> = (0..visits_len(&s.meta))
+            .map(|i| (seed.rotate_left(i as u32 % 64) ^ i as u64) as u8)
+            .collect();
+        if w % 8 != 0 {
+            v[w / 8] &= (1u8 << (w % 8)) - 1;
+        }
+        let extras = Extras {
+            observation_box: with_box.then_some(&b),
+            visits: with_visits.then_some(&v[..]),
+        };
+        let len = encoded_len_with(&s.meta, extras);
+        let mut buf = vec![0u8; len];
+        prop_assert_eq!(encode_with(&s.meta, &s.weights, extras, &mut buf), Ok(len));
+        let info = decode_info(&buf).unwrap();
+        prop_assert_eq!(info.version, if with_box || with_visits { 2 } else { 1 });
+        prop_assert_eq!((info.has_observation_box, info.has_visits), (with_box, with_visits));
+        let mut out = vec![0.0; w];
+        let meta = decode_weights(&buf, &mut out).unwrap();
+        prop_assert_eq!(bits(&out), bits(&s.weights));
+        let back_box = decode_observation_box(&buf).unwrap();
+        prop_assert_eq!(back_box, with_box.then_some(b));
+        let mut back_v = vec![0u8; v.len()];
+        prop_assert_eq!(decode_visits(&buf, &mut back_v), Ok(with_visits));
+        if with_visits {
+            prop_assert_eq!(&back_v, &v);
+        }
+        let again_extras = Extras {
+            observation_box: back_box.as_ref(),
+            visits: with_visits.then_some(&back_v[..]),
+        };
+        let mut again = vec![0u8; len];
+        prop_assert_eq!(encode_with(&meta, &out, again_extras, &mut again), Ok(len));
+        prop_assert_eq!(&again, &buf);
+
+        let i = at.index(len);
+        buf[i] ^= 1 << bit;
+        prop_assert!(decode_info(&buf).is_err(), "flip at byte {i} bit {bit} accepted");
     }
 }

@@ -10,12 +10,16 @@ use rand_core::SeedableRng;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar2D, POSITION_TILE_WIDTH, VELOCITY_TILE_WIDTH};
 use td_transfer::qfunction::{QMeta, TileLayout};
-use td_transfer::recognition::NoVisits;
-use td_transfer::snapshot::SnapshotError;
+use td_transfer::reading::Recognition;
+use td_transfer::recognition::{NoVisits, VisitMap, VisitRecorder};
+use td_transfer::snapshot::{Extras, SnapshotError};
 use td_transfer::tiles::{HashedTiles, JointTiling};
+use td_transfer::transfer::{FrozenQ, SourceQ};
 use td_transfer::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 use td_transfer_lab::mountain_car::run::{HeapSarsa, TRACE_CAP, heap_agent, run_episode};
-use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q, save_q, write_atomic};
+use td_transfer_lab::snapshot_file::{
+    SnapshotFileError, load_q, load_q_with, save_q, save_q_with, write_atomic,
+};
 
 const TILINGS: u32 = 14;
 const BITS: u32 = 12;
@@ -41,6 +45,11 @@ fn names_in(dir: &Path) -> Vec<String> {
 
 /// A Mountain Car 2D agent after a few episodes of learning.
 fn trained_agent() -> HeapSarsa {
+    trained_recording(&mut NoVisits)
+}
+
+/// [`trained_agent`], recording its visits into `visits`.
+fn trained_recording(visits: &mut impl VisitRecorder) -> HeapSarsa {
     let config = SarsaConfig::new(MountainCar2D::ACTIONS, TILINGS as usize);
     let mut features = MountainCar2D::features(TILINGS, HashedTiles::new(BITS).unwrap()).unwrap();
     let mut agent = heap_agent(config, 1 << BITS).unwrap();
@@ -52,7 +61,7 @@ fn trained_agent() -> HeapSarsa {
             &mut agent,
             &mut features,
             &mut NoTransfer,
-            NoVisits,
+            &mut *visits,
             &mut rng,
         )
         .unwrap();
@@ -151,6 +160,88 @@ fn trained_weights_round_trip_bit_identically() {
     assert_eq!(q_a.map(f64::to_bits), q_b.map(f64::to_bits));
     assert!(q_a.iter().any(|&q| q != 0.0));
     assert_eq!(names_in(&dir), ["mc2d.tdtq"]);
+}
+
+#[test]
+fn a_source_with_box_and_visits_round_trips_and_recognizes_as_before() {
+    let dir = scratch("version_two");
+    let mut visits = VisitMap::new(vec![0u8; (1 << BITS) / 8], 1 << BITS).unwrap();
+    let agent = trained_recording(&mut visits);
+    let weights = agent.q_function().weights().to_vec();
+    let observation_box = MountainCar2D::observation_box();
+    let path = dir.join("mc2d-v2.tdtq");
+    let extras = Extras {
+        observation_box: Some(&observation_box),
+        visits: Some(visits.as_bytes()),
+    };
+    save_q_with(&path, &meta_2d(), &weights, extras).unwrap();
+    assert_eq!(
+        fs::metadata(&path).unwrap().len(),
+        36 + 16 + 32 + 8 * (1u64 << BITS) + (1u64 << BITS) / 8
+    );
+    let loaded = load_q_with(&path).unwrap();
+    assert_eq!(loaded.observation_box, Some(observation_box));
+    assert_eq!(loaded.visits.as_deref(), Some(visits.as_bytes()));
+    assert_eq!(
+        loaded
+            .weights
+            .iter()
+            .map(|w| w.to_bits())
+            .collect::<Vec<_>>(),
+        weights.iter().map(|w| w.to_bits()).collect::<Vec<_>>()
+    );
+    // The version-1 loader reads the same weights.
+    assert_eq!(load_q(&path).unwrap().1, loaded.weights);
+
+    let source = |meta, w: Vec<f64>, b, v: Vec<u8>| {
+        FrozenQ::new(meta, w)
+            .unwrap()
+            .with_observation_box(b)
+            .unwrap()
+            .with_visits(VisitMap::new(v, 1 << BITS).unwrap())
+            .unwrap()
+    };
+    let saved = source(
+        meta_2d(),
+        weights,
+        observation_box,
+        visits.as_bytes().to_vec(),
+    );
+    let back = source(
+        loaded.meta,
+        loaded.weights,
+        loaded.observation_box.unwrap(),
+        loaded.visits.unwrap(),
+    );
+    let mut seen = [0usize; 2];
+    for state in [
+        [-0.5, 0.0],
+        [-0.52, 0.001],
+        [0.5, 0.06],
+        [-1.1, -0.06],
+        [3.0, 0.5],
+    ] {
+        for r in Recognition::ALL {
+            let got = back.recognizes(&state, *r).unwrap();
+            assert_eq!(
+                got,
+                saved.recognizes(&state, *r).unwrap(),
+                "{state:?} {r:?}"
+            );
+            if *r == Recognition::Visited {
+                seen[usize::from(got)] += 1;
+            }
+        }
+    }
+    assert!(
+        seen[0] > 0 && seen[1] > 0,
+        "visited and unvisited states: {seen:?}"
+    );
+
+    // A version-1 file has no extras.
+    let (v1, _) = saved_snapshot(&dir);
+    let plain = load_q_with(&v1).unwrap();
+    assert_eq!((plain.observation_box, plain.visits), (None, None));
 }
 
 #[test]

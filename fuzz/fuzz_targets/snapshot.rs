@@ -1,25 +1,29 @@
-//! The weight/snapshot loader: `snapshot::decode_meta` / `decode_weights` on arbitrary
-//! bytes, the lab's `load_q` on the same bytes written to a file, and an
-//! encode → decode round trip of a Q-function built from the bytes.
+//! The weight/snapshot loader: `snapshot::decode_meta` / `decode_info` /
+//! `decode_weights` / `decode_observation_box` / `decode_visits` on arbitrary bytes (format
+//! versions 1 and 2), the lab's `load_q` and `load_q_with` on the same bytes written to a
+//! file, and an encode → decode round trip of a Q-function (with or without an
+//! observation box and a visit bitmap) built from the bytes.
 //!
 //! Invariants:
 //! - nothing panics; every failure is a `SnapshotError` (or an I/O error from the file);
-//! - `decode_meta` and `decode_weights` agree, and `load_q` agrees with both;
-//! - a snapshot that decodes is canonical: encoding its meta and weights again gives the
-//!   input byte for byte, and its length is `encoded_len(meta)`;
-//! - a valid Q-function encodes, decodes to the same meta and the same weight bits, and
-//!   any one changed byte of its encoding is rejected.
+//! - the decoders agree, and `load_q` / `load_q_with` agree with them;
+//! - a snapshot that decodes is canonical: encoding its meta, weights and extras again
+//!   gives the input byte for byte, and its length is `encoded_len_with(meta, extras)`;
+//! - a valid Q-function encodes, decodes to the same meta, the same weight bits and the
+//!   same extras, and any one changed byte of its encoding is rejected.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 use td_transfer::qfunction::{MAX_INPUTS, QMeta, TileLayout};
+use td_transfer::recognition::ObservationBox;
 use td_transfer::snapshot::{
-    SnapshotError, check_meta, decode_meta, decode_weights, encode, encoded_len,
+    Extras, SnapshotError, check_meta, decode_info, decode_meta, decode_observation_box,
+    decode_visits, decode_weights, encode_with, encoded_len_with, visits_len,
 };
 use td_transfer_fuzz::Input;
-use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q};
+use td_transfer_lab::snapshot_file::{SnapshotFileError, load_q, load_q_with};
 
 /// One file per fuzzing process, rewritten for every input (tmpfs when there is one).
 fn scratch_file() -> &'static PathBuf {
@@ -57,12 +61,47 @@ fn check_raw(bytes: &[u8]) {
         (r, m) => panic!("wrong-length decode gave {r:?} for {m:?}"),
     }
 
-    if let Ok(meta) = meta {
+    // The extras' decoders: the same verdict, and what decode_info says is there.
+    let info = decode_info(bytes);
+    assert_eq!(
+        info.map(|i| i.meta),
+        meta,
+        "decode_info and decode_meta disagree"
+    );
+    let observation_box = decode_observation_box(bytes);
+    let mut visits = vec![0x5Au8; meta.as_ref().map_or(0, visits_len)];
+    let has_visits = decode_visits(bytes, &mut visits);
+    match &info {
+        Ok(i) => {
+            assert_eq!(
+                observation_box.as_ref().map(Option::is_some),
+                Ok(i.has_observation_box)
+            );
+            assert_eq!(has_visits, Ok(i.has_visits));
+        }
+        Err(e) => {
+            assert_eq!(observation_box.as_ref().err(), Some(e));
+            assert_eq!(has_visits.as_ref().err(), Some(e));
+            assert!(
+                visits.iter().all(|&b| b == 0x5A),
+                "visits written on failure"
+            );
+        }
+    }
+
+    if let (Ok(meta), Ok(info), Ok(observation_box)) = (meta, info, observation_box) {
         assert_eq!(meta.validate(), Ok(()));
-        assert_eq!(encoded_len(&meta), bytes.len());
+        let extras = Extras {
+            observation_box: observation_box.as_ref(),
+            visits: info.has_visits.then_some(&visits[..]),
+        };
+        assert_eq!(encoded_len_with(&meta, extras), bytes.len());
         assert!(weights.iter().all(|w| w.is_finite()));
         let mut again = vec![0u8; bytes.len()];
-        assert_eq!(encode(&meta, &weights, &mut again), Ok(bytes.len()));
+        assert_eq!(
+            encode_with(&meta, &weights, extras, &mut again),
+            Ok(bytes.len())
+        );
         assert_eq!(again, bytes, "a decoded snapshot re-encodes differently");
     }
 
@@ -81,6 +120,18 @@ fn check_raw(bytes: &[u8]) {
         }
         (Err(SnapshotFileError::Snapshot(e)), Err(m)) => assert_eq!(e, m),
         (r, m) => panic!("load_q gave {r:?}, decode gave {m:?}"),
+    }
+    match (load_q_with(path), decode_info(bytes)) {
+        (Ok(loaded), Ok(info)) => {
+            assert_eq!(loaded.meta, info.meta);
+            assert_eq!(loaded.observation_box.is_some(), info.has_observation_box);
+            assert_eq!(loaded.visits.is_some(), info.has_visits);
+            if let Some(v) = &loaded.visits {
+                assert_eq!(v, &visits);
+            }
+        }
+        (Err(SnapshotFileError::Snapshot(e)), Err(m)) => assert_eq!(e, m),
+        (r, m) => panic!("load_q_with gave {r:?}, decode_info gave {m:?}"),
     }
 }
 
@@ -113,14 +164,51 @@ fn check_round_trip(input: &mut Input<'_>) {
         _ => input.below(8),
     };
     let weights: Vec<f64> = (0..n).map(|_| input.f64()).collect();
-    let len = encoded_len(&meta);
+    // Optional extras: a box of (usually) one range per input, a bitmap of (usually) the
+    // right length; both may be invalid.
+    let observation_box = if input.bool() {
+        let k = if input.u8() < 240 {
+            num_inputs
+        } else {
+            1 + input.below(MAX_INPUTS)
+        };
+        let low: Vec<f64> = (0..k).map(|_| input.f64()).collect();
+        let high: Vec<f64> = low.iter().map(|l| l + input.f64().abs().min(1e6)).collect();
+        ObservationBox::new(&low, &high).ok()
+    } else {
+        None
+    };
+    let visits: Option<Vec<u8>> = input.bool().then(|| {
+        let want = meta.checked_num_weights().map_or(0, |w| w.div_ceil(8));
+        let k = if want <= 1 << 9 {
+            input.length_near(want, want + 1)
+        } else {
+            input.below(8)
+        };
+        let mut v: Vec<u8> = input.bytes(k).to_vec();
+        v.resize(k, 0);
+        // Mostly keep the bits past the last weight clear, as a real map does.
+        if input.u8() < 200
+            && let Some(w) = meta.checked_num_weights()
+            && w % 8 != 0
+            && let Some(last) = v.get_mut(w / 8)
+        {
+            *last &= (1u8 << (w % 8)) - 1;
+        }
+        v
+    });
+    let extras = Extras {
+        observation_box: observation_box.as_ref(),
+        visits: visits.as_deref(),
+    };
+    let len = encoded_len_with(&meta, extras);
     let buf_len = if len <= (1 << 16) {
         input.length_near(len, len + 16)
     } else {
         input.below(64)
     };
     let mut buf = vec![0xA5u8; buf_len];
-    let result = encode(&meta, &weights, &mut buf);
+    let result = encode_with(&meta, &weights, extras, &mut buf);
     let valid = check_meta(&meta);
     match result {
         Ok(written) => {
@@ -148,6 +236,12 @@ fn check_round_trip(input: &mut Input<'_>) {
                     .zip(&weights)
                     .all(|(a, b)| a.to_bits() == b.to_bits())
             );
+            assert_eq!(decode_observation_box(bytes), Ok(observation_box));
+            let mut v = vec![0u8; visits.as_ref().map_or(0, Vec::len)];
+            assert_eq!(decode_visits(bytes, &mut v), Ok(visits.is_some()));
+            if let Some(visits) = &visits {
+                assert_eq!(&v, visits);
+            }
             // One changed byte anywhere is always detected (CRC-32 catches every error
             // burst up to 32 bits; a changed length field changes the expected length).
             let at = input.below(len);
@@ -167,6 +261,7 @@ fn check_round_trip(input: &mut Input<'_>) {
             if let Err(v) = valid {
                 assert_eq!(e, v, "encode and validate disagree");
             }
+            // Otherwise the weights, the extras or the buffer were at fault.
         }
     }
 }
