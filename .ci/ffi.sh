@@ -76,6 +76,12 @@ run_hosts() {
   shift
   "$@" "$bin/golden_tiles-$suffix" tests/data
   "$@" "$bin/mc_transfer-$suffix" "${episodes[@]}" 1 "$work/source-$suffix.tdtq"
+  # A non-default reading, and an unknown name: exit status 2 with the valid names.
+  "$@" "$bin/mc_transfer-$suffix" "${episodes[@]}" 1 "$work/source-$suffix.tdtq" zero visited random
+  local rc=0
+  "$@" "$bin/mc_transfer-$suffix" 3 2 1 "$work/source-$suffix.tdtq" zero seen first \
+    >/dev/null 2>"$work/bad-reading-$suffix.txt" || rc=$?
+  [ "$rc" = 2 ] && grep -q 'none, in-source-bounds, visited' "$work/bad-reading-$suffix.txt"
   "$@" "$bin/mc_demo-$suffix" "${episodes[@]}" 1
   mkdir -p "$work/keepaway-$suffix"
   "$@" "$bin/keepaway_smdp-$suffix" "${ka_episodes[@]}" 1 "$work/keepaway-$suffix"

@@ -48,7 +48,8 @@ skip=(
   floor_step_is_floor_division
   fast_path_gives_the_reference_indices
   # core, snapshot.rs: 32 round trips of 2 KiB tables, every flipped bit of a snapshot,
-  # random byte strings (35, 22 and 19 s of Miri's clock, two thirds of the core's total)
+  # random byte strings (35, 22 and 19 s of Miri's clock, two thirds of the core's total);
+  # the patterns also skip the version-2 tests of the same names (version_two_…)
   round_trip_of_every_input_count_and_a_larger_table
   every_flipped_bit_is_detected
   arbitrary_bytes_never_panic
@@ -60,6 +61,9 @@ skip=(
   keepaway_3v2_then_value_addition_on_4v3_through_c_is_the_core_run_bit_for_bit
   mc2d_through_c_is_the_rust_run_bit_for_bit
   value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit
+  a_non_default_reading_through_c_is_the_rust_run_bit_for_bit
+  # ffi: two MC2D episodes from scratch recording visits (thousands of steps)
+  visits_and_observation_box_setters_check_their_input
 )
 args=()
 if [ "${MIRI_FULL:-0}" != 1 ]; then

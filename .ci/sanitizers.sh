@@ -91,6 +91,7 @@ run_hosts() {
   shift
   "$@" "$bin/golden_tiles-$suffix" tests/data
   "$@" "$bin/mc_transfer-$suffix" "${episodes[@]}" 1 "$work/source-$suffix.tdtq"
+  "$@" "$bin/mc_transfer-$suffix" "${episodes[@]}" 1 "$work/source-$suffix.tdtq" zero visited random
   "$@" "$bin/mc_demo-$suffix" "${episodes[@]}" 1
   mkdir -p "$work/keepaway-$suffix"
   "$@" "$bin/keepaway_smdp-$suffix" "${ka_episodes[@]}" 1 "$work/keepaway-$suffix"

@@ -269,7 +269,7 @@ typedef enum tdt_status {
   TDT_STATUS_SNAPSHOT_UNSUPPORTED_VERSION = 12,
   /**
    * A snapshot's checksum is right but a field is out of range (shape, tile width,
-   * weight count, a non-finite weight).
+   * observation box, weight count, a non-finite weight, visit bits past the table).
    */
   TDT_STATUS_SNAPSHOT_INVALID = 13,
   /**
@@ -293,6 +293,12 @@ typedef enum tdt_status {
    * near `DBL_MAX`); it was refused and the agent is as it was before the call.
    */
   TDT_STATUS_WEIGHT_OVERFLOW = 18,
+  /**
+   * A recognition was asked of a source that holds nothing to decide it: the
+   * observation box of `in-source-bounds` or the visit map of `visited`
+   * (`tdt_transfer_set_reading`, `tdt_source_can_recognize`).
+   */
+  TDT_STATUS_RECOGNITION_UNAVAILABLE = 19,
   /**
    * An error the library did not expect (a new core error kind); see the last error.
    */
@@ -335,7 +341,9 @@ typedef struct tdt_mountain_car tdt_mountain_car;
 
 /**
  * A trained Q-function, frozen: it can be evaluated but does not learn. Create with
- * `tdt_source_from_bytes` or `tdt_source_from_file`, free with `tdt_source_free`.
+ * `tdt_source_from_bytes` or `tdt_source_from_file`, free with `tdt_source_free`. It
+ * keeps what a version-2 snapshot stores for recognition: the observation box and the
+ * visit map of its training (`tdt_source_can_recognize`).
  */
 typedef struct tdt_source tdt_source;
 
@@ -684,8 +692,15 @@ enum tdt_status tdt_agent_weights(const struct tdt_agent *agent, double *out, si
  * `num_tilings` and one tile width per state variable (`tile_widths`, `n_inputs` in
  * `1..=TDT_MAX_INPUTS`, each finite and > 0, in the variable's own unit).
  *
+ * The snapshot is format version 1 unless the agent has an observation box
+ * (`tdt_agent_set_observation_box`) or a visit map (`tdt_agent_record_visits`); then it
+ * is version 2 and carries them, so that a source loaded from it
+ * (`tdt_source_from_bytes`) can recognize states (`tdt_transfer_set_reading`). Every
+ * save function writes the same bytes.
+ *
  * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` for a description out
- * of range or whose tiles per action differ from the agent's.
+ * of range, whose tiles per action differ from the agent's, or with another number of
+ * state variables than the agent's observation box.
  *
  * # Safety
  * `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads;
@@ -740,9 +755,11 @@ enum tdt_status tdt_agent_save_file(const struct tdt_agent *agent,
                                     const char *path);
 
 /**
- * Replaces the agent's weights with those of the snapshot in `buf`. The agent restarts as
- * a new agent with these weights would (ε back to its initial value, episode count 0);
- * its random number generator continues.
+ * Replaces the agent's weights with those of the snapshot in `buf` (either format
+ * version; a version-2 snapshot's observation box and visits are not loaded into the
+ * agent, `tdt_source_from_bytes` reads them). The agent restarts as a new agent with
+ * these weights would (ε back to its initial value, episode count 0); its random number
+ * generator and its own visit map and observation box continue.
  *
  * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_EPISODE_STATE` (an episode is running);
  * `TDT_STATUS_SNAPSHOT_TRUNCATED`, `_CORRUPT`, `_UNSUPPORTED_VERSION`, `_INVALID`;
@@ -881,6 +898,55 @@ enum tdt_status tdt_agent_save_described(const struct tdt_agent *agent,
  * `agent` must be NULL or a live handle; `path` NULL or a NUL-terminated string.
  */
 enum tdt_status tdt_agent_save_file_described(const struct tdt_agent *agent, const char *path);
+
+/**
+ * Turns the recording of visits on or off. While it is on, every learning decision
+ * (`tdt_agent_start_episode`, `tdt_agent_step`, and the decisions of
+ * `tdt_mountain_car_run_episode`) marks the tiles of the action chosen, the tiles its TD
+ * update reaches, in the agent's visit map of `2^table_bits` bits (allocated, all clear,
+ * the first time recording is turned on; `2^table_bits / 8` bytes). Off, the map is kept
+ * and saved but no longer grows. Decisions with learning off are never recorded. The
+ * snapshots of an agent with a visit map carry it (format version 2), for the `visited`
+ * recognition of `tdt_transfer_set_reading`; this is the record the Rust experiments
+ * keep of a source's training.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_OUT_OF_MEMORY` (recording stays off).
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle.
+ */
+enum tdt_status tdt_agent_record_visits(struct tdt_agent *agent, bool record);
+
+/**
+ * Stores in `*out` how many of the agent's weights were visited while recording
+ * (`tdt_agent_record_visits`; 0 if it never was).
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_agent_visited_weights(const struct tdt_agent *agent, size_t *out);
+
+/**
+ * Sets the observation box of the agent's task, variable `i` in
+ * `[low[i], high[i]]` in its own units (`n_inputs` in `1..=TDT_MAX_INPUTS`, as many as
+ * the tile coder's inputs when saving), which its snapshots then carry (format version
+ * 2) for the `in-source-bounds` recognition of `tdt_transfer_set_reading`.
+ * `tdt_mountain_car_observation_box` gives Mountain Car 2D's.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (no variable or more
+ * than `TDT_MAX_INPUTS`, a `low[i] > high[i]`); `TDT_STATUS_NON_FINITE` (a NaN or
+ * infinite bound). On error the agent is unchanged.
+ *
+ * # Safety
+ * `agent` must be NULL or a live handle; `low` and `high` valid for `n_inputs` reads.
+ */
+enum tdt_status tdt_agent_set_observation_box(struct tdt_agent *agent,
+                                              const double *low,
+                                              const double *high,
+                                              size_t n_inputs);
 
 /**
  * Creates a `keepers` v `takers` keepaway task (2..=6 keepers, 1..=5 takers) on a
@@ -1325,7 +1391,9 @@ enum tdt_status tdt_mountain_car_reset_to(struct tdt_mountain_car *env,
  * `TDT_MC_POSITION_TILE_WIDTH` / `TDT_MC_VELOCITY_TILE_WIDTH`, hashed into the agent's
  * `2^table_bits` weights. `transfer` is NULL for none; its offsets join the agent's at
  * every decision, and `TDT_METHOD_RANDOM_MAPPING` draws from the agent's generator. A
- * seed therefore gives the Rust run's episode, bit for bit.
+ * seed therefore gives the Rust run's episode, bit for bit. While the agent records
+ * visits (`tdt_agent_record_visits`) every decision's chosen tiles are recorded, as the
+ * Rust experiments record a source's training.
  *
  * Errors: `TDT_STATUS_NULL_POINTER` (`env`, `agent`, `out_steps`),
  * `TDT_STATUS_LENGTH_MISMATCH` (the agent's or the transfer's actions or state do not fit
@@ -1398,6 +1466,25 @@ enum tdt_status tdt_mountain_car_tile_inputs(const struct tdt_mountain_car *env,
                                              size_t state_len,
                                              double *out,
                                              size_t out_len);
+
+/**
+ * Writes the observation box of the task into `out_low` and `out_high` (`n` values
+ * each, the state's length): for Mountain Car 2D positions in [−1.2, 0.6] and
+ * velocities in [−0.07, 0.07] (`td_transfer::mountain_car::MountainCar2D::
+ * observation_box`), the box to give `tdt_agent_set_observation_box` when training a
+ * source.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`,
+ * `TDT_STATUS_INVALID_PARAMETER` (Mountain Car 3D: the core declares a box only for the
+ * source task, 2D). On error nothing is written.
+ *
+ * # Safety
+ * `env` must be NULL or a live handle; the arrays valid for `n` writes.
+ */
+enum tdt_status tdt_mountain_car_observation_box(const struct tdt_mountain_car *env,
+                                                 double *out_low,
+                                                 double *out_high,
+                                                 size_t n);
 
 /**
  * Copies the fixed description of status code `status` into `buf` as a NUL-terminated
@@ -1516,7 +1603,8 @@ enum tdt_status tdt_tile_index(uint32_t hash_bits,
 
 /**
  * Loads a frozen source Q-function from the snapshot in `buf` (as written by
- * `tdt_agent_save`) into a new handle stored in `*out_source`.
+ * `tdt_agent_save`; format version 1 or 2, whose observation box and visit map the
+ * source keeps) into a new handle stored in `*out_source`.
  *
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_SNAPSHOT_TRUNCATED`, `_CORRUPT`,
  * `_UNSUPPORTED_VERSION`, `_INVALID`, `TDT_STATUS_INVALID_PARAMETER` (a shape the
@@ -1585,6 +1673,22 @@ enum tdt_status tdt_source_values(const struct tdt_source *source,
                                   size_t out_len);
 
 /**
+ * Stores in `*out` whether `source` can decide the recognition named `recognition`
+ * (`"none"`, `"in-source-bounds"`, `"visited"`): always for `"none"`; for the others
+ * when its snapshot stored the observation box or the visit map.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name: the
+ * last error lists the valid ones). On error `*out` is not written.
+ *
+ * # Safety
+ * `source` must be NULL or a live handle; `recognition` NULL or a NUL-terminated
+ * string; `out` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_source_can_recognize(const struct tdt_source *source,
+                                         const char *recognition,
+                                         bool *out);
+
+/**
  * Binds a transfer method to a copy of `source` and a pool of `n_mappings` mappings from
  * a target task with `target_state_len` state variables, and stores the new handle in
  * `*out_transfer`. `source` may be freed afterwards.
@@ -1622,10 +1726,39 @@ enum tdt_status tdt_transfer_new(uint32_t method,
 void tdt_transfer_free(struct tdt_transfer *transfer);
 
 /**
+ * Makes Value-Addition decide under the reading of Algorithm 1 named by `start`
+ * (`"zero"`: Algorithm 1 as printed, or `"negative-infinity"`), `recognition` (`"none"`,
+ * `"in-source-bounds"`: the mapped state lies in the source's observation box, or
+ * `"visited"`: every active source tile of the mapped state was visited in the source's
+ * training) and `ties` (`"first"` or `"random"`, drawn from the generator
+ * `tdt_transfer_offsets` is given). A new transfer decides under
+ * `"negative-infinity"`, `"none"`, `"first"` (the core's `Reading::PAPER`, justified in
+ * `td_transfer::reading`). When no mapping is recognized at a state, no value is added
+ * (all offsets 0, `out_mapping` −1) and no mapping is counted as chosen. The other
+ * methods ignore the reading. The usage statistics continue; the call copies the
+ * transfer once.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name or
+ * one that is not UTF-8: the last error names it and lists the valid ones);
+ * `TDT_STATUS_RECOGNITION_UNAVAILABLE` (`"in-source-bounds"` or `"visited"` with a source
+ * whose snapshot has no observation box or visit map; `tdt_source_can_recognize` tells
+ * beforehand); `TDT_STATUS_OUT_OF_MEMORY`. On error the transfer is unchanged.
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; `start`, `recognition` and `ties` NULL or
+ * NUL-terminated strings.
+ */
+enum tdt_status tdt_transfer_set_reading(struct tdt_transfer *transfer,
+                                         const char *start,
+                                         const char *recognition,
+                                         const char *ties);
+
+/**
  * Writes the offsets for the target state `state` (in its own units) into `out`, one per
  * target action, to be passed to `tdt_agent_start_episode` / `_step` /
  * `_truncate_episode`, and records the choice in the usage statistics. When
- * `out_mapping` is not NULL it receives the pool index used, or −1 for no transfer.
+ * `out_mapping` is not NULL it receives the pool index used, or −1 for no transfer (and
+ * for a state at which no mapping was recognized, `tdt_transfer_set_reading`).
  *
  * `agent` is NULL or the agent that will use the offsets: `TDT_METHOD_RANDOM_MAPPING`
  * then draws from the agent's generator (as the Rust experiments do, so a run is
@@ -1657,13 +1790,24 @@ enum tdt_status tdt_transfer_num_mappings(const struct tdt_transfer *transfer, s
 
 /**
  * Stores the number of decisions recorded (calls of `tdt_transfer_offsets` that used a
- * mapping) in `*out`.
+ * mapping, or under a recognition found none recognized) in `*out`.
  *
  * # Safety
  * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
  * `TDT_STATUS_NULL_POINTER`).
  */
 enum tdt_status tdt_transfer_usage_decisions(const struct tdt_transfer *transfer, uint64_t *out);
+
+/**
+ * Stores in `*out` the number of decisions at which no mapping was recognized, so that
+ * nothing was added (0 unless the reading's recognition is not `"none"`,
+ * `tdt_transfer_set_reading`).
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+ * `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_transfer_usage_unrecognized(const struct tdt_transfer *transfer, uint64_t *out);
 
 /**
  * Stores in `*out` how many decisions chose mapping `mapping`.

@@ -157,6 +157,10 @@ class Agent {
     /// Ends the episode in a terminal state.
     void end_episode(double reward) { check(tdt_agent_end_episode(handle_.get(), reward)); }
 
+    /// Records, or stops recording, the tiles of the actions taken while learning
+    /// (tdt_agent_record_visits); saves then carry the visit map (snapshot version 2).
+    void record_visits(bool on) { check(tdt_agent_record_visits(handle_.get(), on)); }
+
     /// Ends the episode at a time limit (bootstraps from `features`).
     void truncate_episode(double reward, const std::vector<uint32_t> &features,
                           const std::vector<double> &offsets = {}, uint32_t duration = 1) {
@@ -334,9 +338,26 @@ class Transfer {
         return out;
     }
 
+    /// Value-Addition decides under the reading named by `start`, `recognition` and
+    /// `ties` (tdt_transfer_set_reading); an unknown name throws tdt::Error
+    /// (TDT_STATUS_INVALID_PARAMETER, listing the valid names), a recognition the source
+    /// holds no data for TDT_STATUS_RECOGNITION_UNAVAILABLE.
+    void set_reading(const std::string &start, const std::string &recognition,
+                     const std::string &ties) {
+        check(tdt_transfer_set_reading(handle_.get(), start.c_str(), recognition.c_str(),
+                                       ties.c_str()));
+    }
+
     uint64_t decisions() const {
         uint64_t d = 0;
         check(tdt_transfer_usage_decisions(handle_.get(), &d));
+        return d;
+    }
+
+    /// Decisions at which no mapping was recognized (nothing added).
+    uint64_t unrecognized() const {
+        uint64_t d = 0;
+        check(tdt_transfer_usage_unrecognized(handle_.get(), &d));
         return d;
     }
 

@@ -1,12 +1,19 @@
 /*
  * Mountain Car 2D -> 3D transfer through the C API of td-transfer.
  *
- * Trains a Mountain Car 2D source agent, saves it to a file, loads it back as a frozen
- * source Q-function, then learns Mountain Car 3D with Value-Addition (mean criterion)
- * over the paper's pool of seven mappings, and prints both learning curves and how often
- * each mapping was chosen (Fachantidis et al., SETN 2014, Sec. 5.1, Fig. 2, Table 2).
+ * Trains a Mountain Car 2D source agent (recording the tiles it visits, with the task's
+ * observation box), saves it to a file (snapshot format version 2), loads it back as a
+ * frozen source Q-function, then learns Mountain Car 3D with Value-Addition (mean
+ * criterion) over the paper's pool of seven mappings under a reading of Algorithm 1, and
+ * prints both learning curves and how often each mapping was chosen (Fachantidis et al.,
+ * SETN 2014, Sec. 5.1, Fig. 2, Table 2).
  *
  * Usage: mc_transfer [source_episodes=50] [target_episodes=30] [seed=1] [file=mc2d_source.tdtq]
+ *                    [start=negative-infinity] [recognition=none] [ties=first]
+ *
+ * start is zero or negative-infinity, recognition none, in-source-bounds or visited, ties
+ * first or random (td_transfer::reading); an unknown name exits with status 2 and the
+ * library's message, which lists the valid names.
  *
  * The pool is written out below with the C API's tdt_index_mapping (it is the table of
  * td_transfer::mountain_car::mapping_pool; a Rust test checks that the two agree).
@@ -115,8 +122,12 @@ int main(int argc, char **argv) {
     const unsigned long target_episodes = arg(argc, argv, 2, 30);
     const uint64_t seed = (uint64_t)arg(argc, argv, 3, 1);
     const char *path = argc > 4 ? argv[4] : "mc2d_source.tdtq";
-    printf("td-transfer %s: MC2D -> MC3D, Value-Addition (mean), seed %" PRIu64 "\n",
-           tdt_version(), seed);
+    const char *start = argc > 5 ? argv[5] : "negative-infinity";
+    const char *recognition = argc > 6 ? argv[6] : "none";
+    const char *ties = argc > 7 ? argv[7] : "first";
+    printf("td-transfer %s: MC2D -> MC3D, Value-Addition (mean), seed %" PRIu64
+           ", reading %s/%s/%s\n",
+           tdt_version(), seed, start, recognition, ties);
 
     /* Source: MC2D with the paper's settings. */
     tdt_sarsa_config config;
@@ -127,11 +138,19 @@ int main(int argc, char **argv) {
     CHECK(tdt_agent_new(&config, &source_agent));
     tdt_mountain_car *mc2d = NULL;
     CHECK(tdt_mountain_car_new(2, TDT_MC_PAPER_MAX_STEPS, &mc2d));
+    /* What recognition needs: the task's box and the tiles the training visits. */
+    double low[2], high[2];
+    CHECK(tdt_mountain_car_observation_box(mc2d, low, high, 2));
+    CHECK(tdt_agent_set_observation_box(source_agent, low, high, 2));
+    CHECK(tdt_agent_record_visits(source_agent, true));
     printf("source curve (episode steps):");
     for (unsigned long e = 0; e < source_episodes; ++e) {
         printf(" %" PRIu32, run_episode(mc2d, source_agent, NULL));
     }
     printf("\n");
+    size_t visited = 0;
+    CHECK(tdt_agent_visited_weights(source_agent, &visited));
+    printf("source visited %zu of %lu weights\n", visited, 1ul << TABLE_BITS);
 
     const double widths[2] = {TDT_MC_POSITION_TILE_WIDTH, TDT_MC_VELOCITY_TILE_WIDTH};
     CHECK(tdt_agent_save_file(source_agent, TDT_LAYOUT_JOINT, TILINGS, widths, 2, path));
@@ -152,7 +171,23 @@ int main(int argc, char **argv) {
     tdt_transfer *transfer = NULL;
     CHECK(tdt_transfer_new(TDT_METHOD_VALUE_ADDITION_MEAN, 0, source, 4, pool, POOL, seed,
                            &transfer));
+    bool can = false;
+    CHECK(tdt_source_can_recognize(source, "visited", &can));
+    if (!can) {
+        fprintf(stderr, "the saved source lost its visit map\n");
+        return 1;
+    }
     tdt_source_free(source); /* the transfer keeps its own copy */
+    tdt_status reading = tdt_transfer_set_reading(transfer, start, recognition, ties);
+    if (reading == TDT_STATUS_INVALID_PARAMETER) {
+        char detail[TDT_MESSAGE_MAX];
+        CHECK(tdt_last_error_message(detail, sizeof detail, NULL));
+        fprintf(stderr, "mc_transfer: %s\n", detail);
+        tdt_transfer_free(transfer);
+        remove(path);
+        return 2;
+    }
+    CHECK(reading);
 
     /* Target: MC3D, alpha 0.2, otherwise as the source. */
     CHECK(tdt_sarsa_config_init(5, TILINGS, &config));
@@ -168,9 +203,12 @@ int main(int argc, char **argv) {
         printf("  episode %3lu: %" PRIu32 "\n", e + 1, run_episode(mc3d, target, transfer));
     }
 
-    uint64_t decisions = 0;
+    uint64_t decisions = 0, unrecognized = 0;
     CHECK(tdt_transfer_usage_decisions(transfer, &decisions));
-    printf("mapping usage over %" PRIu64 " decisions:\n", decisions);
+    CHECK(tdt_transfer_usage_unrecognized(transfer, &unrecognized));
+    printf("mapping usage over %" PRIu64 " decisions (%" PRIu64
+           " with no mapping recognized):\n",
+           decisions, unrecognized);
     for (size_t i = 0; i < POOL; ++i) {
         double share = 0.0, mean[4] = {0.0, 0.0, 0.0, 0.0};
         bool chosen = false;

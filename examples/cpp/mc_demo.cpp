@@ -2,9 +2,11 @@
 //
 // Usage: mc_demo [source_episodes=50] [target_episodes=30] [seed=1]
 //
-// Trains an MC2D source, snapshots it into memory, loads it as a frozen source, learns
-// MC3D with Value-Addition (mean) over the paper's seven mappings and prints the learning
-// curve; it also shows that a damaged snapshot is reported as a tdt::Error.
+// Trains an MC2D source recording the tiles it visits, snapshots it into memory (format
+// version 2, with the visit map), loads it as a frozen source, learns MC3D with
+// Value-Addition (mean) over the paper's seven mappings under the `visited` recognition
+// and prints the learning curve; it also shows that a damaged snapshot and an unknown
+// reading name are reported as a tdt::Error.
 #include "td_transfer.hpp"
 
 #include <cstdio>
@@ -65,6 +67,7 @@ int main(int argc, char **argv) {
         config.table_bits = kTableBits;
         config.seed = seed;
         tdt::Agent source_agent(config);
+        source_agent.record_visits(true);
         tdt::MountainCar mc2d(2);
         std::printf("source curve:");
         for (unsigned long e = 0; e < source_episodes; ++e) {
@@ -94,6 +97,14 @@ int main(int argc, char **argv) {
             {{3, 0}, {2, 1, U, U, 0}},
         };
         tdt::Transfer transfer(TDT_METHOD_VALUE_ADDITION_MEAN, source, 4, pool, seed);
+        try {
+            transfer.set_reading("negative-infinity", "seen", "first");
+            std::fprintf(stderr, "an unknown recognition was accepted\n");
+            return 1;
+        } catch (const tdt::Error &e) {
+            std::printf("unknown recognition rejected: %s\n", e.what());
+        }
+        transfer.set_reading("negative-infinity", "visited", "first");
 
         config = tdt::Agent::defaults(5, kTilings);
         config.alpha = 0.2;
@@ -105,8 +116,9 @@ int main(int argc, char **argv) {
         for (unsigned long e = 0; e < target_episodes; ++e) {
             std::printf(" %u", run_episode(mc3d, target, &transfer));
         }
-        std::printf("\nmapping shares over %llu decisions:",
-                    static_cast<unsigned long long>(transfer.decisions()));
+        std::printf("\nmapping shares over %llu decisions (%llu with none recognized):",
+                    static_cast<unsigned long long>(transfer.decisions()),
+                    static_cast<unsigned long long>(transfer.unrecognized()));
         for (size_t i = 0; i < pool.size(); ++i) {
             std::printf(" %.3f", transfer.share(i));
         }

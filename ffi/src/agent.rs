@@ -11,7 +11,8 @@ use rand_core::SeedableRng;
 use std::borrow::Cow;
 use tdt_core::policy::epsilon_greedy;
 use tdt_core::qfunction::{MAX_INPUTS, QMeta, TileLayout};
-use tdt_core::snapshot;
+use tdt_core::recognition::{ObservationBox, VisitMap, VisitRecorder};
+use tdt_core::snapshot::{self, Extras};
 use tdt_core::traces::Traces;
 use tdt_core::{Observation, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
 
@@ -76,6 +77,29 @@ pub struct tdt_agent {
     /// The tile coder set by `tdt_agent_set_tile_coder`, used by the `_described` saves
     /// and checked by loads.
     coder: Option<QMeta>,
+    /// The tiles of the actions taken while learning, once `tdt_agent_record_visits`
+    /// turned recording on; saved with the snapshot.
+    visits: Option<VisitMap<Vec<u8>>>,
+    /// Whether decisions are recorded into `visits`.
+    recording: bool,
+    /// The task's observation box from `tdt_agent_set_observation_box`; saved with the
+    /// snapshot.
+    observation_box: Option<ObservationBox>,
+}
+
+/// Where an agent's decisions are recorded: its visit map while recording, else nowhere.
+#[derive(Debug)]
+pub(crate) struct AgentVisits<'a>(Option<&'a mut VisitMap<Vec<u8>>>);
+
+impl VisitRecorder for AgentVisits<'_> {
+    fn fits(&self, tiles: &[u32]) -> Result<(), tdt_core::Error> {
+        self.0.as_ref().map_or(Ok(()), |v| v.fits(tiles))
+    }
+    fn record(&mut self, tiles: &[u32]) {
+        if let Some(v) = &mut self.0 {
+            v.record(tiles);
+        }
+    }
 }
 
 impl core::fmt::Debug for tdt_agent {
@@ -118,16 +142,85 @@ fn table_len(bits: u32) -> Result<usize, Fail> {
 }
 
 impl tdt_agent {
-    /// The learner, its generator and log2 of its table size, for the episode runner
-    /// (which learns, so it refuses an agent whose learning is off).
-    pub(crate) fn parts(&mut self) -> Result<(&mut Learner, &mut Xoshiro256PlusPlus, u32), Fail> {
+    /// The learner, its generator, log2 of its table size and its visit recorder, for
+    /// the episode runner (which learns, so it refuses an agent whose learning is off).
+    pub(crate) fn parts(
+        &mut self,
+    ) -> Result<(&mut Learner, &mut Xoshiro256PlusPlus, u32, AgentVisits<'_>), Fail> {
         if !self.learning {
             return Err(Fail::new(
                 tdt_status::InvalidParameter,
                 format_args!("the agent's learning is off (tdt_agent_set_learning)"),
             ));
         }
-        Ok((&mut self.learner, &mut self.rng, self.table_bits))
+        let visits = AgentVisits(self.visits.as_mut().filter(|_| self.recording));
+        Ok((&mut self.learner, &mut self.rng, self.table_bits, visits))
+    }
+
+    /// A learning decision on `features`: `decide` gives the learner's action, whose
+    /// tiles are then recorded while recording is on. A tile outside the table fails
+    /// before the learner is asked.
+    fn decide(
+        &mut self,
+        features: &[u32],
+        decide: impl FnOnce(&mut Learner, &mut Xoshiro256PlusPlus) -> Result<usize, tdt_core::Error>,
+    ) -> Result<u32, Fail> {
+        let n = self.learner.config().tiles_per_action;
+        let mut visits = AgentVisits(self.visits.as_mut().filter(|_| self.recording));
+        visits.fits(features)?;
+        let action = decide(&mut self.learner, &mut self.rng)?;
+        if let Some(tiles) = features.get(action * n..(action + 1) * n) {
+            visits.record(tiles);
+        }
+        Ok(action as u32)
+    }
+
+    /// What the agent's snapshot carries besides the weights: the observation box (which
+    /// must have one range per variable of `meta`) and the visits, when set.
+    fn extras(&self, meta: &QMeta) -> Result<Extras<'_>, Fail> {
+        if let Some(b) = &self.observation_box
+            && b.len() != meta.num_inputs as usize
+        {
+            return Err(Fail::new(
+                tdt_status::InvalidParameter,
+                format_args!(
+                    "the observation box has {} variables, the tile coder {}",
+                    b.len(),
+                    meta.num_inputs
+                ),
+            ));
+        }
+        Ok(Extras {
+            observation_box: self.observation_box.as_ref(),
+            visits: self.visits.as_ref().map(VisitMap::as_bytes),
+        })
+    }
+
+    /// The snapshot's length in bytes with the agent's extras.
+    fn snapshot_len(&self, meta: &QMeta) -> Result<usize, Fail> {
+        Ok(snapshot::encoded_len_with(meta, self.extras(meta)?))
+    }
+
+    /// Writes the snapshot with the agent's extras into `buf`, which must hold
+    /// [`tdt_agent::snapshot_len`] bytes; returns the length written.
+    fn save_into(&self, meta: &QMeta, buf: &mut [u8]) -> Result<usize, Fail> {
+        let extras = self.extras(meta)?;
+        let needed = snapshot::encoded_len_with(meta, extras);
+        if buf.len() < needed {
+            return Err(Fail::new(
+                tdt_status::BufferTooSmall,
+                format_args!(
+                    "output buffer has {} bytes, the snapshot needs {needed}",
+                    buf.len()
+                ),
+            ));
+        }
+        Ok(snapshot::encode_with(
+            meta,
+            &self.current_weights()?,
+            extras,
+            buf,
+        )?)
     }
 
     /// An action drawn ε-greedily from the combined values of `obs`, without learning.
@@ -208,8 +301,8 @@ impl tdt_agent {
     }
 
     fn encode(&self, meta: &QMeta) -> Result<Vec<u8>, Fail> {
-        let mut bytes = try_vec("snapshot", 0u8, snapshot::encoded_len(meta))?;
-        snapshot::encode(meta, &self.current_weights()?, &mut bytes)?;
+        let mut bytes = try_vec("snapshot", 0u8, self.snapshot_len(meta)?)?;
+        self.save_into(meta, &mut bytes)?;
         Ok(bytes)
     }
 
@@ -346,6 +439,9 @@ pub unsafe extern "C" fn tdt_agent_new(
             table_bits: config.table_bits,
             learning: true,
             coder: None,
+            visits: None,
+            recording: false,
+            observation_box: None,
         };
         // Safety: checked by `Out::new`; valid by the caller's promise.
         unsafe { out.set(into_handle(agent)) };
@@ -400,7 +496,7 @@ pub unsafe extern "C" fn tdt_agent_start_episode(
         let out = Out::new("out_action", out_action)?;
         let obs = observation(features, offsets);
         let action = if agent.learning {
-            agent.learner.start_episode(obs, &mut agent.rng)? as u32
+            agent.decide(features, |l, rng| l.start_episode(obs, rng))?
         } else {
             agent.act(obs, agent.learner.epsilon())?
         };
@@ -444,7 +540,7 @@ pub unsafe extern "C" fn tdt_agent_step(
         let out = Out::new("out_action", out_action)?;
         let obs = observation(features, offsets);
         let action = if agent.learning {
-            agent.learner.step(reward, duration, obs, &mut agent.rng)? as u32
+            agent.decide(features, |l, rng| l.step(reward, duration, obs, rng))?
         } else {
             agent.act(obs, agent.learner.epsilon())?
         };
@@ -641,8 +737,15 @@ pub unsafe extern "C" fn tdt_agent_weights(
 /// `num_tilings` and one tile width per state variable (`tile_widths`, `n_inputs` in
 /// `1..=TDT_MAX_INPUTS`, each finite and > 0, in the variable's own unit).
 ///
+/// The snapshot is format version 1 unless the agent has an observation box
+/// (`tdt_agent_set_observation_box`) or a visit map (`tdt_agent_record_visits`); then it
+/// is version 2 and carries them, so that a source loaded from it
+/// (`tdt_source_from_bytes`) can recognize states (`tdt_transfer_set_reading`). Every
+/// save function writes the same bytes.
+///
 /// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` for a description out
-/// of range or whose tiles per action differ from the agent's.
+/// of range, whose tiles per action differ from the agent's, or with another number of
+/// state variables than the agent's observation box.
 ///
 /// # Safety
 /// `agent` must be NULL or a live handle; `tile_widths` valid for `n_inputs` reads;
@@ -663,8 +766,9 @@ pub unsafe extern "C" fn tdt_agent_snapshot_len(
         let widths = unsafe { input("tile_widths", tile_widths, n_inputs) }?;
         let out = Out::new("out_len", out_len)?;
         let meta = agent.meta(layout, num_tilings, widths)?;
+        let len = agent.snapshot_len(&meta)?;
         // Safety: checked by `Out::new`; valid by the caller's promise.
-        unsafe { out.set(snapshot::encoded_len(&meta)) };
+        unsafe { out.set(len) };
         Ok(())
     })
 }
@@ -700,17 +804,7 @@ pub unsafe extern "C" fn tdt_agent_save(
         let buf = unsafe { output("buf", buf, buf_len) }?;
         let out = Out::new("out_len", out_len)?;
         let meta = agent.meta(layout, num_tilings, widths)?;
-        let needed = snapshot::encoded_len(&meta);
-        if buf.len() < needed {
-            return Err(Fail::new(
-                tdt_status::BufferTooSmall,
-                format_args!(
-                    "output buffer has {} bytes, the snapshot needs {needed}",
-                    buf.len()
-                ),
-            ));
-        }
-        let written = snapshot::encode(&meta, &agent.current_weights()?, buf)?;
+        let written = agent.save_into(&meta, buf)?;
         // Safety: checked by `Out::new`; valid by the caller's promise.
         unsafe { out.set(written) };
         Ok(())
@@ -748,9 +842,11 @@ pub unsafe extern "C" fn tdt_agent_save_file(
     })
 }
 
-/// Replaces the agent's weights with those of the snapshot in `buf`. The agent restarts as
-/// a new agent with these weights would (ε back to its initial value, episode count 0);
-/// its random number generator continues.
+/// Replaces the agent's weights with those of the snapshot in `buf` (either format
+/// version; a version-2 snapshot's observation box and visits are not loaded into the
+/// agent, `tdt_source_from_bytes` reads them). The agent restarts as a new agent with
+/// these weights would (ε back to its initial value, episode count 0); its random number
+/// generator and its own visit map and observation box continue.
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_EPISODE_STATE` (an episode is running);
 /// `TDT_STATUS_SNAPSHOT_TRUNCATED`, `_CORRUPT`, `_UNSUPPORTED_VERSION`, `_INVALID`;
@@ -953,7 +1049,7 @@ pub unsafe extern "C" fn tdt_agent_save_described(
         let buf = unsafe { output("buf", buf, buf_len) }?;
         let out = Out::new("out_len", out_len)?;
         let meta = agent.coder()?;
-        let needed = snapshot::encoded_len(&meta);
+        let needed = agent.snapshot_len(&meta)?;
         if buf.len() < needed {
             // Safety: checked by `Out::new`; valid by the caller's promise.
             unsafe { out.set(needed) };
@@ -965,7 +1061,7 @@ pub unsafe extern "C" fn tdt_agent_save_described(
                 ),
             ));
         }
-        let written = snapshot::encode(&meta, &agent.current_weights()?, buf)?;
+        let written = agent.save_into(&meta, buf)?;
         // Safety: as above.
         unsafe { out.set(written) };
         Ok(())
@@ -1007,6 +1103,86 @@ unsafe fn getter<T>(
         let value = read(agent);
         // Safety: checked by `Out::new`; valid by the caller's promise.
         unsafe { out.set(value) };
+        Ok(())
+    })
+}
+
+/// Turns the recording of visits on or off. While it is on, every learning decision
+/// (`tdt_agent_start_episode`, `tdt_agent_step`, and the decisions of
+/// `tdt_mountain_car_run_episode`) marks the tiles of the action chosen, the tiles its TD
+/// update reaches, in the agent's visit map of `2^table_bits` bits (allocated, all clear,
+/// the first time recording is turned on; `2^table_bits / 8` bytes). Off, the map is kept
+/// and saved but no longer grows. Decisions with learning off are never recorded. The
+/// snapshots of an agent with a visit map carry it (format version 2), for the `visited`
+/// recognition of `tdt_transfer_set_reading`; this is the record the Rust experiments
+/// keep of a source's training.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_OUT_OF_MEMORY` (recording stays off).
+///
+/// # Safety
+/// `agent` must be NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_record_visits(
+    agent: *mut tdt_agent,
+    record: bool,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        if record && agent.visits.is_none() {
+            let weights = table_len(agent.table_bits)?;
+            let bytes = try_vec("visit map", 0u8, VisitMap::<Vec<u8>>::bytes_for(weights))?;
+            agent.visits = Some(VisitMap::new(bytes, weights)?);
+        }
+        agent.recording = record;
+        Ok(())
+    })
+}
+
+/// Stores in `*out` how many of the agent's weights were visited while recording
+/// (`tdt_agent_record_visits`; 0 if it never was).
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_visited_weights(
+    agent: *const tdt_agent,
+    out: *mut usize,
+) -> tdt_status {
+    // Safety: the caller's promises are passed on.
+    unsafe { getter(agent, out, |a| a.visits.as_ref().map_or(0, VisitMap::count)) }
+}
+
+/// Sets the observation box of the agent's task, variable `i` in
+/// `[low[i], high[i]]` in its own units (`n_inputs` in `1..=TDT_MAX_INPUTS`, as many as
+/// the tile coder's inputs when saving), which its snapshots then carry (format version
+/// 2) for the `in-source-bounds` recognition of `tdt_transfer_set_reading`.
+/// `tdt_mountain_car_observation_box` gives Mountain Car 2D's.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (no variable or more
+/// than `TDT_MAX_INPUTS`, a `low[i] > high[i]`); `TDT_STATUS_NON_FINITE` (a NaN or
+/// infinite bound). On error the agent is unchanged.
+///
+/// # Safety
+/// `agent` must be NULL or a live handle; `low` and `high` valid for `n_inputs` reads.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_agent_set_observation_box(
+    agent: *mut tdt_agent,
+    low: *const f64,
+    high: *const f64,
+    n_inputs: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let agent = unsafe { handle_mut("agent", agent) }?;
+        // Safety: the caller promises valid arrays.
+        let low = unsafe { input("low", low, n_inputs) }?;
+        // Safety: as above.
+        let high = unsafe { input("high", high, n_inputs) }?;
+        agent.observation_box = Some(ObservationBox::new(low, high)?);
         Ok(())
     })
 }

@@ -181,6 +181,24 @@ impl<T> Out<T> {
     }
 }
 
+/// A NUL-terminated C string as UTF-8 text.
+///
+/// # Safety
+/// `text` must be NULL or a NUL-terminated string that lives for `'a`.
+pub(crate) unsafe fn text<'a>(what: &str, text: *const c_char) -> Result<&'a str, Fail> {
+    if text.is_null() {
+        return Err(null(what));
+    }
+    // Safety: non-NULL and NUL-terminated (the caller's promise).
+    let bytes = unsafe { CStr::from_ptr(text) }.to_bytes();
+    core::str::from_utf8(bytes).map_err(|_| {
+        Fail::new(
+            tdt_status::InvalidParameter,
+            format_args!("`{what}` is not UTF-8"),
+        )
+    })
+}
+
 /// A NUL-terminated path.
 ///
 /// # Safety

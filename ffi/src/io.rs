@@ -44,8 +44,10 @@ fn regular(path: &Path, meta: &fs::Metadata) -> Result<(), Fail> {
 }
 
 /// The exact length a snapshot declares in its fixed header `head`
-/// (`36 + 8 · num_inputs + 8 · 2^hash_bits`), after the checks the core makes on those
-/// bytes first: magic, version, `num_inputs`; then `hash_bits` in `1..=32`.
+/// (`36 + 8 · num_inputs + 8 · 2^hash_bits`, plus in format version 2 `16 · num_inputs`
+/// with an observation box and `2^hash_bits / 8` with a visit bitmap), after the checks
+/// the core makes on those bytes first: magic, version, `num_inputs`; then `hash_bits` in
+/// `1..=32`.
 fn declared_len(head: &[u8]) -> Result<u64, Fail> {
     // The core reads the header in the documented order and reports the first fault
     // (bad magic, unsupported version, `num_inputs` out of range, or a header too short
@@ -61,8 +63,21 @@ fn declared_len(head: &[u8]) -> Result<u64, Fail> {
     if !(1..=32).contains(&hash_bits) {
         return Err(SnapshotError::InvalidShape { field: "hash_bits" }.into());
     }
-    let num_inputs = u32::from_le_bytes([head[20], head[21], head[22], head[23]]);
-    Ok(36 + 8 * u64::from(num_inputs) + (8u64 << hash_bits))
+    let num_inputs = u64::from(u32::from_le_bytes([head[20], head[21], head[22], head[23]]));
+    let version = u16::from_le_bytes([head[4], head[5]]);
+    let flags = u16::from_le_bytes([head[6], head[7]]);
+    let extras = |flag: u16, len: u64| {
+        if version == snapshot::FORMAT_VERSION_EXTRAS && flags & flag != 0 {
+            len
+        } else {
+            0
+        }
+    };
+    Ok(36
+        + 8 * num_inputs
+        + (8u64 << hash_bits)
+        + extras(snapshot::FLAG_OBSERVATION_BOX, 16 * num_inputs)
+        + extras(snapshot::FLAG_VISITS, (1u64 << hash_bits).div_ceil(8)))
 }
 
 /// Reads the snapshot file `path`, never more than its header declares.

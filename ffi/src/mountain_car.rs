@@ -40,7 +40,7 @@ fn episode<E: Environment>(
     transfer: Option<&mut tdt_transfer>,
     features: fn(u32, HashedTiles) -> Result<JointFeatures<HashedTiles>, tdt_core::Error>,
 ) -> Result<u32, Fail> {
-    let (learner, rng, bits) = agent.parts()?;
+    let (learner, rng, bits, visits) = agent.parts()?;
     let config = *learner.config();
     if config.num_actions != env.num_actions() {
         return Err(Fail::new(
@@ -59,13 +59,14 @@ fn episode<E: Environment>(
         )
     })?;
     let mut features = features(tilings, HashedTiles::new(bits)?)?;
-    let mut stepper = Stepper::new(
+    let mut stepper = Stepper::with_visits(
         try_vec(
             "features",
             0u32,
             config.num_actions * config.tiles_per_action,
         )?,
         try_vec("offsets", 0.0, config.num_actions)?,
+        visits,
     );
     let mut episodes = Episodes::new();
     let steps = match transfer {
@@ -286,7 +287,9 @@ pub unsafe extern "C" fn tdt_mountain_car_reset_to(
 /// `TDT_MC_POSITION_TILE_WIDTH` / `TDT_MC_VELOCITY_TILE_WIDTH`, hashed into the agent's
 /// `2^table_bits` weights. `transfer` is NULL for none; its offsets join the agent's at
 /// every decision, and `TDT_METHOD_RANDOM_MAPPING` draws from the agent's generator. A
-/// seed therefore gives the Rust run's episode, bit for bit.
+/// seed therefore gives the Rust run's episode, bit for bit. While the agent records
+/// visits (`tdt_agent_record_visits`) every decision's chosen tiles are recorded, as the
+/// Rust experiments record a source's training.
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER` (`env`, `agent`, `out_steps`),
 /// `TDT_STATUS_LENGTH_MISMATCH` (the agent's or the transfer's actions or state do not fit
@@ -450,6 +453,46 @@ pub unsafe extern "C" fn tdt_mountain_car_tile_inputs(
                 state[0], state[1], state[2], state[3],
             ])),
         }
+        Ok(())
+    })
+}
+
+/// Writes the observation box of the task into `out_low` and `out_high` (`n` values
+/// each, the state's length): for Mountain Car 2D positions in [−1.2, 0.6] and
+/// velocities in [−0.07, 0.07] (`td_transfer::mountain_car::MountainCar2D::
+/// observation_box`), the box to give `tdt_agent_set_observation_box` when training a
+/// source.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_LENGTH_MISMATCH`,
+/// `TDT_STATUS_INVALID_PARAMETER` (Mountain Car 3D: the core declares a box only for the
+/// source task, 2D). On error nothing is written.
+///
+/// # Safety
+/// `env` must be NULL or a live handle; the arrays valid for `n` writes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_mountain_car_observation_box(
+    env: *const tdt_mountain_car,
+    out_low: *mut f64,
+    out_high: *mut f64,
+    n: usize,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let env = unsafe { handle("env", env) }?;
+        // Safety: the caller promises valid arrays.
+        let low = unsafe { output("out_low", out_low, n) }?;
+        // Safety: as above.
+        let high = unsafe { output("out_high", out_high, n) }?;
+        check(env.state_len(), n)?;
+        let Env::D2(_) = env.env else {
+            return Err(Fail::new(
+                tdt_status::InvalidParameter,
+                format_args!("the core declares an observation box for Mountain Car 2D only"),
+            ));
+        };
+        let b = MountainCar2D::observation_box();
+        low.copy_from_slice(b.low());
+        high.copy_from_slice(b.high());
         Ok(())
     })
 }

@@ -41,7 +41,7 @@ pub enum tdt_status {
     /// A snapshot has a format version this build does not read.
     SnapshotUnsupportedVersion = 12,
     /// A snapshot's checksum is right but a field is out of range (shape, tile width,
-    /// weight count, a non-finite weight).
+    /// observation box, weight count, a non-finite weight, visit bits past the table).
     SnapshotInvalid = 13,
     /// A valid snapshot describes a Q-function of another shape than the agent's.
     SnapshotMismatch = 14,
@@ -54,6 +54,10 @@ pub enum tdt_status {
     /// A learning update would take a weight out of the finite range (a reward or value
     /// near `DBL_MAX`); it was refused and the agent is as it was before the call.
     WeightOverflow = 18,
+    /// A recognition was asked of a source that holds nothing to decide it: the
+    /// observation box of `in-source-bounds` or the visit map of `visited`
+    /// (`tdt_transfer_set_reading`, `tdt_source_can_recognize`).
+    RecognitionUnavailable = 19,
     /// An error the library did not expect (a new core error kind); see the last error.
     Internal = 98,
     /// A panic was caught at the boundary. The handles the call used may be in an
@@ -90,6 +94,9 @@ impl tdt_status {
             tdt_status::OutOfMemory => "memory could not be allocated",
             tdt_status::MisalignedPointer => "a pointer was not aligned for its type",
             tdt_status::WeightOverflow => "the update would make a weight non-finite; refused",
+            tdt_status::RecognitionUnavailable => {
+                "the source holds no data for the recognition asked for"
+            }
             tdt_status::Internal => "an unexpected internal error",
             tdt_status::Panic => "a panic was caught at the C boundary",
         }
@@ -98,7 +105,7 @@ impl tdt_status {
     /// The status with code `code`, if there is one.
     pub(crate) fn from_code(code: u32) -> Option<Self> {
         use tdt_status::*;
-        const ALL: [tdt_status; 21] = [
+        const ALL: [tdt_status; 22] = [
             Ok,
             NullPointer,
             InvalidParameter,
@@ -118,6 +125,7 @@ impl tdt_status {
             OutOfMemory,
             MisalignedPointer,
             WeightOverflow,
+            RecognitionUnavailable,
             Internal,
             Panic,
         ];
@@ -165,7 +173,8 @@ impl From<SnapshotError> for Fail {
             SnapshotError::InvalidShape { .. }
             | SnapshotError::WeightCountMismatch { .. }
             | SnapshotError::NonFiniteWeight { .. }
-            | SnapshotError::InvalidTileWidth { .. } => tdt_status::SnapshotInvalid,
+            | SnapshotError::InvalidTileWidth { .. }
+            | SnapshotError::InvalidObservationBox { .. } => tdt_status::SnapshotInvalid,
             SnapshotError::ShapeMismatch { .. } => tdt_status::SnapshotMismatch,
             SnapshotError::BufferTooSmall { .. } => tdt_status::BufferTooSmall,
             _ => tdt_status::Internal,

@@ -3,7 +3,7 @@
 use crate::agent::tdt_agent;
 use crate::boundary::{
     Out, free_handle, guard, handle, handle_mut, index, input, into_handle, optional_handle_mut,
-    output, path, try_vec,
+    output, path, text, try_vec,
 };
 use crate::io;
 use crate::status::{Fail, tdt_status};
@@ -11,6 +11,8 @@ use core::ffi::c_char;
 use rand_core::SeedableRng;
 use tdt_core::Xoshiro256PlusPlus;
 use tdt_core::mapping::{ActionMapping, IndexStateMapping, InterTaskMapping};
+use tdt_core::reading::{BestStart, Reading, Recognition, Ties};
+use tdt_core::recognition::VisitMap;
 use tdt_core::snapshot;
 use tdt_core::transfer::{Criterion, FrozenQ, SourceQ, Transfer, TransferMethod};
 
@@ -30,10 +32,63 @@ pub const TDT_MAX_MAPPINGS: usize = 128;
 pub const TDT_UNMAPPED: i32 = -1;
 
 /// A trained Q-function, frozen: it can be evaluated but does not learn. Create with
-/// `tdt_source_from_bytes` or `tdt_source_from_file`, free with `tdt_source_free`.
+/// `tdt_source_from_bytes` or `tdt_source_from_file`, free with `tdt_source_free`. It
+/// keeps what a version-2 snapshot stores for recognition: the observation box and the
+/// visit map of its training (`tdt_source_can_recognize`).
 #[derive(Debug)]
 pub struct tdt_source {
+    /// The Q-function, with its observation box when the snapshot has one.
     q: FrozenQ<Vec<f64>>,
+    /// The visit map, when the snapshot has one.
+    visits: Option<VisitMap<Vec<u8>>>,
+}
+
+/// A source as a transfer holds it: with or without the visit map of its training (the
+/// two are different types in the core).
+#[derive(Debug, Clone)]
+pub(crate) enum Frozen {
+    /// No visit map.
+    Plain(FrozenQ<Vec<f64>>),
+    /// With the visit map.
+    Visited(FrozenQ<Vec<f64>, Vec<u8>>),
+}
+
+impl Frozen {
+    fn q(&self) -> &dyn SourceQ {
+        match self {
+            Frozen::Plain(q) => q,
+            Frozen::Visited(q) => q,
+        }
+    }
+}
+
+impl SourceQ for Frozen {
+    fn num_actions(&self) -> usize {
+        self.q().num_actions()
+    }
+    fn num_inputs(&self) -> usize {
+        self.q().num_inputs()
+    }
+    fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), tdt_core::Error> {
+        self.q().values(state, out)
+    }
+    fn is_separable(&self) -> bool {
+        self.q().is_separable()
+    }
+    fn variable_term(
+        &self,
+        variable: usize,
+        x: f64,
+        out: &mut [f64],
+    ) -> Result<(), tdt_core::Error> {
+        self.q().variable_term(variable, x, out)
+    }
+    fn can_recognize(&self, recognition: Recognition) -> bool {
+        self.q().can_recognize(recognition)
+    }
+    fn recognizes(&self, state: &[f64], recognition: Recognition) -> Result<bool, tdt_core::Error> {
+        self.q().recognizes(state, recognition)
+    }
 }
 
 /// One inter-task mapping from the target task to the source task, by variable index.
@@ -62,37 +117,59 @@ type Pool = Vec<InterTaskMapping<IndexStateMapping>>;
 /// `tdt_transfer_free`.
 #[derive(Debug)]
 pub struct tdt_transfer {
-    transfer: Transfer<FrozenQ<Vec<f64>>, Pool, IndexStateMapping>,
+    transfer: Transfer<Frozen, Pool, IndexStateMapping>,
     rng: Xoshiro256PlusPlus,
 }
 
 impl tdt_transfer {
     /// The transfer method, for the episode runner.
-    pub(crate) fn method_mut(
-        &mut self,
-    ) -> &mut Transfer<FrozenQ<Vec<f64>>, Pool, IndexStateMapping> {
+    pub(crate) fn method_mut(&mut self) -> &mut Transfer<Frozen, Pool, IndexStateMapping> {
         &mut self.transfer
+    }
+
+    /// The reading Value-Addition decides under, for the tests.
+    #[cfg(test)]
+    pub(crate) fn transfer_reading(&self) -> Reading {
+        self.transfer.reading()
     }
 }
 
 impl tdt_source {
-    /// The frozen Q-function.
+    /// The frozen Q-function (with its observation box, without its visits).
     pub(crate) fn q(&self) -> &FrozenQ<Vec<f64>> {
         &self.q
+    }
+
+    /// A copy of the whole source, visits included.
+    fn frozen(&self) -> Result<Frozen, Fail> {
+        Ok(match &self.visits {
+            Some(v) => Frozen::Visited(self.q.clone().with_visits(v.clone())?),
+            None => Frozen::Plain(self.q.clone()),
+        })
     }
 }
 
 fn source_from(bytes: &[u8]) -> Result<tdt_source, Fail> {
-    let meta = snapshot::decode_meta(bytes)?;
-    let mut weights = try_vec("source weights", 0.0, meta.num_weights())?;
-    snapshot::decode_weights(bytes, &mut weights)?;
-    Ok(tdt_source {
-        q: FrozenQ::new(meta, weights)?,
-    })
+    let info = snapshot::decode_info(bytes)?;
+    let mut weights = try_vec("source weights", 0.0, info.meta.num_weights())?;
+    let meta = snapshot::decode_weights(bytes, &mut weights)?;
+    let mut q = FrozenQ::new(meta, weights)?;
+    if let Some(b) = snapshot::decode_observation_box(bytes)? {
+        q = q.with_observation_box(b)?;
+    }
+    let visits = if info.has_visits {
+        let mut bits = try_vec("source visits", 0u8, snapshot::visits_len(&meta))?;
+        snapshot::decode_visits(bytes, &mut bits)?;
+        Some(VisitMap::new(bits, meta.num_weights())?)
+    } else {
+        None
+    };
+    Ok(tdt_source { q, visits })
 }
 
 /// Loads a frozen source Q-function from the snapshot in `buf` (as written by
-/// `tdt_agent_save`) into a new handle stored in `*out_source`.
+/// `tdt_agent_save`; format version 1 or 2, whose observation box and visit map the
+/// source keeps) into a new handle stored in `*out_source`.
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_SNAPSHOT_TRUNCATED`, `_CORRUPT`,
 /// `_UNSUPPORTED_VERSION`, `_INVALID`, `TDT_STATUS_INVALID_PARAMETER` (a shape the
@@ -216,6 +293,76 @@ pub unsafe extern "C" fn tdt_source_values(
         })?;
         source.q.values(state, tmp)?;
         out.copy_from_slice(tmp);
+        Ok(())
+    })
+}
+
+/// The option named by the C string `name`, of the kind `what` (`from_name` of the
+/// core's enum); an unknown name fails listing the valid ones.
+///
+/// # Safety
+/// `name` must be NULL or a NUL-terminated string.
+unsafe fn named<T>(
+    what: &str,
+    name: *const c_char,
+    from_name: fn(&str) -> Result<T, tdt_core::Error>,
+) -> Result<T, Fail> {
+    // Safety: the caller's promise is passed on.
+    let given = unsafe { text(what, name) }?;
+    from_name(given).map_err(|e| match e {
+        tdt_core::Error::InvalidParameter { expected, .. } => Fail::new(
+            tdt_status::InvalidParameter,
+            format_args!("unknown {what} `{given}`: expected {expected}"),
+        ),
+        e => Fail::from(e),
+    })
+}
+
+/// The failure of a recognition `source` holds nothing for.
+fn unavailable(recognition: Recognition) -> Fail {
+    let needs = match recognition {
+        Recognition::InSourceBounds => {
+            "an observation box (a version-2 snapshot of an agent given tdt_agent_set_observation_box)"
+        }
+        _ => "a visit map (a version-2 snapshot of an agent that ran tdt_agent_record_visits)",
+    };
+    Fail::new(
+        tdt_status::RecognitionUnavailable,
+        format_args!(
+            "recognition `{}` needs a source with {needs}",
+            recognition.name()
+        ),
+    )
+}
+
+/// Stores in `*out` whether `source` can decide the recognition named `recognition`
+/// (`"none"`, `"in-source-bounds"`, `"visited"`): always for `"none"`; for the others
+/// when its snapshot stored the observation box or the visit map.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name: the
+/// last error lists the valid ones). On error `*out` is not written.
+///
+/// # Safety
+/// `source` must be NULL or a live handle; `recognition` NULL or a NUL-terminated
+/// string; `out` must be valid for one write (NULL is `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_source_can_recognize(
+    source: *const tdt_source,
+    recognition: *const c_char,
+    out: *mut bool,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let source = unsafe { handle("source", source) }?;
+        // Safety: the caller promises a NUL-terminated string.
+        let recognition = unsafe { named("recognition", recognition, Recognition::from_name) }?;
+        let out = Out::new("out", out)?;
+        let can = match recognition {
+            Recognition::Visited => source.visits.is_some(),
+            r => source.q.can_recognize(r),
+        };
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(can) };
         Ok(())
     })
 }
@@ -344,7 +491,7 @@ pub unsafe extern "C" fn tdt_transfer_new(
             // Safety: the caller promises valid arrays in every mapping.
             pool.push(unsafe { mapping(m, target_state_len, source.q.num_actions()) }?);
         }
-        let transfer = Transfer::new(method, source.q.clone(), pool)?;
+        let transfer = Transfer::new(method, source.frozen()?, pool)?;
         let handle = tdt_transfer {
             transfer,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
@@ -365,10 +512,58 @@ pub unsafe extern "C" fn tdt_transfer_free(transfer: *mut tdt_transfer) {
     unsafe { free_handle(transfer) }
 }
 
+/// Makes Value-Addition decide under the reading of Algorithm 1 named by `start`
+/// (`"zero"`: Algorithm 1 as printed, or `"negative-infinity"`), `recognition` (`"none"`,
+/// `"in-source-bounds"`: the mapped state lies in the source's observation box, or
+/// `"visited"`: every active source tile of the mapped state was visited in the source's
+/// training) and `ties` (`"first"` or `"random"`, drawn from the generator
+/// `tdt_transfer_offsets` is given). A new transfer decides under
+/// `"negative-infinity"`, `"none"`, `"first"` (the core's `Reading::PAPER`, justified in
+/// `td_transfer::reading`). When no mapping is recognized at a state, no value is added
+/// (all offsets 0, `out_mapping` −1) and no mapping is counted as chosen. The other
+/// methods ignore the reading. The usage statistics continue; the call copies the
+/// transfer once.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name or
+/// one that is not UTF-8: the last error names it and lists the valid ones);
+/// `TDT_STATUS_RECOGNITION_UNAVAILABLE` (`"in-source-bounds"` or `"visited"` with a source
+/// whose snapshot has no observation box or visit map; `tdt_source_can_recognize` tells
+/// beforehand); `TDT_STATUS_OUT_OF_MEMORY`. On error the transfer is unchanged.
+///
+/// # Safety
+/// `transfer` must be NULL or a live handle; `start`, `recognition` and `ties` NULL or
+/// NUL-terminated strings.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_transfer_set_reading(
+    transfer: *mut tdt_transfer,
+    start: *const c_char,
+    recognition: *const c_char,
+    ties: *const c_char,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let t = unsafe { handle_mut("transfer", transfer) }?;
+        // Safety: the caller promises NUL-terminated strings.
+        let reading = unsafe {
+            Reading {
+                start: named("start", start, BestStart::from_name)?,
+                recognition: named("recognition", recognition, Recognition::from_name)?,
+                ties: named("ties", ties, Ties::from_name)?,
+            }
+        };
+        if !t.transfer.source().can_recognize(reading.recognition) {
+            return Err(unavailable(reading.recognition));
+        }
+        t.transfer = t.transfer.clone().with_reading(reading)?;
+        Ok(())
+    })
+}
+
 /// Writes the offsets for the target state `state` (in its own units) into `out`, one per
 /// target action, to be passed to `tdt_agent_start_episode` / `_step` /
 /// `_truncate_episode`, and records the choice in the usage statistics. When
-/// `out_mapping` is not NULL it receives the pool index used, or −1 for no transfer.
+/// `out_mapping` is not NULL it receives the pool index used, or −1 for no transfer (and
+/// for a state at which no mapping was recognized, `tdt_transfer_set_reading`).
 ///
 /// `agent` is NULL or the agent that will use the offsets: `TDT_METHOD_RANDOM_MAPPING`
 /// then draws from the agent's generator (as the Rust experiments do, so a run is
@@ -441,7 +636,7 @@ pub unsafe extern "C" fn tdt_transfer_num_mappings(
 }
 
 /// Stores the number of decisions recorded (calls of `tdt_transfer_offsets` that used a
-/// mapping) in `*out`.
+/// mapping, or under a recognition found none recognized) in `*out`.
 ///
 /// # Safety
 /// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
@@ -453,6 +648,22 @@ pub unsafe extern "C" fn tdt_transfer_usage_decisions(
 ) -> tdt_status {
     // Safety: the caller's promises are passed on.
     unsafe { usage_getter(transfer, out, |t| Ok(t.transfer.usage().decisions())) }
+}
+
+/// Stores in `*out` the number of decisions at which no mapping was recognized, so that
+/// nothing was added (0 unless the reading's recognition is not `"none"`,
+/// `tdt_transfer_set_reading`).
+///
+/// # Safety
+/// `transfer` must be NULL or a live handle; `out` must be valid for one write (NULL is
+/// `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_transfer_usage_unrecognized(
+    transfer: *const tdt_transfer,
+    out: *mut u64,
+) -> tdt_status {
+    // Safety: the caller's promises are passed on.
+    unsafe { usage_getter(transfer, out, |t| Ok(t.transfer.usage().unrecognized())) }
 }
 
 fn check_mapping(t: &tdt_transfer, mapping: usize) -> Result<(), Fail> {

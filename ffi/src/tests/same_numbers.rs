@@ -7,7 +7,7 @@ use tdt_core::episode::NoTransfer;
 use tdt_core::mountain_car::{MountainCar2D, MountainCar3D};
 use tdt_core::transfer::{Criterion, TransferMethod};
 
-fn ok(s: tdt_status) {
+pub(super) fn ok(s: tdt_status) {
     assert_eq!(s, tdt_status::Ok, "{}", last_error());
 }
 
@@ -17,7 +17,7 @@ fn ok(s: tdt_status) {
 ///
 /// # Safety
 /// Live handles; `transfer` may be NULL.
-unsafe fn c_episode(
+pub(super) unsafe fn c_episode(
     env: *mut tdt_mountain_car,
     agent: *mut tdt_agent,
     transfer: *mut tdt_transfer,
@@ -140,7 +140,7 @@ unsafe fn c_episode(
 ///
 /// # Safety
 /// Live handles; `transfer` may be NULL.
-unsafe fn stepper_episode(
+pub(super) unsafe fn stepper_episode(
     env: *mut tdt_mountain_car,
     agent: *mut tdt_agent,
     transfer: *mut tdt_transfer,
@@ -151,7 +151,43 @@ unsafe fn stepper_episode(
     steps
 }
 
-fn weights(agent: *const tdt_agent) -> Vec<u64> {
+/// Value-Addition (mean) from `source` over the paper's pool of MC3D → MC2D mappings.
+pub(super) fn va_mean_transfer(source: *const tdt_source) -> *mut tdt_transfer {
+    let pool = CPool::paper();
+    let maps = pool.mappings();
+    let mut transfer = ptr::null_mut();
+    // Safety: live handle, valid arrays and out-parameter.
+    ok(unsafe {
+        tdt_transfer_new(
+            TDT_METHOD_VALUE_ADDITION_MEAN,
+            0,
+            source,
+            4,
+            maps.as_ptr(),
+            maps.len(),
+            0,
+            &mut transfer,
+        )
+    });
+    transfer
+}
+
+/// A Mountain Car 3D agent with the paper's target settings (α = 0.2) and `seed`.
+pub(super) fn mc3d_target(seed: u64) -> *mut tdt_agent {
+    let mut config = core::mem::MaybeUninit::uninit();
+    // Safety: valid out-parameter.
+    ok(unsafe { tdt_sarsa_config_init(5, 14, config.as_mut_ptr()) });
+    // Safety: written by the successful call.
+    let mut config = unsafe { config.assume_init() };
+    config.alpha = 0.2;
+    config.seed = seed;
+    let mut agent = ptr::null_mut();
+    // Safety: valid pointers.
+    ok(unsafe { tdt_agent_new(&config, &mut agent) });
+    agent
+}
+
+pub(super) fn weights(agent: *const tdt_agent) -> Vec<u64> {
     let mut n = 0;
     // Safety: live handle, valid out-parameter.
     ok(unsafe { tdt_agent_num_weights(agent, &mut n) });
@@ -245,42 +281,12 @@ fn value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit() {
     let mut source = ptr::null_mut();
     // Safety: valid array and out-parameter.
     ok(unsafe { tdt_source_from_bytes(bytes.as_ptr(), bytes.len(), &mut source) });
-    let pool = CPool::paper();
-    let maps = pool.mappings();
-    let new_transfer = || {
-        let mut transfer = ptr::null_mut();
-        // Safety: live handle, valid arrays and out-parameter.
-        ok(unsafe {
-            tdt_transfer_new(
-                TDT_METHOD_VALUE_ADDITION_MEAN,
-                0,
-                source,
-                4,
-                maps.as_ptr(),
-                maps.len(),
-                0,
-                &mut transfer,
-            )
-        });
-        transfer
-    };
-    let (transfer, stepped_transfer) = (new_transfer(), new_transfer());
+    let (transfer, stepped_transfer) = (va_mean_transfer(source), va_mean_transfer(source));
     // Safety: freed once; the transfers hold their own copies.
     unsafe { tdt_source_free(source) };
 
     let env3 = mountain_car(3);
-    let mut config = core::mem::MaybeUninit::uninit();
-    // Safety: valid out-parameter.
-    ok(unsafe { tdt_sarsa_config_init(5, 14, config.as_mut_ptr()) });
-    // Safety: written by the successful call.
-    let mut config = unsafe { config.assume_init() };
-    config.alpha = 0.2;
-    config.seed = target_seed;
-    let (mut target, mut stepped) = (ptr::null_mut(), ptr::null_mut());
-    // Safety: valid pointers.
-    ok(unsafe { tdt_agent_new(&config, &mut target) });
-    // Safety: valid pointers.
-    ok(unsafe { tdt_agent_new(&config, &mut stepped) });
+    let (target, stepped) = (mc3d_target(target_seed), mc3d_target(target_seed));
     // Safety: live handles.
     let steps: Vec<u32> = (0..target_episodes)
         .map(|_| unsafe { c_episode(env3, target, transfer) })
