@@ -8,12 +8,16 @@
 //   page's size on the wire (printed);
 // - at 1280 × 800: the load time (printed), Start disabled until ready, the one
 //   Start/Pause button keeping keyboard focus, both agents learning, a method switch
-//   (learner restarted, measured result and address updated), the time-to-threshold
+//   (learner restarted, measured result and address updated), a reading switch
+//   (recognition visited: the Value-Addition panel restarts, the measured result says
+//   "not measured yet", the address follows), the time-to-threshold
 //   readouts, the curves, fields and mapping table drawn, the canvases sized to
 //   devicePixelRatio, Reset;
 // - at 390 × 844 (3× pixels): no horizontal overflow, curves above the table;
 // - messages for bad address settings (?source=abc, ?source=, ?source=-3, seeds −5, 1e3,
-//   1.5, 2^64) and for a bad seed typed in, with Start disabled; the file:// message;
+//   1.5, 2^64; ?start=, ?recognition=, ?ties= with unknown names, which fall back to the
+//   default and name the valid ones) and for a bad seed typed in, with Start disabled;
+//   a non-default reading in the address says "not measured yet"; the file:// message;
 // - frames per second over the last third of a max-speed run ≥ 0.8 × the first third's
 //   (E2E_FPS_SECONDS long, default 45; the issue's 3-minute check is E2E_FPS_SECONDS=180);
 // - the Keepaway view at both sizes (4v3 at 1280 × 800, 6v5 at 390 × 844): both teams
@@ -182,6 +186,23 @@ try {
   expect(sw.search.includes('a=q-value-reuse') && sw.search.includes('speed=100'), `settings in the address (${sw.search})`);
   expect(/steps \(ep\. \d+\)|not yet/.test(sw.ttt), `a time-to-threshold readout (${sw.ttt})`);
   expect(sw.usagePanel === 'b', 'the table shows the Value-Addition panel');
+
+  // Switch the reading's recognition to visited: the Value-Addition panel restarts, and
+  // its figures are not measured under that reading.
+  const before = await page.evaluate(() => Number(document.body.dataset.episodesB));
+  await page.selectOption('#reading-recognition', 'visited');
+  const rd = await page.evaluate(() => ({
+    episodes: Number(document.body.dataset.episodesB), verdict: document.getElementById('verdict').textContent,
+    search: location.search, about: document.getElementById('reading-about').textContent,
+  }));
+  expect(rd.episodes < before, `the Value-Addition panel restarts under the new reading (${rd.episodes} < ${before})`);
+  expect(rd.verdict.includes('not measured yet') && rd.verdict.includes('recognition visited') && !rd.verdict.includes(vam.score),
+    `a reading without figures says so (${rd.verdict.slice(0, 160)}…)`);
+  expect(rd.search.includes('recognition=visited'), `the reading in the address (${rd.search})`);
+  expect(rd.about.includes('visited'), `the reading is described (${rd.about})`);
+  await bothHave(EPISODES);
+  expect(await page.evaluate(() => Number.isInteger(Number(document.getElementById('usage').dataset.unrecognized))),
+    'the table counts the decisions with no mapping recognized');
 
   await page.click('#run');
   await page.waitForSelector('body[data-state="paused"]');
@@ -367,6 +388,25 @@ try {
     expect(r.notice.includes(q) && r.field.includes(words) && r.runDisabled,
       `?${q}: a message (${r.notice || 'none'} / ${r.field || 'none'}) and Start disabled`);
   }
+  await bad.goto(`${url}?start=one&recognition=seen&ties=last`);
+  await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+  const rbad = await bad.evaluate(() => ({
+    notice: document.getElementById('notice').textContent,
+    values: ['start', 'recognition', 'ties'].map((k) => document.getElementById(`reading-${k}`).value),
+  }));
+  for (const [q, valid] of [['start=one', 'negative-infinity, zero'], ['recognition=seen', 'none, in-source-bounds, visited'],
+    ['ties=last', 'first, random']]) {
+    expect(rbad.notice.includes(q) && rbad.notice.includes(valid), `?${q}: a message naming ${valid} (${rbad.notice})`);
+  }
+  expect(rbad.values.join() === 'negative-infinity,none,first', `bad readings fall back to the default (${rbad.values})`);
+  await bad.goto(`${url}?start=zero&recognition=in-source-bounds&ties=random`);
+  await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+  const rgood = await bad.evaluate(() => ({
+    notice: document.getElementById('notice').hidden, verdict: document.getElementById('verdict').textContent,
+    run: !document.getElementById('run').disabled,
+  }));
+  expect(rgood.notice && rgood.run && rgood.verdict.includes('not measured yet'),
+    `a valid reading in the address is taken, and says it is not measured yet (${rgood.verdict.slice(0, 160)}…)`);
   await bad.goto(`${url}?task=keepaway&ksource=abc`);
   await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
   const kbad = await bad.evaluate(() => ({

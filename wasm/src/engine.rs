@@ -16,6 +16,8 @@ use td_transfer::episode::{Environment, Episodes, OffsetSource, Stepper};
 use td_transfer::mapping::{IndexStateMapping, InterTaskMapping};
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D, PAPER_MAX_STEPS, mapping_pool};
 use td_transfer::qfunction::JointFeatures;
+use td_transfer::reading::{Reading, Recognition};
+use td_transfer::recognition::{VisitMap, VisitRecorder};
 use td_transfer::tiles::{HashedTiles, TileIndexer};
 use td_transfer::transfer::{FrozenQ, SourceQ, Transfer, TransferMethod};
 use td_transfer::{Error, SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
@@ -122,11 +124,13 @@ impl Task for MountainCar3D {
     }
 }
 
-/// A frozen MC2D source shared by several learners without copying its weights.
+/// A frozen source shared by several learners without copying its weights; `V` holds
+/// the visit map of its training (the MC2D sources trained here record one, see
+/// [`freeze`]).
 #[derive(Debug, Clone)]
-pub struct SharedSource(pub Rc<FrozenQ<Vec<f64>>>);
+pub struct SharedSource<V = &'static [u8]>(pub Rc<FrozenQ<Vec<f64>, V>>);
 
-impl SourceQ for SharedSource {
+impl<V: AsRef<[u8]>> SourceQ for SharedSource<V> {
     fn num_actions(&self) -> usize {
         self.0.num_actions()
     }
@@ -136,6 +140,31 @@ impl SourceQ for SharedSource {
     fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), Error> {
         self.0.values(state, out)
     }
+    fn can_recognize(&self, recognition: Recognition) -> bool {
+        self.0.can_recognize(recognition)
+    }
+    fn recognizes(&self, state: &[f64], recognition: Recognition) -> Result<bool, Error> {
+        self.0.recognizes(state, recognition)
+    }
+}
+
+/// An MC2D source with its observation box and visit map.
+pub type Mc2dSource = SharedSource<Vec<u8>>;
+
+/// Where a [`Runner`]'s stepper records the tiles of the actions its learner takes:
+/// into a visit map for a source ([`Runner::recording`]), nowhere for a target.
+#[derive(Debug, Clone)]
+pub struct Visits(Option<VisitMap<Vec<u8>>>);
+
+impl VisitRecorder for Visits {
+    fn fits(&self, tiles: &[u32]) -> Result<(), Error> {
+        self.0.as_ref().map_or(Ok(()), |v| v.fits(tiles))
+    }
+    fn record(&mut self, tiles: &[u32]) {
+        if let Some(v) = &mut self.0 {
+            v.record(tiles);
+        }
+    }
 }
 
 /// Per-decision Q offsets: nothing, or a transfer method over the pool.
@@ -144,16 +173,23 @@ pub enum Offsets {
     /// Plain Sarsa(λ).
     None,
     /// A transfer method bound to a frozen source and [`mapping_pool`].
-    Transfer(Box<Transfer<SharedSource, Pool, IndexStateMapping>>),
+    Transfer(Box<Transfer<Mc2dSource, Pool, IndexStateMapping>>),
 }
 
 impl Offsets {
-    /// Binds `method` to `source` and the paper's pool.
+    /// Binds `method` to `source` and the paper's pool, Value-Addition deciding under
+    /// `reading`.
     ///
     /// # Errors
-    /// The errors of [`Transfer::new`].
-    pub fn transfer(method: TransferMethod, source: SharedSource) -> Result<Self, Error> {
-        Transfer::new(method, source, mapping_pool()).map(|t| Offsets::Transfer(Box::new(t)))
+    /// The errors of [`Transfer::new`] and [`Transfer::with_reading`].
+    pub fn transfer(
+        method: TransferMethod,
+        source: Mc2dSource,
+        reading: Reading,
+    ) -> Result<Self, Error> {
+        Transfer::new(method, source, mapping_pool())?
+            .with_reading(reading)
+            .map(|t| Offsets::Transfer(Box::new(t)))
     }
 
     /// The share, in `[0, 1]`, of decisions that chose each mapping (all 0 without
@@ -173,6 +209,23 @@ impl Offsets {
         match self {
             Offsets::None => 0,
             Offsets::Transfer(t) => t.usage().decisions(),
+        }
+    }
+
+    /// Decisions at which no mapping was recognized, so nothing was added (0 without
+    /// transfer and under the recognition `none`).
+    pub fn unrecognized(&self) -> u64 {
+        match self {
+            Offsets::None => 0,
+            Offsets::Transfer(t) => t.usage().unrecognized(),
+        }
+    }
+
+    /// The reading Value-Addition decides under ([`Reading::PAPER`] without transfer).
+    pub fn reading(&self) -> Reading {
+        match self {
+            Offsets::None => Reading::PAPER,
+            Offsets::Transfer(t) => t.reading(),
         }
     }
 }
@@ -198,7 +251,7 @@ pub struct Runner<T: Task> {
     features: JointFeatures<HashedTiles>,
     env: T,
     agent: HeapSarsa,
-    stepper: Stepper<Vec<u32>, Vec<f64>>,
+    stepper: Stepper<Vec<u32>, Vec<f64>, Visits>,
     episodes: Episodes,
     finished: Vec<u32>,
 }
@@ -209,16 +262,39 @@ impl<T: Task> Runner<T> {
     /// # Errors
     /// [`Error::InvalidParameter`] for settings out of range.
     pub fn new(settings: &Settings, seed: u64) -> Result<Self, Error> {
+        Self::build(settings, seed, false)
+    }
+
+    /// [`Runner::new`] recording the tiles of every action its learner takes (the
+    /// visit map a source carries for the `visited` recognition; the numbers are the
+    /// same).
+    ///
+    /// # Errors
+    /// As [`Runner::new`].
+    pub fn recording(settings: &Settings, seed: u64) -> Result<Self, Error> {
+        Self::build(settings, seed, true)
+    }
+
+    fn build(settings: &Settings, seed: u64, record: bool) -> Result<Self, Error> {
         let features = T::features(settings.num_tilings, HashedTiles::new(settings.hash_bits)?)?;
         let n = features.indexer().table_size();
         let env = T::with_cap(settings.max_steps)?;
         let actions = env.num_actions();
+        let visits = if record {
+            Some(VisitMap::new(
+                vec![0u8; VisitMap::<Vec<u8>>::bytes_for(n)],
+                n,
+            )?)
+        } else {
+            None
+        };
         Ok(Self {
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             agent: SarsaLambda::new(settings.config, vec![0.0; n], vec![0; n])?,
-            stepper: Stepper::new(
+            stepper: Stepper::with_visits(
                 vec![0; actions * settings.num_tilings as usize],
                 vec![0.0; actions],
+                Visits(visits),
             ),
             features,
             env,
@@ -299,17 +375,28 @@ impl<T: Task> Runner<T> {
 
 /// Freezes an MC2D learner's weights, with every update so far (mid-episode too), as a
 /// transfer source; its shape (tilings, tile widths, hash bits) is that of the learner's
-/// own tile coder.
+/// own tile coder. It carries what every recognition needs, as the lab's sources do
+/// (`td_transfer_lab::mountain_car::experiment::train_source`): MC2D's observation box
+/// and the runner's visit map so far.
 ///
 /// # Errors
-/// The errors of [`FrozenQ::new`] (none for settings the runner accepted).
-pub fn freeze(runner: &Runner<MountainCar2D>) -> Result<SharedSource, Error> {
+/// [`Error::InvalidParameter`] for a runner that does not record its visits (made with
+/// [`Runner::new`], not [`Runner::recording`]); the errors of [`FrozenQ::new`] (none for
+/// settings the runner accepted).
+pub fn freeze(runner: &Runner<MountainCar2D>) -> Result<Mc2dSource, Error> {
+    let Some(visits) = runner.stepper.visits().0.clone() else {
+        return Err(Error::InvalidParameter {
+            name: "runner",
+            expected: "a runner recording its visits (Runner::recording)",
+        });
+    };
     let mut weights = vec![0.0; runner.agent.q_function().weights().len()];
     runner.agent.current_weights(&mut weights)?;
-    Ok(SharedSource(Rc::new(FrozenQ::new(
-        runner.features.meta(),
-        weights,
-    )?)))
+    Ok(SharedSource(Rc::new(
+        FrozenQ::new(runner.features.meta(), weights)?
+            .with_observation_box(MountainCar2D::observation_box())?
+            .with_visits(visits)?,
+    )))
 }
 
 /// The window, in episodes, of [`time_to_threshold`] (the experiment's `THRESHOLD_WINDOW`).

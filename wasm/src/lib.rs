@@ -13,9 +13,9 @@
 //!
 //! | handle | what |
 //! |---|---|
-//! | [`SourceTrainer`] | an MC2D Sarsa(λ) learner with the paper's settings, trained N episodes per call |
-//! | [`FrozenSource`] | its Q-function frozen, shared by learners without copying |
-//! | [`Mc3dLearner`] | an MC3D learner with a transfer method, stepped K steps per call |
+//! | [`SourceTrainer`] | an MC2D Sarsa(λ) learner with the paper's settings, trained N episodes per call, recording the tiles it visits |
+//! | [`FrozenSource`] | its Q-function frozen with MC2D's observation box and its visit map, shared by learners without copying |
+//! | [`Mc3dLearner`] | an MC3D learner with a transfer method (Value-Addition under a reading of Algorithm 1, [`Mc3dLearner::with_reading`]), stepped K steps per call |
 //!
 //! A seed means the same run as on the std side: [`Mc3dLearner`] and [`SourceTrainer`]
 //! consume `Xoshiro256PlusPlus::seed_from_u64(seed)` exactly like
@@ -33,8 +33,9 @@ pub mod keepaway;
 use alloc::string::{String, ToString};
 use alloc::vec::Vec;
 
-use engine::{Offsets, POOL_SIZE, Runner, Settings, SharedSource};
+use engine::{Mc2dSource, Offsets, POOL_SIZE, Runner, Settings};
 use td_transfer::mountain_car::{MAPPING_KINDS, MountainCar2D, MountainCar3D, mapping_pool};
+use td_transfer::reading::{BestStart, Reading, Recognition, Ties};
 use td_transfer::transfer::TransferMethod;
 use wasm_bindgen::prelude::*;
 
@@ -43,7 +44,8 @@ fn js(e: td_transfer::Error) -> JsError {
 }
 
 /// A Mountain Car 2D learner with the paper's source settings (14 tilings, α = 0.5,
-/// λ = 0.95, ε = 0.1 decayed ×0.99 per episode, 2^20 hashed weights, 5000-step cap).
+/// λ = 0.95, ε = 0.1 decayed ×0.99 per episode, 2^20 hashed weights, 5000-step cap),
+/// recording the tiles of the actions it takes (for the `visited` recognition).
 #[wasm_bindgen]
 #[derive(Debug)]
 pub struct SourceTrainer {
@@ -59,7 +61,7 @@ impl SourceTrainer {
     #[wasm_bindgen(constructor)]
     pub fn new(seed: u64) -> Result<SourceTrainer, JsError> {
         Ok(Self {
-            runner: Runner::new(&Settings::paper_mc2d(), seed).map_err(js)?,
+            runner: Runner::recording(&Settings::paper_mc2d(), seed).map_err(js)?,
         })
     }
 
@@ -90,7 +92,8 @@ impl SourceTrainer {
         self.runner.agent().epsilon()
     }
 
-    /// Freezes a copy of the current Q-function as a transfer source.
+    /// Freezes a copy of the current Q-function, with MC2D's observation box and the visit
+    /// map so far, as a transfer source.
     ///
     /// # Errors
     /// None for the paper's settings.
@@ -105,7 +108,7 @@ impl SourceTrainer {
 #[wasm_bindgen]
 #[derive(Debug, Clone)]
 pub struct FrozenSource {
-    source: SharedSource,
+    source: Mc2dSource,
 }
 
 #[wasm_bindgen]
@@ -160,6 +163,35 @@ impl Mc3dLearner {
         source: &FrozenSource,
         seed: u64,
     ) -> Result<Mc3dLearner, JsError> {
+        Self::build(method, source, seed, Reading::PAPER)
+    }
+
+    /// [`Mc3dLearner::with_transfer`] with Value-Addition deciding under the reading of
+    /// Algorithm 1 named by `start` (`zero`, `negative-infinity`), `recognition` (`none`,
+    /// `in-source-bounds`, `visited`) and `ties` (`first`, `random`); see
+    /// [`td_transfer::reading`]. `with_transfer` is `negative-infinity`, `none`, `first`.
+    /// The other methods ignore the reading.
+    ///
+    /// # Errors
+    /// An unknown method or reading name (the message lists the valid ones).
+    #[wasm_bindgen(js_name = withReading)]
+    pub fn with_reading(
+        method: &str,
+        source: &FrozenSource,
+        seed: u64,
+        start: &str,
+        recognition: &str,
+        ties: &str,
+    ) -> Result<Mc3dLearner, JsError> {
+        Self::build(method, source, seed, reading(start, recognition, ties)?)
+    }
+
+    fn build(
+        method: &str,
+        source: &FrozenSource,
+        seed: u64,
+        reading: Reading,
+    ) -> Result<Mc3dLearner, JsError> {
         let Some(m) = TransferMethod::from_name(method, td_transfer::mountain_car::TABLE_1_MAPPING)
         else {
             return Err(JsError::new(&alloc::format!(
@@ -169,7 +201,7 @@ impl Mc3dLearner {
         };
         Ok(Self {
             runner: Runner::new(&Settings::paper_mc3d(), seed).map_err(js)?,
-            offsets: Offsets::transfer(m, source.source.clone()).map_err(js)?,
+            offsets: Offsets::transfer(m, source.source.clone(), reading).map_err(js)?,
             method: m,
         })
     }
@@ -227,6 +259,22 @@ impl Mc3dLearner {
         self.offsets.decisions() as f64
     }
 
+    /// Decisions at which no mapping was recognized, so that nothing was added (0 under
+    /// the recognition `none`).
+    pub fn unrecognized(&self) -> f64 {
+        self.offsets.unrecognized() as f64
+    }
+
+    /// The reading's names `[start, recognition, ties]`.
+    pub fn reading(&self) -> Vec<String> {
+        let r = self.offsets.reading();
+        alloc::vec![
+            r.start.name().to_string(),
+            r.recognition.name().to_string(),
+            r.ties.name().to_string(),
+        ]
+    }
+
     /// Finished episodes.
     pub fn episodes(&self) -> u32 {
         self.runner.finished().len() as u32
@@ -281,6 +329,54 @@ impl Mc3dLearner {
             engine::time_to_threshold(self.runner.finished(), threshold, engine::THRESHOLD_WINDOW)
                 .map_or_else(Vec::new, |(e, t)| alloc::vec![e as f64, t as f64]),
         )
+    }
+}
+
+/// The reading named by `start`, `recognition` and `ties`.
+fn reading(start: &str, recognition: &str, ties: &str) -> Result<Reading, JsError> {
+    let named = |what: &str, given: &str, e: td_transfer::Error| match e {
+        td_transfer::Error::InvalidParameter { expected, .. } => JsError::new(&alloc::format!(
+            "unknown {what} {given:?}: expected {expected}"
+        )),
+        e => js(e),
+    };
+    Ok(Reading {
+        start: BestStart::from_name(start).map_err(|e| named("start", start, e))?,
+        recognition: Recognition::from_name(recognition)
+            .map_err(|e| named("recognition", recognition, e))?,
+        ties: Ties::from_name(ties).map_err(|e| named("ties", ties, e))?,
+    })
+}
+
+/// The valid names of a reading's `kind` (`start`, `recognition` or `ties`), in the core's
+/// order, the default ([`Reading::PAPER`]'s) first for `start` (`negative-infinity`),
+/// `recognition` (`none`) and `ties` (`first`).
+///
+/// # Errors
+/// An unknown kind.
+#[wasm_bindgen(js_name = readingNames)]
+pub fn reading_names(kind: &str) -> Result<Vec<String>, JsError> {
+    fn names<T: Copy + PartialEq>(
+        all: &[T],
+        default: T,
+        name: fn(T) -> &'static str,
+    ) -> Vec<String> {
+        let mut v: Vec<String> = alloc::vec![name(default).to_string()];
+        v.extend(
+            all.iter()
+                .filter(|x| **x != default)
+                .map(|x| name(*x).to_string()),
+        );
+        v
+    }
+    let p = Reading::PAPER;
+    match kind {
+        "start" => Ok(names(BestStart::ALL, p.start, BestStart::name)),
+        "recognition" => Ok(names(Recognition::ALL, p.recognition, Recognition::name)),
+        "ties" => Ok(names(Ties::ALL, p.ties, Ties::name)),
+        _ => Err(JsError::new(&alloc::format!(
+            "unknown reading option {kind:?} (expected start, recognition or ties)"
+        ))),
     }
 }
 

@@ -104,6 +104,88 @@ fn handles_equal_learn_with() {
     assert_eq!(t.1.steps, plain);
 }
 
+/// The non-default reading of the "same numbers" check (also in tests/web.rs).
+const READING: [&str; 3] = ["negative-infinity", "visited", "random"];
+
+/// [`handle_run`]'s Value-Addition (mean) learner under [`READING`]: its episodes, mapping
+/// shares, decisions with no mapping recognized, and its state after 1234 more steps.
+fn reading_run() -> (Vec<u32>, Vec<f64>, f64, Vec<f64>) {
+    let mut trainer = SourceTrainer::new(SOURCE_SEED).unwrap();
+    trainer.train(SOURCE_EPISODES).unwrap();
+    let source = trainer.freeze().unwrap();
+    let [start, recognition, ties] = READING;
+    let mut va = Mc3dLearner::with_reading(
+        "value-addition-mean",
+        &source,
+        TARGET_SEED,
+        start,
+        recognition,
+        ties,
+    )
+    .unwrap();
+    assert_eq!(va.reading(), READING);
+    for _ in 0..TARGET_EPISODES {
+        va.episode().unwrap();
+    }
+    let (steps, shares, unrecognized) = (va.episode_steps(0), va.usage_shares(), va.unrecognized());
+    va.step(1234).unwrap();
+    (steps, shares, unrecognized, va.state())
+}
+
+#[test]
+fn a_non_default_reading_equals_the_labs_run() {
+    use td_transfer::reading::{BestStart, Reading, Recognition, Ties};
+    let (steps, shares, unrecognized, state) = reading_run();
+    println!(
+        "reading {READING:?}: steps {steps:?}\nshares {shares:?}\nunrecognized {unrecognized}\nstate {state:?}"
+    );
+    let src_run = LearningRun::paper_mc2d(SOURCE_EPISODES as usize);
+    let (frozen, _) = mc_transfer::train_source(&src_run, SOURCE_SEED).unwrap();
+    let mut settings = LabSettings::paper(SOURCE_EPISODES as usize, TARGET_EPISODES as usize);
+    settings.reading = Reading {
+        start: BestStart::NegativeInfinity,
+        recognition: Recognition::Visited,
+        ties: Ties::Random,
+    };
+    let (lab_steps, usage) =
+        mc_transfer::run_agent(mc_transfer::AGENTS[4], &frozen, &settings, TARGET_SEED).unwrap();
+    assert_eq!(lab_steps, steps);
+    let chosen: u64 = usage.chosen.iter().sum();
+    assert_eq!(usage.decisions - chosen, unrecognized as u64);
+    for (i, s) in shares.iter().enumerate() {
+        assert_eq!(
+            *s,
+            usage.chosen[i] as f64 / usage.decisions as f64,
+            "mapping {i}"
+        );
+    }
+    // The reading changes the run: other shares than the default's.
+    let (_, _, _, default_shares) = handle_run();
+    assert_ne!(shares, default_shares);
+}
+
+#[test]
+fn reading_names_are_the_cores_default_first() {
+    let mut trainer = SourceTrainer::new(3).unwrap();
+    trainer.train(1).unwrap();
+    let source = trainer.freeze().unwrap();
+    assert_eq!(
+        td_transfer_wasm::reading_names("recognition").unwrap(),
+        ["none", "in-source-bounds", "visited"]
+    );
+    assert_eq!(
+        td_transfer_wasm::reading_names("start").unwrap(),
+        ["negative-infinity", "zero"]
+    );
+    assert_eq!(
+        td_transfer_wasm::reading_names("ties").unwrap(),
+        ["first", "random"]
+    );
+    let plain = Mc3dLearner::with_transfer("value-addition-mean", &source, 1).unwrap();
+    assert_eq!(plain.reading(), ["negative-infinity", "none", "first"]);
+    assert_eq!(plain.unrecognized(), 0.0);
+}
+
 #[test]
 fn stepping_in_chunks_equals_whole_episodes() {
     let mut trainer = SourceTrainer::new(3).unwrap();

@@ -87,6 +87,66 @@ fn stepped_states_are_bit_identical() {
     assert_eq!(va.total_steps(), f64::from(total));
 }
 
+/// A non-default reading of Algorithm 1 (tests/native.rs checks that these are the lab's
+/// numbers under it): Value-Addition (mean) of the run above, its mapping shares and its
+/// state after 1234 more steps.
+const READING: [&str; 3] = ["negative-infinity", "visited", "random"];
+const GOLDEN_READING_SHARES: [f64; 7] = [
+    0.10812837432513497,
+    0.29424115176964605,
+    0.21970605878824234,
+    0.2471505698860228,
+    0.011047790441911618,
+    0.11017796440711858,
+    0.009548090381923615,
+];
+const GOLDEN_READING_STATE: [f64; 4] = [
+    -0.19765137125609458,
+    -0.5619024876656544,
+    -0.021305886630598677,
+    0.043067001063563044,
+];
+
+#[wasm_bindgen_test]
+fn same_numbers_as_native_under_a_non_default_reading() {
+    let mut trainer = SourceTrainer::new(SOURCE_SEED).unwrap();
+    trainer.train(SOURCE_EPISODES).unwrap();
+    let source = trainer.freeze().unwrap();
+    let [start, recognition, ties] = READING;
+    let mut va = Mc3dLearner::with_reading(
+        "value-addition-mean",
+        &source,
+        TARGET_SEED,
+        start,
+        recognition,
+        ties,
+    )
+    .unwrap();
+    assert_eq!(va.reading(), READING);
+    for _ in 0..TARGET_EPISODES {
+        va.episode().unwrap();
+    }
+    assert_eq!(va.episode_steps(0), GOLDEN_TARGET);
+    assert_eq!(va.usage_shares(), GOLDEN_READING_SHARES);
+    assert_eq!(va.unrecognized(), 0.0);
+    va.step(1234).unwrap();
+    assert_eq!(va.state(), GOLDEN_READING_STATE);
+}
+
+#[wasm_bindgen_test]
+fn bad_reading_names_are_errors() {
+    let trainer = SourceTrainer::new(1).unwrap();
+    let source = trainer.freeze().unwrap();
+    for [s, r, t] in [
+        ["0", "none", "first"],
+        ["zero", "seen", "first"],
+        ["zero", "none", "last"],
+    ] {
+        assert!(Mc3dLearner::with_reading("value-addition-mean", &source, 1, s, r, t).is_err());
+    }
+    assert!(td_transfer_wasm::reading_names("order").is_err());
+}
+
 #[wasm_bindgen_test]
 fn unknown_method_is_an_error() {
     let trainer = SourceTrainer::new(1).unwrap();

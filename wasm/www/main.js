@@ -4,9 +4,9 @@
 // draws.
 import init, {
   SourceTrainer, Mc3dLearner, KeepawayTeam, deriveSeed, agentStream, poolSize, mappingKind,
-  mappingDescription,
+  mappingDescription, readingNames,
 } from './pkg/td_transfer_wasm.js';
-import { SOURCE, AGENTS, WELCH_VA_MEAN, MAPPING_4 } from './measured.js';
+import { SOURCE, AGENTS, WELCH_VA_MEAN, MAPPING_4, MEASURED_READING } from './measured.js';
 import * as ka from './keepaway.js';
 
 const MAX_STEPS = 5000;
@@ -24,11 +24,28 @@ const ABOUT = {
   'value-addition-max': 'As Value-Addition (mean), but the mapping whose mapped state has the highest maximum source value.',
   'random-mapping': 'The same learner, plus the source values through a mapping drawn at random at every decision (the paper\'s control).',
 };
+// The names of td_transfer::reading, the default first (main() checks them against the
+// module's readingNames once it has loaded).
+const READINGS = {
+  start: ['negative-infinity', 'zero'],
+  recognition: ['none', 'in-source-bounds', 'visited'],
+  ties: ['first', 'random'],
+};
+const READING_ABOUT = {
+  start: { 'negative-infinity': 'the best mean starts at −∞', zero: 'the best mean starts at 0, as Algorithm 1 prints it' },
+  recognition: {
+    none: 'every mapping is a candidate',
+    'in-source-bounds': 'only mappings whose mapped state lies in MC2D\'s state box',
+    visited: 'only mappings whose mapped state falls on tiles the source visited; none recognized adds nothing',
+  },
+  ties: { first: 'ties go to the earliest mapping', random: 'ties are drawn at random' },
+};
 const SEED_LIMIT = 2n ** 64n;
 const SOURCE_MIN = 1, SOURCE_MAX = 100000;
 const DEFAULTS = {
   task: 'mc', seed: '1', source: '1600', a: 'no-transfer', b: 'value-addition-mean', speed: '60',
-  x: 'episodes', show: 'all', ...ka.DEFAULTS,
+  x: 'episodes', show: 'all', start: READINGS.start[0], recognition: READINGS.recognition[0],
+  ties: READINGS.ties[0], ...ka.DEFAULTS,
 };
 
 const $ = (id) => document.getElementById(id);
@@ -38,6 +55,7 @@ const ui = {
   sourceBar: $('source-bar'), sourceText: $('source-text'), verdict: $('verdict'),
   curves: $('curves'), usage: $('usage'), xaxis: $('xaxis'), window: $('window'),
   method: { a: $('method-a'), b: $('method-b') },
+  reading: { start: $('reading-start'), recognition: $('reading-recognition'), ties: $('reading-ties') },
 };
 
 // ---- state -------------------------------------------------------------------------
@@ -139,6 +157,9 @@ function readUrl() {
   choose('a', ui.method.a, 'a method');
   choose('b', ui.method.b, 'a method');
   choose('x', ui.xaxis, 'an x axis');
+  choose('start', ui.reading.start, 'a best-mean start');
+  choose('recognition', ui.reading.recognition, 'a recognition');
+  choose('ties', ui.reading.ties, 'a tie rule');
   choose('show', ui.window, 'a curve window');
   if (q.has('speed')) {
     const v = q.get('speed');
@@ -159,7 +180,7 @@ function writeUrl() {
   const now = {
     seed: ui.seed.value.trim(), source: ui.sourceEpisodes.value.trim(), a: ui.method.a.value,
     b: ui.method.b.value, speed: ui.speed.value, x: ui.xaxis.value, show: ui.window.value,
-    task: $('task').value, ...ka.urlState(),
+    task: $('task').value, ...reading(), ...ka.urlState(),
   };
   for (const [k, v] of Object.entries(now)) if (v !== DEFAULTS[k]) q.set(k, v);
   const s = q.toString();
@@ -440,7 +461,10 @@ function updateUsage() {
   ui.usage.dataset.current = String(now);
   ui.usage.dataset.panel = key ?? '';
   const label = key ? AGENTS[ui.method[key].value].short : 'no panel transfers';
-  $('usage-of').textContent = `${label}: share of ${(l ? l.decisions() : 0).toLocaleString('en')} decisions`;
+  const unrecognized = l ? l.unrecognized() : 0;
+  ui.usage.dataset.unrecognized = String(unrecognized);
+  $('usage-of').textContent = `${label}: share of ${(l ? l.decisions() : 0).toLocaleString('en')} decisions` +
+    (unrecognized ? ` (${unrecognized.toLocaleString('en')} with no mapping recognized: nothing added)` : '');
 }
 
 // ---- stats ---------------------------------------------------------------------------
@@ -496,14 +520,23 @@ function describeMethods() {
     $(`legend-${key}`).textContent = AGENTS[m].short;
   }
   const [ma, mb] = [ui.method.a.value, ui.method.b.value];
-  const A = AGENTS[ma], Bm = AGENTS[mb];
+  describeReading();
+  // A Value-Addition panel under another reading than the README's has no figure yet.
+  const r = reading();
+  const measuredReading = Object.keys(MEASURED_READING).every((k) => r[k] === MEASURED_READING[k]);
+  const measured = (m) => measuredReading || !m.startsWith('value-addition');
+  const figures = (m) => (measured(m) ? AGENTS[m] : {
+    short: AGENTS[m].short, score: 'not measured yet', t1000: 'not measured yet', asymptote: 'not measured yet',
+  });
+  const A = figures(ma), Bm = figures(mb);
   const v = ui.verdict;
   v.textContent = '';
   const h = document.createElement('h2');
   h.textContent = `Measured: ${A.short} vs ${Bm.short}`;
   const p = document.createElement('p');
-  const welch = ma === 'value-addition-mean' ? WELCH_VA_MEAN.p[mb]
-    : mb === 'value-addition-mean' ? WELCH_VA_MEAN.p[ma] : null;
+  const welch = !(measured(ma) && measured(mb)) ? null
+    : ma === 'value-addition-mean' ? WELCH_VA_MEAN.p[mb]
+      : mb === 'value-addition-mean' ? WELCH_VA_MEAN.p[ma] : null;
   let text;
   if (ma === mb) {
     text = `Both panels run ${A.short}: with the same trial seed they are the same run, step for step.`;
@@ -511,7 +544,10 @@ function describeMethods() {
     text = `Over ${SOURCE.trials} trials, mean time to threshold (8 thresholds from 4000 to 300 steps per episode; thousands of steps, lower is better): ` +
       `${A.short} ${A.score}, ${Bm.short} ${Bm.score}; to 1000 steps: ${A.t1000} vs ${Bm.t1000}; ` +
       `steps per episode over the last 100: ${A.asymptote} vs ${Bm.asymptote}. `;
-    if (welch) {
+    if (!(measured(ma) && measured(mb))) {
+      text += `Value-Addition under this reading (start ${r.start}, recognition ${r.recognition}, ties ${r.ties}) is not measured yet: ` +
+        `the README's figures are of start ${MEASURED_READING.start}, recognition ${MEASURED_READING.recognition}, ties ${MEASURED_READING.ties}.`;
+    } else if (welch) {
       const pv = Number(welch.p);
       text += pv < 0.05 ? `The difference is significant (Welch p = ${welch.p}).`
         : `That is equal within noise (Welch p = ${welch.p}): one seed will often show either one ahead.`;
@@ -534,12 +570,24 @@ function describeMethods() {
   $('mapping4-share').textContent = MAPPING_4.share;
 }
 
+/** The reading chosen: { start, recognition, ties }. */
+function reading() {
+  return { start: ui.reading.start.value, recognition: ui.reading.recognition.value, ties: ui.reading.ties.value };
+}
+
+function describeReading() {
+  const r = reading();
+  $('reading-about').textContent = `${READING_ABOUT.start[r.start]}; ${READING_ABOUT.recognition[r.recognition]}; ${READING_ABOUT.ties[r.ties]}.`;
+}
+
 // ---- the loop ------------------------------------------------------------------------
 function newLearner(key) {
   const method = ui.method[key].value;
   const t = parseSeed(ui.seed.value).value;
   const seed = deriveSeed(t, agentStream(method));
-  return method === 'no-transfer' ? Mc3dLearner.noTransfer(seed) : Mc3dLearner.withTransfer(method, source, seed);
+  if (method === 'no-transfer') return Mc3dLearner.noTransfer(seed);
+  const r = reading();
+  return Mc3dLearner.withReading(method, source, seed, r.start, r.recognition, r.ties);
 }
 
 function clearAgent(a) {
@@ -671,6 +719,22 @@ for (const key of ['a', 'b']) {
     schedule();
   });
 }
+for (const sel of Object.values(ui.reading)) {
+  sel.addEventListener('change', () => {
+    describeMethods();
+    writeUrl();
+    // A running comparison restarts its Value-Addition learners on the same source.
+    if (source) {
+      for (const key of ['a', 'b']) {
+        if (ui.method[key].value.startsWith('value-addition')) {
+          clearAgent(agents[key]);
+          agents[key].learner = newLearner(key);
+        }
+      }
+    }
+    schedule();
+  });
+}
 for (const sel of [ui.xaxis, ui.window]) {
   sel.addEventListener('change', () => { curvesDirty = true; lastCurveDraw = -Infinity; writeUrl(); schedule(); });
 }
@@ -698,6 +762,14 @@ function fillMethods() {
     }
     ui.method[key].value = DEFAULTS[key];
   }
+  for (const [kind, names] of Object.entries(READINGS)) {
+    for (const n of names) {
+      const o = document.createElement('option');
+      o.value = n; o.textContent = n;
+      ui.reading[kind].appendChild(o);
+    }
+    ui.reading[kind].value = DEFAULTS[kind];
+  }
 }
 
 async function main() {
@@ -709,6 +781,10 @@ async function main() {
   validateInputs();
   fitAll();
   await init();
+  for (const [kind, names] of Object.entries(READINGS)) {
+    const core = readingNames(kind);
+    if (core.join() !== names.join()) console.error(`the page's ${kind} names ${names} are not the core's ${core}`);
+  }
   wasmReady = true;
   buildUsageTable();
   reset();

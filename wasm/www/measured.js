@@ -55,3 +55,10 @@ export const MAPPING_4 = {
   phrase: 'Value-Addition (mean) chose mapping 4 ("intuitive actions, not states") in 89.8 % of decisions',
   share: '89.8 %',
 };
+
+/**
+ * The reading of Algorithm 1 under which every Value-Addition figure above was measured
+ * (the core's Reading::PAPER, the default of mc_transfer). No figure of the README is of
+ * another reading yet: the page says "not measured yet" for one.
+ */
+export const MEASURED_READING = { start: 'negative-infinity', recognition: 'none', ties: 'first' };
