@@ -957,11 +957,20 @@ where
     /// does not hold ([`SourceQ::can_recognize`]): an observation box for
     /// [`Recognition::InSourceBounds`], a visit map for [`Recognition::Visited`].
     pub fn with_reading(mut self, reading: Reading) -> Result<Self, Error> {
+        self.set_reading(reading)?;
+        Ok(self)
+    }
+
+    /// [`Transfer::with_reading`] in place; on error the reading is unchanged.
+    ///
+    /// # Errors
+    /// As [`Transfer::with_reading`].
+    pub fn set_reading(&mut self, reading: Reading) -> Result<(), Error> {
         if !self.source.can_recognize(reading.recognition) {
             return Err(unable(reading.recognition));
         }
         self.reading = reading;
-        Ok(self)
+        Ok(())
     }
 
     /// The reading Value-Addition decides under.

@@ -554,7 +554,7 @@ pub unsafe extern "C" fn tdt_transfer_set_reading(
         if !t.transfer.source().can_recognize(reading.recognition) {
             return Err(unavailable(reading.recognition));
         }
-        t.transfer = t.transfer.clone().with_reading(reading)?;
+        t.transfer.set_reading(reading)?;
         Ok(())
     })
 }
