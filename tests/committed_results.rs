@@ -37,3 +37,27 @@ fn committed_records_reproduce_the_committed_tables() {
     }
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// The committed Mountain Car sensitivity grid (`docs/mc-sensitivity/`): its three shard
+/// record files, merged and analysed by today's code, give its `sensitivity.json`,
+/// `grid.md` and `score.svg` byte for byte.
+#[test]
+fn committed_sensitivity_records_reproduce_the_committed_grid() {
+    use td_transfer_lab::mountain_car::sensitivity::{
+        analyse_grid, grid_json, grid_table, merge, part_from_str, score_plot,
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/mc-sensitivity");
+    let parts = (0..3)
+        .map(|i| {
+            let text = std::fs::read_to_string(dir.join(format!("records-{i}-of-3.jsonl")))
+                .expect("committed shard records");
+            part_from_str(&text).expect("records parse")
+        })
+        .collect();
+    let (grid, units) = merge(parts).expect("the shards merge");
+    let cells = analyse_grid(&grid, &units);
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).expect("committed output");
+    assert!(grid_json(&grid, &cells, &units).unwrap() == read("sensitivity.json"));
+    assert!(grid_table(&cells) == read("grid.md"));
+    assert!(score_plot(&cells).to_svg() == read("score.svg"));
+}
