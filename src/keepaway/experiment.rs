@@ -26,7 +26,7 @@ use rand_core::SeedableRng;
 use td_transfer::keepaway::learn::{KeepawayTiles, run_episode, run_episode_with};
 use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
-use td_transfer::reading::Reading;
+use td_transfer::reading::{Reading, Recognition};
 use td_transfer::rng::derive_seed;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
@@ -476,6 +476,13 @@ pub fn run_trials(
     threads: usize,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<(Vec<SourceRecord>, Vec<RunRecord>), Error> {
+    if reading.recognition == Recognition::Visited {
+        // Refused before hours of source training rather than after.
+        return Err(Error::InvalidParameter {
+            name: "recognition",
+            expected: "none or in-source-bounds (keepaway sources record no visit maps)",
+        });
+    }
     let sources = train_sources(spec, seed, trials, threads, on_done)?;
     let runs: Vec<(usize, usize)> = trials
         .iter()
