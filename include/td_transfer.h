@@ -1225,6 +1225,25 @@ enum tdt_status tdt_keepaway_transfer_new(const struct tdt_source *source,
                                           struct tdt_keepaway_transfer **out_transfer);
 
 /**
+ * Sets the reading of Algorithm 1 the keepaway transfer's Value-Addition decides under,
+ * by names, as `tdt_transfer_set_reading` does (the same names, defaults and errors):
+ * `"in-source-bounds"` needs a source snapshot with an observation box, `"visited"` one
+ * with a visit map.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name:
+ * the last error lists the valid ones); `TDT_STATUS_RECOGNITION_UNAVAILABLE`. On error
+ * the transfer is unchanged.
+ *
+ * # Safety
+ * `transfer` must be NULL or a live handle; `start`, `recognition` and `ties` NULL or
+ * NUL-terminated strings.
+ */
+enum tdt_status tdt_keepaway_transfer_set_reading(struct tdt_keepaway_transfer *transfer,
+                                                  const char *start,
+                                                  const char *recognition,
+                                                  const char *ties);
+
+/**
  * Frees a keepaway transfer. NULL does nothing.
  *
  * # Safety
@@ -1735,8 +1754,7 @@ void tdt_transfer_free(struct tdt_transfer *transfer);
  * `"negative-infinity"`, `"none"`, `"first"` (the core's `Reading::PAPER`, justified in
  * `td_transfer::reading`). When no mapping is recognized at a state, no value is added
  * (all offsets 0, `out_mapping` −1) and no mapping is counted as chosen. The other
- * methods ignore the reading. The usage statistics continue; the call copies the
- * transfer once.
+ * methods ignore the reading. The usage statistics continue.
  *
  * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name or
  * one that is not UTF-8: the last error names it and lists the valid ones);

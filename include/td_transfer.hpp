@@ -592,6 +592,14 @@ class KeepawayTransfer {
         return out;
     }
 
+    /// Value-Addition decides under the named reading (tdt_keepaway_transfer_set_reading;
+    /// the errors of Transfer::set_reading).
+    void set_reading(const std::string &start, const std::string &recognition,
+                     const std::string &ties) {
+        check(tdt_keepaway_transfer_set_reading(handle_.get(), start.c_str(),
+                                                recognition.c_str(), ties.c_str()));
+    }
+
     size_t num_mappings() const {
         size_t n = 0;
         check(tdt_keepaway_transfer_num_mappings(handle_.get(), &n));

@@ -7,7 +7,8 @@ use crate::boundary::{
     Out, free_handle, guard, handle, handle_mut, index, input, into_handle, output, try_vec,
 };
 use crate::status::{Fail, tdt_status};
-use crate::transfer::{method, tdt_source};
+use crate::transfer::{Frozen, apply_reading, method, reading_from, tdt_source};
+use core::ffi::c_char;
 use rand_core::SeedableRng;
 use tdt_core::Xoshiro256PlusPlus;
 use tdt_core::keepaway::learn::{KeepawayTiles, NUM_TILINGS, framework_tile_widths, sarsa_config};
@@ -16,7 +17,7 @@ use tdt_core::keepaway::state::check_counts;
 use tdt_core::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use tdt_core::mapping::InterTaskMapping;
 use tdt_core::tiles::HashedTiles;
-use tdt_core::transfer::{FrozenQ, Transfer};
+use tdt_core::transfer::Transfer;
 
 /// Keeper policy: the keeper with the ball waits for `tdt_keepaway_decide`.
 pub const TDT_KEEPAWAY_POLICY_LEARNING: u32 = 0;
@@ -91,7 +92,7 @@ type KPool = Vec<InterTaskMapping<KeepawayMapping>>;
 /// `tdt_keepaway_transfer_new`, free with `tdt_keepaway_transfer_free`.
 #[derive(Debug)]
 pub struct tdt_keepaway_transfer {
-    transfer: Transfer<FrozenQ<Vec<f64>>, KPool, KeepawayMapping>,
+    transfer: Transfer<Frozen, KPool, KeepawayMapping>,
     rng: Xoshiro256PlusPlus,
 }
 
@@ -681,7 +682,7 @@ pub unsafe extern "C" fn tdt_keepaway_transfer_new(
             )
         })?;
         pool.extend(maps.iter().copied());
-        let transfer = Transfer::new(method, source.q().clone(), pool)?;
+        let transfer = Transfer::new(method, source.frozen()?, pool)?;
         let handle = tdt_keepaway_transfer {
             transfer,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
@@ -689,6 +690,34 @@ pub unsafe extern "C" fn tdt_keepaway_transfer_new(
         // Safety: checked by `Out::new`; valid by the caller's promise.
         unsafe { out.set(into_handle(handle)) };
         Ok(())
+    })
+}
+
+/// Sets the reading of Algorithm 1 the keepaway transfer's Value-Addition decides under,
+/// by names, as `tdt_transfer_set_reading` does (the same names, defaults and errors):
+/// `"in-source-bounds"` needs a source snapshot with an observation box, `"visited"` one
+/// with a visit map.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name:
+/// the last error lists the valid ones); `TDT_STATUS_RECOGNITION_UNAVAILABLE`. On error
+/// the transfer is unchanged.
+///
+/// # Safety
+/// `transfer` must be NULL or a live handle; `start`, `recognition` and `ties` NULL or
+/// NUL-terminated strings.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_keepaway_transfer_set_reading(
+    transfer: *mut tdt_keepaway_transfer,
+    start: *const c_char,
+    recognition: *const c_char,
+    ties: *const c_char,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let t = unsafe { handle_mut("transfer", transfer) }?;
+        // Safety: the caller promises NUL-terminated strings.
+        let reading = unsafe { reading_from(start, recognition, ties) }?;
+        apply_reading(&mut t.transfer, reading)
     })
 }
 

@@ -10,7 +10,7 @@ use crate::status::{Fail, tdt_status};
 use core::ffi::c_char;
 use rand_core::SeedableRng;
 use tdt_core::Xoshiro256PlusPlus;
-use tdt_core::mapping::{ActionMapping, IndexStateMapping, InterTaskMapping};
+use tdt_core::mapping::{ActionMapping, IndexStateMapping, InterTaskMapping, StateMapping};
 use tdt_core::reading::{BestStart, Reading, Recognition, Ties};
 use tdt_core::recognition::VisitMap;
 use tdt_core::snapshot;
@@ -135,13 +135,8 @@ impl tdt_transfer {
 }
 
 impl tdt_source {
-    /// The frozen Q-function (with its observation box, without its visits).
-    pub(crate) fn q(&self) -> &FrozenQ<Vec<f64>> {
-        &self.q
-    }
-
     /// A copy of the whole source, visits included.
-    fn frozen(&self) -> Result<Frozen, Fail> {
+    pub(crate) fn frozen(&self) -> Result<Frozen, Fail> {
         Ok(match &self.visits {
             Some(v) => Frozen::Visited(self.q.clone().with_visits(v.clone())?),
             None => Frozen::Plain(self.q.clone()),
@@ -521,8 +516,7 @@ pub unsafe extern "C" fn tdt_transfer_free(transfer: *mut tdt_transfer) {
 /// `"negative-infinity"`, `"none"`, `"first"` (the core's `Reading::PAPER`, justified in
 /// `td_transfer::reading`). When no mapping is recognized at a state, no value is added
 /// (all offsets 0, `out_mapping` −1) and no mapping is counted as chosen. The other
-/// methods ignore the reading. The usage statistics continue; the call copies the
-/// transfer once.
+/// methods ignore the reading. The usage statistics continue.
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (an unknown name or
 /// one that is not UTF-8: the last error names it and lists the valid ones);
@@ -544,19 +538,45 @@ pub unsafe extern "C" fn tdt_transfer_set_reading(
         // Safety: the caller promises a live handle.
         let t = unsafe { handle_mut("transfer", transfer) }?;
         // Safety: the caller promises NUL-terminated strings.
-        let reading = unsafe {
-            Reading {
-                start: named("start", start, BestStart::from_name)?,
-                recognition: named("recognition", recognition, Recognition::from_name)?,
-                ties: named("ties", ties, Ties::from_name)?,
-            }
-        };
-        if !t.transfer.source().can_recognize(reading.recognition) {
-            return Err(unavailable(reading.recognition));
-        }
-        t.transfer.set_reading(reading)?;
-        Ok(())
+        let reading = unsafe { reading_from(start, recognition, ties) }?;
+        apply_reading(&mut t.transfer, reading)
     })
+}
+
+/// The reading named by three C strings.
+///
+/// # Safety
+/// Each pointer NULL or a NUL-terminated string.
+pub(crate) unsafe fn reading_from(
+    start: *const c_char,
+    recognition: *const c_char,
+    ties: *const c_char,
+) -> Result<Reading, Fail> {
+    // Safety: the caller's promise is passed on.
+    unsafe {
+        Ok(Reading {
+            start: named("start", start, BestStart::from_name)?,
+            recognition: named("recognition", recognition, Recognition::from_name)?,
+            ties: named("ties", ties, Ties::from_name)?,
+        })
+    }
+}
+
+/// Sets `reading` on a transfer over a C source, or fails with the status of a
+/// recognition the source holds nothing for; on error the transfer is unchanged.
+pub(crate) fn apply_reading<P, S>(
+    transfer: &mut Transfer<Frozen, P, S>,
+    reading: Reading,
+) -> Result<(), Fail>
+where
+    P: AsRef<[InterTaskMapping<S>]>,
+    S: StateMapping,
+{
+    if !transfer.source().can_recognize(reading.recognition) {
+        return Err(unavailable(reading.recognition));
+    }
+    transfer.set_reading(reading)?;
+    Ok(())
 }
 
 /// Writes the offsets for the target state `state` (in its own units) into `out`, one per

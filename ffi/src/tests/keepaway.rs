@@ -812,3 +812,82 @@ fn keepaway_3v2_then_value_addition_on_4v3_through_c_is_the_core_run_bit_for_bit
         tdt_keepaway_free(s4);
     }
 }
+
+#[test]
+fn keepaway_transfer_readings_by_name() {
+    let src = source(3, 2);
+    let mut tr = ptr::null_mut();
+    let name = |s: &str| std::ffi::CString::new(s).unwrap();
+    let (zero, neg, none, first) = (
+        name("zero"),
+        name("negative-infinity"),
+        name("none"),
+        name("first"),
+    );
+    // Safety: live handles and NUL-terminated strings, or NULLs on purpose.
+    unsafe {
+        ok(tdt_keepaway_transfer_new(
+            src,
+            4,
+            3,
+            3,
+            2,
+            TDT_METHOD_VALUE_ADDITION_MEAN,
+            0,
+            &mut tr,
+        ));
+        tdt_source_free(src);
+        let set = |tr, s: &std::ffi::CString, r: &str, t: &std::ffi::CString| {
+            let r = name(r);
+            tdt_keepaway_transfer_set_reading(tr, s.as_ptr(), r.as_ptr(), t.as_ptr())
+        };
+        assert_eq!(
+            tdt_keepaway_transfer_set_reading(
+                ptr::null_mut(),
+                zero.as_ptr(),
+                none.as_ptr(),
+                first.as_ptr()
+            ),
+            tdt_status::NullPointer
+        );
+        assert_eq!(
+            tdt_keepaway_transfer_set_reading(tr, zero.as_ptr(), ptr::null(), first.as_ptr()),
+            tdt_status::NullPointer
+        );
+        assert_eq!(set(tr, &zero, "seen", &first), tdt_status::InvalidParameter);
+        assert!(
+            last_error().contains("none, in-source-bounds, visited"),
+            "{}",
+            last_error()
+        );
+        // A version-1 source (an agent saved without a box or visits).
+        assert_eq!(
+            set(tr, &zero, "visited", &first),
+            tdt_status::RecognitionUnavailable
+        );
+        assert_eq!(
+            set(tr, &neg, "in-source-bounds", &first),
+            tdt_status::RecognitionUnavailable
+        );
+        ok(set(tr, &zero, "none", &first));
+        let mut pos = [0.0; 14];
+        for (i, p) in pos.iter_mut().enumerate() {
+            *p = (i as f64 * 1.7) % 9.0 - 4.0;
+        }
+        let mut off = [0.0; 4];
+        let mut chosen = -2;
+        ok(tdt_keepaway_transfer_offsets(
+            tr,
+            pos.as_ptr(),
+            14,
+            off.as_mut_ptr(),
+            4,
+            &mut chosen,
+        ));
+        assert!(
+            chosen >= 0,
+            "an untrained source's values are 0: the zero start keeps the first"
+        );
+        tdt_keepaway_transfer_free(tr);
+    }
+}
