@@ -121,7 +121,7 @@ fn calibrate(args: Args) -> Result<(), td_transfer::Error> {
         "\nReduced 4v3 transfer on 25x25 (seed 3): 3v2 source trained {source_eps} episodes on 25x25"
     );
     let (_, source) = train(KeepawayConfig::new(3, 2), source_eps, 3)?;
-    let frozen = freeze(&source, 3, 2)?;
+    let frozen = freeze(&source, 3, 2, None)?;
     for method in [
         TransferMethod::NoTransfer,
         TransferMethod::QValueReuse { mapping: 0 },

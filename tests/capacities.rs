@@ -72,7 +72,7 @@ fn capacities_are_checked() {
 
 fn keepaway_case<const M: usize, const D: usize, const E: usize>(
     target: (usize, usize),
-    frozen: &td_transfer::transfer::FrozenQ<Vec<f64>>,
+    frozen: &td_transfer_lab::keepaway::run::KeeperSource,
 ) {
     assert!(frozen.is_separable());
     let pool: Vec<InterTaskMapping<KeepawayMapping>> = mapping_pool(target, (3, 2))
@@ -103,7 +103,7 @@ fn keepaway_case<const M: usize, const D: usize, const E: usize>(
 #[test]
 fn keepaway_transfers_of_any_cache_size_agree_with_the_desktop_one() {
     let (_, agents) = train(KeepawayConfig::new(3, 2), 60, 11).unwrap();
-    let frozen = freeze(&agents, 3, 2).unwrap();
+    let frozen = freeze(&agents, 3, 2, None).unwrap();
     // The memory table's sizes: every pair cached.
     keepaway_case::<9, 14, 128>((4, 3), &frozen[0]);
     keepaway_case::<100, 22, 2048>((6, 5), &frozen[0]);

@@ -325,7 +325,7 @@ fn reduced_transfer_run_is_deterministic_and_uses_the_source() {
     use td_transfer::transfer::{Criterion, TransferMethod};
     use td_transfer_lab::keepaway::run::{freeze, train, transfer_run};
     let (_, source) = train(KeepawayConfig::new(3, 2), 150, 4).unwrap();
-    let frozen = freeze(&source, 3, 2).unwrap();
+    let frozen = freeze(&source, 3, 2, None).unwrap();
     let va = TransferMethod::ValueAddition(Criterion::MeanQ);
     let run = |m| transfer_run(KeepawayConfig::new(4, 3), &frozen, (3, 2), m, 60, 4).unwrap();
     let a = run(va);

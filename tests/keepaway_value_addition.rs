@@ -42,7 +42,7 @@ fn positions(target: (usize, usize), count: usize, seed: u64) -> Vec<Vec<f64>> {
 
 fn check(target: (usize, usize), source: (usize, usize), criterion: Criterion) {
     let (_, agents) = train(KeepawayConfig::new(source.0, source.1), 150, 11).unwrap();
-    let frozen = freeze(&agents, source.0, source.1).unwrap();
+    let frozen = freeze(&agents, source.0, source.1, None).unwrap();
     assert!(frozen[0].is_separable());
     let pool: Vec<InterTaskMapping<_>> = mapping_pool(target, source)
         .unwrap()

@@ -273,7 +273,7 @@ fn the_keepaway_box_is_the_declared_table() {
 fn keepaway_sources_recognize_in_bounds_through_the_term_table() {
     use td_transfer_lab::keepaway::run::{freeze, keeper_agents, term_tables};
     let agents = keeper_agents(3, 2).unwrap();
-    let frozen = freeze(&agents, 3, 2).unwrap();
+    let frozen = freeze(&agents, 3, 2, None).unwrap();
     let tables = term_tables(&frozen).unwrap();
     let inside = [5.0; 13];
     let mut outside = inside;
@@ -292,4 +292,28 @@ fn keepaway_sources_recognize_in_bounds_through_the_term_table() {
         !tables[0].can_recognize(Recognition::Visited),
         "keepaway sources record no visits"
     );
+}
+
+#[test]
+fn keepaway_sources_record_each_keepers_visits() {
+    use td_transfer_lab::keepaway::experiment::train_source;
+    let frozen = &train_source((3, 2), &[30], 4).unwrap()[0].3;
+    for (i, f) in frozen.iter().enumerate() {
+        let v = f.visits().expect("keepaway sources record visits");
+        let moved = f.weights().iter().filter(|&&w| w != 0.0).count();
+        assert!(moved > 100, "keeper {i}");
+        for (j, &w) in f.weights().iter().enumerate() {
+            assert!(
+                w == 0.0 || v.contains(j as u32),
+                "keeper {i}: weight {j} moved unvisited"
+            );
+        }
+        assert!(
+            v.count() >= moved && v.count() - moved <= moved / 100,
+            "keeper {i}: {} visited, {moved} moved",
+            v.count()
+        );
+    }
+    let tables = td_transfer_lab::keepaway::run::term_tables(frozen).unwrap();
+    assert!(tables[0].can_recognize(Recognition::Visited));
 }

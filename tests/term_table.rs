@@ -17,13 +17,16 @@ use td_transfer_lab::keepaway::run::{TERM_TABLE_WIDTHS, term_tables};
 
 /// A 3v2 keeper's Q-function with every weight drawn from [−1, 1), so that no two terms
 /// agree by accident (a trained source leaves most tiles at 0).
-fn random_source(bits: u32, seed: u64) -> FrozenQ<Vec<f64>> {
+fn random_source(bits: u32, seed: u64) -> FrozenQ<Vec<f64>, Vec<u8>> {
     let meta = KeepawayTiles::new(3, 2).unwrap().q_meta(bits).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let weights = (0..meta.num_weights())
         .map(|_| 2.0 * uniform_f64(&mut rng) - 1.0)
         .collect();
-    FrozenQ::new(meta, weights).unwrap()
+    FrozenQ::new(meta, weights)
+        .unwrap()
+        .with_optional_visits(None)
+        .unwrap()
 }
 
 /// Values inside the table, on its edges, beyond it, negative, and too large to tile.

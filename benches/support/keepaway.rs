@@ -7,8 +7,8 @@ use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
-use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
-use td_transfer_lab::keepaway::run::{SourceTable, freeze, term_tables, train};
+use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer_lab::keepaway::run::{KeeperSource, SourceTable, freeze, term_tables, train};
 
 /// 4v3 on 25 × 25 m with the hand-coded keepers, episodes restarted as they end.
 pub struct HandCoded4v3 {
@@ -40,7 +40,7 @@ impl HandCoded4v3 {
 /// 100 mappings from 6v5, with 1024 target positions (holder first) recorded from
 /// hand-coded 6v5 play.
 pub struct Decision6v5 {
-    pub source: FrozenQ<Vec<f64>>,
+    pub source: KeeperSource,
     pub pool: Vec<InterTaskMapping<KeepawayMapping>>,
     pub positions: Vec<Vec<f64>>,
 }
@@ -48,7 +48,7 @@ pub struct Decision6v5 {
 impl Decision6v5 {
     pub fn new() -> Self {
         let (_, agents) = train(KeepawayConfig::new(3, 2), 300, 7).unwrap();
-        let source = freeze(&agents, 3, 2).unwrap().swap_remove(0);
+        let source = freeze(&agents, 3, 2, None).unwrap().swap_remove(0);
         let pool: Vec<_> = mapping_pool((6, 5), (3, 2))
             .unwrap()
             .iter()
@@ -79,7 +79,7 @@ impl Decision6v5 {
     /// Value-Addition with the mean criterion over the pool.
     pub fn transfer(
         &self,
-    ) -> Transfer<&FrozenQ<Vec<f64>>, &[InterTaskMapping<KeepawayMapping>], KeepawayMapping> {
+    ) -> Transfer<&KeeperSource, &[InterTaskMapping<KeepawayMapping>], KeepawayMapping> {
         Transfer::new(
             TransferMethod::ValueAddition(Criterion::MeanQ),
             &self.source,

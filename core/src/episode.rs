@@ -197,6 +197,12 @@ where
         &self.visits
     }
 
+    /// The visit recorder, to choose whose visits follow
+    /// ([`VisitRecorder::select_learner`]).
+    pub fn visits_mut(&mut self) -> &mut V {
+        &mut self.visits
+    }
+
     /// The stepper's parts: features, offsets and the visit recorder.
     pub fn into_parts(self) -> (B, O, V) {
         (self.features, self.offsets, self.visits)

@@ -192,6 +192,63 @@ pub trait VisitRecorder {
 
     /// Records `tiles`, all of which passed [`VisitRecorder::fits`].
     fn record(&mut self, tiles: &[u32]);
+
+    /// Makes the following records those of learner `learner`, for a stepper shared by
+    /// several learners (the keepers of a team). Does nothing unless overridden
+    /// ([`PerLearner`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a learner the recorder has no record for.
+    fn select_learner(&mut self, learner: usize) -> Result<(), Error> {
+        let _ = learner;
+        Ok(())
+    }
+}
+
+/// One recorder per learner, recording into the one [`VisitRecorder::select_learner`]
+/// chose last (the first until then).
+#[derive(Debug)]
+pub struct PerLearner<'a, V> {
+    recorders: &'a mut [V],
+    current: usize,
+}
+
+impl<'a, V: VisitRecorder> PerLearner<'a, V> {
+    /// Learner `i` records into `recorders[i]`.
+    pub fn new(recorders: &'a mut [V]) -> Self {
+        Self {
+            recorders,
+            current: 0,
+        }
+    }
+}
+
+impl<V: VisitRecorder> VisitRecorder for PerLearner<'_, V> {
+    fn fits(&self, tiles: &[u32]) -> Result<(), Error> {
+        match self.recorders.get(self.current) {
+            Some(r) => r.fits(tiles),
+            None => Err(Error::InvalidParameter {
+                name: "visit recorders",
+                expected: "one recorder per learner",
+            }),
+        }
+    }
+    fn record(&mut self, tiles: &[u32]) {
+        if let Some(r) = self.recorders.get_mut(self.current) {
+            r.record(tiles);
+        }
+    }
+    fn select_learner(&mut self, learner: usize) -> Result<(), Error> {
+        if learner < self.recorders.len() {
+            self.current = learner;
+            Ok(())
+        } else {
+            Err(Error::InvalidParameter {
+                name: "visit recorders",
+                expected: "one recorder per learner",
+            })
+        }
+    }
 }
 
 /// Records nothing: the [`crate::episode::Stepper`] default.
@@ -231,6 +288,9 @@ impl<T: VisitRecorder + ?Sized> VisitRecorder for &mut T {
     }
     fn record(&mut self, tiles: &[u32]) {
         (**self).record(tiles)
+    }
+    fn select_learner(&mut self, learner: usize) -> Result<(), Error> {
+        (**self).select_learner(learner)
     }
 }
 

@@ -217,16 +217,26 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>, V: AsRef<[u8]>> FrozenQ<W, V> {
         self,
         visits: VisitMap<V2>,
     ) -> Result<FrozenQ<W, V2>, Error> {
-        check_len(
-            "visit map weights",
-            self.meta.num_weights(),
-            visits.weights(),
-        )?;
+        self.with_optional_visits(Some(visits))
+    }
+
+    /// [`FrozenQ::with_visits`] when a map is given; otherwise the same source without one,
+    /// in a type that could hold one (for collections of sources of which some have maps).
+    ///
+    /// # Errors
+    /// As [`FrozenQ::with_visits`].
+    pub fn with_optional_visits<V2: AsRef<[u8]>>(
+        self,
+        visits: Option<VisitMap<V2>>,
+    ) -> Result<FrozenQ<W, V2>, Error> {
+        if let Some(v) = &visits {
+            check_len("visit map weights", self.meta.num_weights(), v.weights())?;
+        }
         Ok(FrozenQ {
             meta: self.meta,
             q: self.q,
             observation_box: self.observation_box,
-            visits: Some(visits),
+            visits,
         })
     }
 

@@ -20,15 +20,20 @@
 
 use crate::keepaway::records::{RunRecord, SourceRecord};
 use crate::keepaway::run::{
-    KeeperOffsets, KeeperTransfer, freeze, keeper_agents, keeper_indexer, term_tables,
+    KeeperOffsets, KeeperSource, KeeperTransfer, freeze, keeper_agents, keeper_indexer,
+    keeper_visit_maps, term_tables,
 };
 use rand_core::SeedableRng;
-use td_transfer::keepaway::learn::{KeepawayTiles, run_episode, run_episode_with};
+use td_transfer::episode::NoTransfer;
+use td_transfer::keepaway::learn::{
+    KeepawayTiles, run_episode, run_episode_recording, run_episode_with,
+};
 use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
-use td_transfer::reading::{Reading, Recognition};
+use td_transfer::reading::Reading;
+use td_transfer::recognition::PerLearner;
 use td_transfer::rng::derive_seed;
-use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
+use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
 use td_transfer::{Error, Xoshiro256PlusPlus};
 
 /// Consecutive episodes averaged by the time-to-threshold criterion (the paper's 1000).
@@ -209,13 +214,14 @@ pub fn parse_hours(s: &str) -> Result<f64, String> {
     }
 }
 
-type Frozen = Vec<FrozenQ<Vec<f64>>>;
+type Frozen = Vec<KeeperSource>;
 
 /// Frozen source keepers and their task `(Ks, Ts)`.
-pub type Source<'a> = (&'a [FrozenQ<Vec<f64>>], (usize, usize));
+pub type Source<'a> = (&'a [KeeperSource], (usize, usize));
 
 /// Trains a `task` source from `seed` and freezes it after each of `checkpoints`
-/// (increasing episode counts).
+/// (increasing episode counts), recording each keeper's visited tiles (recording
+/// changes no number of the training).
 ///
 /// # Errors
 /// The simulator's and learners' errors.
@@ -230,16 +236,31 @@ pub fn train_source(
     let mut indexer = keeper_indexer(task.0, task.1)?;
     let mut agents = keeper_agents(task.0, task.1)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut visits = keeper_visit_maps(task.0, task.1)?;
     let mut cycles: Vec<u32> = Vec::new();
     let mut out = Vec::new();
     for &cp in checkpoints {
         while cycles.len() < cp {
-            cycles.push(run_episode(&mut sim, &mut agents, &tiles, &mut indexer, &mut rng)?.cycles);
+            let e = run_episode_recording(
+                &mut sim,
+                &mut agents,
+                &tiles,
+                &mut indexer,
+                &mut rng,
+                &mut NoTransfer,
+                PerLearner::new(&mut visits),
+            )?;
+            cycles.push(e.cycles);
         }
         let hours = cycles.iter().map(|&c| f64::from(c)).sum::<f64>() * 0.1 / 3600.0;
         let last = &cycles[cp.saturating_sub(WINDOW)..];
         let perf = last.iter().map(|&c| f64::from(c)).sum::<f64>() * 0.1 / last.len().max(1) as f64;
-        out.push((cp, hours, perf, freeze(&agents, task.0, task.1)?));
+        out.push((
+            cp,
+            hours,
+            perf,
+            freeze(&agents, task.0, task.1, Some(&visits))?,
+        ));
     }
     Ok(out)
 }
@@ -476,13 +497,6 @@ pub fn run_trials(
     threads: usize,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<(Vec<SourceRecord>, Vec<RunRecord>), Error> {
-    if reading.recognition == Recognition::Visited {
-        // Refused before hours of source training rather than after.
-        return Err(Error::InvalidParameter {
-            name: "recognition",
-            expected: "none or in-source-bounds (keepaway sources record no visit maps)",
-        });
-    }
     let sources = train_sources(spec, seed, trials, threads, on_done)?;
     let runs: Vec<(usize, usize)> = trials
         .iter()

@@ -11,6 +11,7 @@ use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::state::{check_counts, state_len};
 use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
 use td_transfer::mapping::InterTaskMapping;
+use td_transfer::recognition::VisitMap;
 use td_transfer::term_table::TermTable;
 use td_transfer::tiles::{HashedTiles, TabulatedTiles};
 use td_transfer::transfer::{FrozenQ, Transfer, TransferMethod};
@@ -156,23 +157,55 @@ pub fn train(
     Ok((eps, agents))
 }
 
-/// The frozen Q-functions of trained keepers of a `keepers` v `takers` task, with the
-/// task's observation box on the 25 × 25 m region ([`KeepawayConfig::observation_box`]).
+/// A frozen source keeper: its weights, its task's observation box and, when its
+/// training recorded one, the visit map of its tiles.
+pub type KeeperSource = FrozenQ<Vec<f64>, Vec<u8>>;
+
+/// One all-clear visit map per keeper of a `keepers` v `takers` task's tables, for
+/// [`td_transfer::keepaway::learn::run_episode_recording`].
 ///
 /// # Errors
-/// The errors of [`KeepawayTiles::q_meta`] and [`FrozenQ::new`].
+/// [`Error::InvalidParameter`] for counts out of range.
+pub fn keeper_visit_maps(keepers: usize, takers: usize) -> Result<Vec<VisitMap<Vec<u8>>>, Error> {
+    check_counts(keepers, takers)?;
+    let weights = 1usize << TABLE_BITS;
+    (0..keepers)
+        .map(|_| VisitMap::new(vec![0; VisitMap::<Vec<u8>>::bytes_for(weights)], weights))
+        .collect()
+}
+
+/// The frozen Q-functions of trained keepers of a `keepers` v `takers` task, with the
+/// task's observation box on the 25 × 25 m region ([`KeepawayConfig::observation_box`])
+/// and, if given, each keeper's visit map (`visits[i]` for keeper `i`).
+///
+/// # Errors
+/// The errors of [`KeepawayTiles::q_meta`], [`FrozenQ::new`] and
+/// [`FrozenQ::with_visits`]; [`Error::LengthMismatch`] unless there is one map per agent.
 pub fn freeze(
     agents: &[KeeperAgent],
     keepers: usize,
     takers: usize,
-) -> Result<Vec<FrozenQ<Vec<f64>>>, Error> {
+    visits: Option<&[VisitMap<Vec<u8>>]>,
+) -> Result<Vec<KeeperSource>, Error> {
     let meta = KeepawayTiles::new(keepers, takers)?.q_meta(TABLE_BITS)?;
     // The sources learn on the paper's 25 × 25 m region (`KeepawayConfig::new`).
     let bounds = KeepawayConfig::new(keepers, takers).observation_box()?;
+    if let Some(v) = visits
+        && v.len() != agents.len()
+    {
+        return Err(Error::LengthMismatch {
+            what: "visit maps",
+            expected: agents.len(),
+            actual: v.len(),
+        });
+    }
     agents
         .iter()
-        .map(|a| {
-            FrozenQ::new(meta, a.q_function().weights().to_vec())?.with_observation_box(bounds)
+        .enumerate()
+        .map(|(i, a)| {
+            FrozenQ::new(meta, a.q_function().weights().to_vec())?
+                .with_observation_box(bounds)?
+                .with_optional_visits(visits.map(|v| v[i].clone()))
         })
         .collect()
 }
@@ -210,14 +243,14 @@ pub fn keeper_indexer(keepers: usize, takers: usize) -> Result<TabulatedTiles<Ve
 pub const TERM_TABLE_WIDTHS: u32 = 18;
 
 /// A frozen source keeper with its terms tabulated ([`TermTable`]).
-pub type SourceTable<'a> = TermTable<'a, Vec<f64>, Vec<f64>>;
+pub type SourceTable<'a> = TermTable<'a, Vec<f64>, Vec<f64>, Vec<u8>>;
 
 /// The source keepers' [`SourceTable`]s, [`TERM_TABLE_WIDTHS`] wide: the values of the
 /// frozen keepers bit for bit, at a table read per term.
 ///
 /// # Errors
 /// The errors of [`TermTable::new`] (a source that is not per-variable).
-pub fn term_tables(sources: &[FrozenQ<Vec<f64>>]) -> Result<Vec<SourceTable<'_>>, Error> {
+pub fn term_tables(sources: &[KeeperSource]) -> Result<Vec<SourceTable<'_>>, Error> {
     sources
         .iter()
         .map(|f| {
@@ -303,7 +336,7 @@ impl<F: FnMut(&[f64])> OffsetSource<KeeperView<'_>> for KeeperOffsets<'_, F> {
 /// The simulator's, learners' and transfer's errors.
 pub fn transfer_run(
     target: KeepawayConfig,
-    sources: &[FrozenQ<Vec<f64>>],
+    sources: &[KeeperSource],
     source: (usize, usize),
     method: TransferMethod,
     episodes: usize,

@@ -281,7 +281,7 @@ fn keepaway_teams_play_the_labs_runs() {
     assert_eq!(cycles, eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
 
     // Value-Addition (mean) on 4v3 from that source: the same episodes as transfer_run.
-    let frozen = lab::freeze(&agents, 3, 2).unwrap();
+    let frozen = lab::freeze(&agents, 3, 2, None).unwrap();
     let mut va = KeepawayTeam::with_value_addition(4, 3, &source.freeze().unwrap(), 22).unwrap();
     let cycles = play(&mut va, 25);
     let lab_eps = lab::transfer_run(

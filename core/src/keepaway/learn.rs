@@ -12,6 +12,7 @@ use super::state::{MAX_STATE, is_angle, state_len};
 use super::{EpisodeEnd, Keepaway, MAX_KEEPERS, Step};
 use crate::episode::{Features, NoTransfer, OffsetSource, Stepper};
 use crate::error::{Error, check_len};
+use crate::recognition::{NoVisits, VisitRecorder};
 use crate::sarsa::{SarsaConfig, SarsaLambda};
 use crate::tiles::{PerVariableTiling, TileIndexer};
 use rand_core::Rng;
@@ -298,6 +299,33 @@ where
     R: Rng + ?Sized,
     T: for<'v> OffsetSource<KeeperView<'v>> + ?Sized,
 {
+    run_episode_recording(sim, agents, tiles, indexer, rng, offsets, NoVisits)
+}
+
+/// [`run_episode_with`] recording the tiles of every action keeper `k` takes through
+/// `visits` selected to learner `k` ([`crate::recognition::PerLearner`] keeps one
+/// [`crate::recognition::VisitMap`] per keeper). Recording draws nothing and changes no
+/// number of the episode.
+///
+/// # Errors
+/// As [`run_episode_with`]; a recorder without room for a keeper or its tiles.
+pub fn run_episode_recording<W, P, const CAP: usize, I, R, T, V>(
+    sim: &mut Keepaway,
+    agents: &mut [SarsaLambda<W, P, CAP>],
+    tiles: &KeepawayTiles,
+    indexer: &mut I,
+    rng: &mut R,
+    offsets: &mut T,
+    visits: V,
+) -> Result<EpisodeSummary, Error>
+where
+    W: AsRef<[f64]> + AsMut<[f64]>,
+    P: AsRef<[u32]> + AsMut<[u32]>,
+    I: TileIndexer + ?Sized,
+    R: Rng + ?Sized,
+    T: for<'v> OffsetSource<KeeperView<'v>> + ?Sized,
+    V: VisitRecorder,
+{
     let cfg = *sim.config();
     let (k, t) = (cfg.keepers, cfg.takers);
     check_len("agents", k, agents.len())?;
@@ -318,7 +346,11 @@ where
     }
     let mut feats = [0u32; MAX_KEEPERS * MAX_TILES_PER_ACTION];
     let mut off = [0.0; MAX_KEEPERS];
-    let mut stepper = Stepper::new(&mut feats[..k * tiles.tiles_per_action()], &mut off[..k]);
+    let mut stepper = Stepper::with_visits(
+        &mut feats[..k * tiles.tiles_per_action()],
+        &mut off[..k],
+        visits,
+    );
     let mut features = KeeperFeatures { tiles, indexer };
     sim.reset(rng);
     let mut decisions = 0;
@@ -328,6 +360,7 @@ where
             Step::Decision { keeper, since_last } => {
                 let view = KeeperView { sim, keeper };
                 let agent = &mut agents[keeper];
+                stepper.visits_mut().select_learner(keeper)?;
                 let action = match since_last {
                     Some(c) if agent.in_episode() => stepper.step(
                         agent,
