@@ -55,6 +55,12 @@ skip=(
   arbitrary_bytes_never_panic
   # core, policy.rs: 10^4 tie-breaking draws
   greedy_breaks_ties_uniformly
+  # core, keepaway/skills.rs: the simulation's exact shortcuts against the original code
+  # over 2000..20000 random scenes each (natively under a second; Miri: tens of minutes)
+  reach_bounds_agree_with_the_count
+  interception_on_a_path_is_the_direct_scan
+  fastest_to_ball_is_the_least_scan
+  get_open_matches_the_per_point_reference
   # ffi: spawns `mkfifo` (Miri runs no processes and does not emulate open flags)
   a_fifo_is_refused_without_blocking
   # ffi: whole learning runs through the C functions, compared with the Rust runs
