@@ -19,6 +19,7 @@
 //! | [`mapping`] | inter-task mappings ⟨X^S, X^A⟩ |
 //! | [`transfer`] | frozen source Q, Q-value reuse, Value-Addition, mapping usage |
 //! | [`term_table`] | a per-variable frozen source with its terms tabulated (the same values, read from a table) |
+//! | [`value_table`] | a joint frozen source with its values tabulated over its task's box (the same values, read from a table) |
 //! | [`rng`] | the specified PRNG (xoshiro256++ seeded by SplitMix64) |
 //! | [`error`] | the crate's one error type |
 //!
@@ -46,6 +47,7 @@ pub mod term_table;
 pub mod tiles;
 pub mod traces;
 pub mod transfer;
+pub mod value_table;
 
 pub use error::Error;
 pub use rng::Xoshiro256PlusPlus;

@@ -33,8 +33,9 @@ pub const MAX_SOURCE_TILES: usize = 1024;
 pub const MAX_MAPPINGS: usize = 128;
 
 /// The most tiles of all actions together that [`FrozenQ`] evaluates in one pass for a
-/// joint tiling (Mountain Car 2D: 3 actions × 14 tilings).
-const JOINT_SOURCE_TILES: usize = 256;
+/// joint tiling (Mountain Car 2D: 3 actions × 14 tilings), and so the largest joint source
+/// a [`crate::value_table::ValueTable`] tabulates.
+pub const JOINT_SOURCE_TILES: usize = 256;
 
 /// The largest pool whose Value-Addition decision shares the source values of coinciding
 /// mapped states (Mountain Car's pool has 7 mappings); larger pools take the naive loop.
@@ -411,6 +412,18 @@ impl<W: AsRef<[f64]> + AsMut<[f64]>, V: AsRef<[u8]>> FrozenQ<W, V> {
             out.len(),
             |a, _, i| out[a] += w[i as usize],
         );
+    }
+}
+
+impl<W: AsRef<[f64]> + AsMut<[f64]>, V: AsRef<[u8]>> FrozenQ<W, V> {
+    /// The action values of `tiles` (action-major, [`QMeta::tiles_per_action`] each, one
+    /// group per value of `out`) as [`SourceQ::values`] sums them, for indices the
+    /// caller took from this source's `2^hash_bits`-entry hash (so all in range).
+    pub(crate) fn values_of_tiles(&self, tiles: &[u32], out: &mut [f64]) {
+        let n = self.meta.tiles_per_action();
+        for (v, t) in out.iter_mut().zip(tiles.chunks_exact(n)) {
+            *v = self.q.value_of_checked(t);
+        }
     }
 }
 

@@ -18,14 +18,16 @@ use td_transfer::Error;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::mountain_car::{
-    MountainCar2D, MountainCar3D, TABLE_1_MAPPING, clamped_mapping_pool, mapping_pool,
+    MAX_POSITION, MIN_POSITION, MountainCar2D, MountainCar3D, TABLE_1_MAPPING,
+    clamped_mapping_pool, mapping_pool,
 };
 use td_transfer::qfunction::QMeta;
 use td_transfer::reading::Reading;
-use td_transfer::recognition::VisitMap;
+use td_transfer::recognition::{ObservationBox, VisitMap};
 use td_transfer::rng::derive_seed;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
+use td_transfer::value_table::ValueTable;
 
 /// The five agents of §5.1, in the order they are run and reported.
 pub const AGENTS: [TransferMethod; 5] = [
@@ -237,7 +239,12 @@ fn run_with_pool<S: StateMapping>(
     seed: u64,
     pool: &[InterTaskMapping<S>],
 ) -> Result<(Vec<u32>, Usage), Error> {
-    let mut transfer = Transfer::new(method, source, pool)?.with_reading(reading)?;
+    // The source's values over every state the pool reaches, tabulated once per run; a
+    // lookup gives the source's values bit for bit (`td_transfer::value_table`).
+    let bounds = pool_reach()?;
+    let len = ValueTable::<Vec<f64>, Vec<f64>, Vec<u8>>::storage_len(source.meta(), &bounds)?;
+    let table = ValueTable::new(source, &bounds, vec![0.0; len])?;
+    let mut transfer = Transfer::new(method, &table, pool)?.with_reading(reading)?;
     let (_, result) = learn_with::<MountainCar3D, _>(target, seed, &mut transfer)?;
     let u = transfer.usage();
     let mut usage = Usage::empty();
@@ -250,6 +257,19 @@ fn run_with_pool<S: StateMapping>(
         }
     }
     Ok((result.steps, usage))
+}
+
+/// The MC2D states the paper's pool (and its clamped variant) reaches from MC3D, the box
+/// over which [`run_agent`] tabulates the source ([`ValueTable`]): a
+/// mapping feeds each MC2D input from a position (in [−1.2, 0.6]) or a velocity (in
+/// [−0.07, 0.07]; mappings 4 and 6 put a position into MC2D's velocity), so both inputs
+/// range over [−1.2, 0.6]. With 14 tilings that is 120 × 1441 cells: 518,760 values
+/// (4.2 MB) to tabulate.
+///
+/// # Errors
+/// None in practice: the bounds are finite and ordered.
+pub fn pool_reach() -> Result<ObservationBox, Error> {
+    ObservationBox::new(&[MIN_POSITION; 2], &[MAX_POSITION; 2])
 }
 
 /// Runs trial `trial` of base seed `base_seed`: trains its source, then every agent.

@@ -260,6 +260,83 @@ pub(crate) fn joint_action_tiles(
     Ok(())
 }
 
+/// The most tiles of all actions [`for_each_cell_action_tiles`] keeps per cell.
+pub(crate) const CELL_TILES: usize = 256;
+
+/// Calls `visit(tiles)` for every cell (quantised state) of the box
+/// `low[i] ≤ q_i < low[i] + extent[i]`, cells in row-major order (the last input
+/// fastest), with the cell's tiles for every action, action-major: the indices
+/// [`joint_action_tiles`] gives any state of the cell.
+///
+/// Along the last input, stepping `q` by one moves tiling `t`'s coordinate
+/// `⌊(q + t·k) / n⌋` only when its remainder wraps, so only those tilings are hashed
+/// again; each row starts from the full computation. Every index is therefore the hash
+/// of the same coordinate vector `[t, c_0 … c_{d-1}, a]` as in [`joint_action_tiles`].
+///
+/// The caller guarantees `1 ≤ low.len() == extent.len()`, `low.len() + 2 ≤`
+/// [`MAX_COORDINATES`], `1 ≤ num_tilings`, `num_actions · num_tilings ≤` [`CELL_TILES`],
+/// that every `q` of the box is within `2^53` in magnitude and that the cell count fits
+/// `usize`.
+pub(crate) fn for_each_cell_action_tiles(
+    bits: u32,
+    num_tilings: u32,
+    low: &[i64],
+    extent: &[usize],
+    num_actions: usize,
+    mut visit: impl FnMut(&[u32]),
+) {
+    let d = low.len();
+    let (n, ni) = (num_tilings as usize, i64::from(num_tilings));
+    let seed = HASH_SEED ^ (d as u64 + 2);
+    let shift = 64 - bits;
+    let k_last = 1 + 2 * (d as i64 - 1);
+    let row = extent[d - 1];
+    let cells: usize = extent.iter().product();
+    // Per tiling: the hash state after `[t, c_0 … c_{d-2}]`, the last coordinate and the
+    // remainder of its floor division.
+    let mut prefix = [0u64; CELL_TILES];
+    let mut last = [0i64; CELL_TILES];
+    let mut rem = [0i64; CELL_TILES];
+    let mut tiles = [0u32; CELL_TILES];
+    let tiles = &mut tiles[..n * num_actions];
+    let finish = |tiles: &mut [u32], t: usize, prefix: u64, c: i64| {
+        let h = mix(prefix, c as u64);
+        for a in 0..num_actions {
+            tiles[a * n + t] = (fmix64(mix(h, a as u64)) >> shift) as u32;
+        }
+    };
+    let mut q = [0i64; MAX_COORDINATES];
+    for cell in 0..cells {
+        if cell % row == 0 {
+            let mut rest = cell / row;
+            for i in (0..d - 1).rev() {
+                q[i] = low[i] + (rest % extent[i]) as i64;
+                rest /= extent[i];
+            }
+            for t in 0..n {
+                let ti = t as i64;
+                let mut h = mix(seed, t as u64);
+                for (i, &qi) in q[..d - 1].iter().enumerate() {
+                    h = mix(h, (qi + ti * (1 + 2 * i as i64)).div_euclid(ni) as u64);
+                }
+                let x = low[d - 1] + ti * k_last;
+                (prefix[t], last[t], rem[t]) = (h, x.div_euclid(ni), x.rem_euclid(ni));
+                finish(tiles, t, prefix[t], last[t]);
+            }
+        } else {
+            for t in 0..n {
+                rem[t] += 1;
+                if rem[t] == ni {
+                    rem[t] = 0;
+                    last[t] += 1;
+                    finish(tiles, t, prefix[t], last[t]);
+                }
+            }
+        }
+        visit(tiles);
+    }
+}
+
 /// One variable of a [`super::PerVariableTiling`] with [`super::HashedTiles`] for a run of
 /// actions: calls `tile(a, t, index)` with the index of tiling `t` of `x` with the ints
 /// `[a, var]`, for `a < num_actions`, tilings in increasing order (so
