@@ -145,15 +145,46 @@ pub fn train(
     episodes: usize,
     seed: u64,
 ) -> Result<(Vec<EpisodeSummary>, Vec<KeeperAgent>), Error> {
+    train_while(config, seed, |eps| eps.len() < episodes)
+}
+
+/// A learning run that plays another episode while `go_on(episodes so far)` is true
+/// (checked before each episode, so `go_on(&[])` false plays none). The episodes are
+/// those of [`learning_run`] with the same seed: a run stopped by any rule is a prefix
+/// of a longer one.
+///
+/// # Errors
+/// The simulator's and learners' errors.
+pub fn learning_run_while(
+    config: KeepawayConfig,
+    seed: u64,
+    go_on: impl FnMut(&[EpisodeSummary]) -> bool,
+) -> Result<Vec<EpisodeSummary>, Error> {
+    train_while(config, seed, go_on).map(|(eps, _)| eps)
+}
+
+/// [`train`] with [`learning_run_while`]'s stopping rule.
+fn train_while(
+    config: KeepawayConfig,
+    seed: u64,
+    mut go_on: impl FnMut(&[EpisodeSummary]) -> bool,
+) -> Result<(Vec<EpisodeSummary>, Vec<KeeperAgent>), Error> {
     let config = config.with_policy(KeeperPolicy::Learning);
     let mut sim = Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(config.keepers, config.takers)?;
     let mut indexer = keeper_indexer(config.keepers, config.takers)?;
     let mut agents = keeper_agents(config.keepers, config.takers)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let eps = (0..episodes)
-        .map(|_| run_episode(&mut sim, &mut agents, &tiles, &mut indexer, &mut rng))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut eps = Vec::new();
+    while go_on(&eps) {
+        eps.push(run_episode(
+            &mut sim,
+            &mut agents,
+            &tiles,
+            &mut indexer,
+            &mut rng,
+        )?);
+    }
     Ok((eps, agents))
 }
 
