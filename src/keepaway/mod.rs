@@ -6,6 +6,7 @@
 //! | module | holds |
 //! |---|---|
 //! | [`run`] | heap-backed keeper agents, fixed-policy measurements, learning and transfer runs |
+//! | [`calibration`] | one policy on one task against the public references: the calibration record (JSON) and its learning-curve crossings |
 //! | [`experiment`] | the tables' conditions, source training, target runs, trials and seeds |
 //! | [`records`] | the record file of sources and target runs, read back and merged across shards |
 //! | [`analysis`] | numbers only: time-to-threshold, both threshold settings, paired t-tests, claims as data |
@@ -13,6 +14,7 @@
 //! | [`render`] | the report, CSV, JSON and SVG files of an [`analysis::Analysis`] and of the usage summaries |
 
 pub mod analysis;
+pub mod calibration;
 pub mod experiment;
 pub mod records;
 pub mod render;
