@@ -1,7 +1,7 @@
 //! Independent trials run in parallel with reproducible seeds, and the `--shard I/N`
 //! split of an experiment's trials over several jobs.
 
-use rayon::iter::{IntoParallelIterator, ParallelIterator};
+use rayon::iter::{IndexedParallelIterator, IntoParallelIterator, ParallelIterator};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 use std::str::FromStr;
@@ -38,8 +38,13 @@ where
         .build()
         .unwrap_or_else(|e| panic!("cannot start {threads} trial threads: {e}"));
     pool.install(|| {
+        // Every trial its own task: without the cap, rayon folds runs of neighbouring
+        // trials sequentially in one piece, which cannot be stolen, so a thread that
+        // finished its share sat idle while the other ran the rest (Table 3 used 0.94 of
+        // 2 cores). The results are collected in index order either way.
         (0..count)
             .into_par_iter()
+            .with_max_len(1)
             .map(|i| {
                 let value = run(i);
                 on_done();
