@@ -11,7 +11,11 @@
 //! - `transfer/value_addition_decision_7_mappings_{naive,cached}`: one Value-Addition
 //!   (mean) decision over the paper's pool of 7 MC3D → MC2D mappings with a 14-tiling,
 //!   2^20 source;
-//! - `sarsa/mc3d_step_value_addition_2^20`: the default step with that decision added.
+//! - `transfer/value_addition_decision_7_mappings_value_table`: the same decision with the
+//!   source tabulated over the pool's reach (`td_transfer::value_table`, as
+//!   `mc_transfer` runs it);
+//! - `sarsa/mc3d_step_value_addition_2^20`: the default step with that decision added;
+//!   `…_value_table_2^20` with the tabulated source.
 //!
 //! Run with `cargo bench --bench core`; `cargo run --release --example bench_summary`
 //! prints the same workloads as one table of medians and ratios.
@@ -24,7 +28,9 @@ use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar3D, mapping_pool};
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling};
-use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
+use td_transfer::value_table::ValueTable;
+use td_transfer_lab::mountain_car::experiment::pool_reach;
 
 #[path = "support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
@@ -110,6 +116,24 @@ fn sarsa_step(c: &mut Bench) {
     c.bench_function("sarsa/mc3d_step_value_addition_2^20", |b| {
         b.iter(|| l.step())
     });
+    let table = value_table(&src);
+    let va = Transfer::new(
+        TransferMethod::ValueAddition(Criterion::MeanQ),
+        &table,
+        &pool[..],
+    )
+    .unwrap();
+    let mut l = Mc3dLoop::<Lazy, _>::new(va, 20);
+    c.bench_function("sarsa/mc3d_step_value_addition_value_table_2^20", |b| {
+        b.iter(|| l.step())
+    });
+}
+
+/// `source` tabulated over the pool's reach, as `mc_transfer` runs it.
+fn value_table(source: &FrozenQ<Vec<f64>>) -> ValueTable<'_, Vec<f64>, Vec<f64>> {
+    let bounds = pool_reach().unwrap();
+    let len = ValueTable::<Vec<f64>, Vec<f64>>::storage_len(source.meta(), &bounds).unwrap();
+    ValueTable::new(source, &bounds, vec![0.0; len]).unwrap()
 }
 
 fn value_addition_decision(c: &mut Bench) {
@@ -141,6 +165,24 @@ fn value_addition_decision(c: &mut Bench) {
             black_box(&out);
         })
     });
+    let table = value_table(&src);
+    let mut va = Transfer::new(
+        TransferMethod::ValueAddition(Criterion::MeanQ),
+        &table,
+        &pool[..],
+    )
+    .unwrap();
+    c.bench_function(
+        "transfer/value_addition_decision_7_mappings_value_table",
+        |b| {
+            b.iter(|| {
+                i += 1;
+                va.offsets(black_box(&states[i & 4095]), &mut rng, &mut out)
+                    .unwrap();
+                black_box(&out);
+            })
+        },
+    );
 }
 
 criterion_group!(benches, tile_coding, value_addition_decision, sarsa_step);

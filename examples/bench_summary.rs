@@ -27,8 +27,9 @@ use td_transfer::reading::Reading;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer::value_table::ValueTable;
 use td_transfer_lab::keepaway::experiment::{Method, target_run, train_source};
-use td_transfer_lab::mountain_car::experiment::{Settings, run_trial};
+use td_transfer_lab::mountain_car::experiment::{Settings, pool_reach, run_trial};
 use td_transfer_lab::trials::{default_threads, run_parallel};
 
 #[path = "../benches/support/mc3d.rs"]
@@ -240,11 +241,52 @@ fn workloads() -> Vec<Work> {
             }),
         ));
     }
+    // The source tabulated over the pool's reach, as `mc_transfer` runs it.
+    let bounds = pool_reach().unwrap();
+    let len = ValueTable::<Vec<f64>, Vec<f64>>::storage_len(src.meta(), &bounds).unwrap();
+    let table: &'static _ = Box::leak(Box::new(
+        ValueTable::new(src, &bounds, vec![0.0; len]).unwrap(),
+    ));
+    let va_table = move || {
+        Transfer::new(
+            TransferMethod::ValueAddition(Criterion::MeanQ),
+            table,
+            &pool[..],
+        )
+        .unwrap()
+    };
+    {
+        let states = mc3d::mc3d_states(4096, 2);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut out = [0.0; 5];
+        let mut i = 0usize;
+        w.push((
+            "transfer/value_addition_decision_7_mappings_value_table",
+            Some("transfer/value_addition_decision_7_mappings_cached"),
+            setup(move || {
+                let mut t = va_table();
+                Box::new(move || {
+                    i += 1;
+                    t.offsets(black_box(&states[i & 4095]), &mut rng, &mut out)
+                        .unwrap();
+                    black_box(&out);
+                })
+            }),
+        ));
+    }
     w.push((
         "sarsa/mc3d_step_value_addition_2^20",
         Some("sarsa/mc3d_step_2^20"),
         setup(move || {
             let mut l = Mc3dLoop::<Lazy, _>::new(va(), 20);
+            Box::new(move || l.step())
+        }),
+    ));
+    w.push((
+        "sarsa/mc3d_step_value_addition_value_table_2^20",
+        Some("sarsa/mc3d_step_value_addition_2^20"),
+        setup(move || {
+            let mut l = Mc3dLoop::<Lazy, _>::new(va_table(), 20);
             Box::new(move || l.step())
         }),
     ));
