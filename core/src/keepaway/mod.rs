@@ -13,9 +13,8 @@
 //! communication). Stamina is not modelled: it stays full, as on rcssserver 12.x (where
 //! the framework's `stamina_inc_max = 3500` restores more per cycle than a dash uses) and
 //! on 14.0 and later (whose keepaway referee also restores it at each episode start).
-//! rcssserver 13.x
-//! differs: it caps recovery by a per-player stamina capacity (148,600 by default) that
-//! its keepaway referee never refills, which this simulator does not model
+//! rcssserver 13.x differs: it caps recovery by a per-player stamina capacity (148,600 by
+//! default) that its keepaway referee never refills, which this simulator does not model
 //! (`docs/notes/keepaway-perception-sources.md`, §11, from the servers' code).
 //!
 //! **Region.** `length × width` m centred on (0, 0), x along the length; 25 × 25 by
