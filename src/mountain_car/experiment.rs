@@ -200,13 +200,28 @@ pub fn train_source(source: &LearningRun, seed: u64) -> Result<(Source, Vec<u32>
     Ok((frozen, result.steps))
 }
 
+/// A trial's frozen source with its values tabulated over the pool's reach
+/// ([`source_table`]): what the agents read (the source's values bit for bit).
+pub type SourceTable<'a> = ValueTable<'a, Vec<f64>, Vec<f64>, Vec<u8>>;
+
+/// `source` tabulated over [`pool_reach`] (4.2 MB), once per trial for all its agents.
+///
+/// # Errors
+/// None in practice for a source of [`source_meta`]'s shape; the errors of
+/// [`ValueTable::new`] otherwise.
+pub fn source_table(source: &Source) -> Result<SourceTable<'_>, Error> {
+    let bounds = pool_reach()?;
+    let len = SourceTable::storage_len(source.meta(), &bounds)?;
+    ValueTable::new(source, &bounds, vec![0.0; len])
+}
+
 /// Runs one agent on the target task with `source` frozen.
 ///
 /// # Errors
 /// Any error of learning or transfer.
 pub fn run_agent(
     method: TransferMethod,
-    source: &Source,
+    source: &SourceTable,
     settings: &Settings,
     seed: u64,
 ) -> Result<(Vec<u32>, Usage), Error> {
@@ -233,18 +248,13 @@ pub fn run_agent(
 
 fn run_with_pool<S: StateMapping>(
     method: TransferMethod,
-    source: &Source,
+    source: &SourceTable,
     target: &LearningRun,
     reading: Reading,
     seed: u64,
     pool: &[InterTaskMapping<S>],
 ) -> Result<(Vec<u32>, Usage), Error> {
-    // The source's values over every state the pool reaches, tabulated once per run; a
-    // lookup gives the source's values bit for bit (`td_transfer::value_table`).
-    let bounds = pool_reach()?;
-    let len = ValueTable::<Vec<f64>, Vec<f64>, Vec<u8>>::storage_len(source.meta(), &bounds)?;
-    let table = ValueTable::new(source, &bounds, vec![0.0; len])?;
-    let mut transfer = Transfer::new(method, &table, pool)?.with_reading(reading)?;
+    let mut transfer = Transfer::new(method, source, pool)?.with_reading(reading)?;
     let (_, result) = learn_with::<MountainCar3D, _>(target, seed, &mut transfer)?;
     let u = transfer.usage();
     let mut usage = Usage::empty();
@@ -260,7 +270,7 @@ fn run_with_pool<S: StateMapping>(
 }
 
 /// The MC2D states the paper's pool (and its clamped variant) reaches from MC3D, the box
-/// over which [`run_agent`] tabulates the source ([`ValueTable`]): a
+/// over which [`source_table`] tabulates the source: a
 /// mapping feeds each MC2D input from a position (in [−1.2, 0.6]) or a velocity (in
 /// [−0.07, 0.07]; mappings 4 and 6 put a position into MC2D's velocity), so both inputs
 /// range over [−1.2, 0.6]. With 14 tilings that is 120 × 1441 cells: 518,760 values
@@ -279,6 +289,7 @@ pub fn pool_reach() -> Result<ObservationBox, Error> {
 pub fn run_trial(settings: &Settings, base_seed: u64, trial: usize) -> Result<TrialResult, Error> {
     let t = crate::trials::trial_seed(base_seed, trial);
     let (source, source_steps) = train_source(&settings.source, derive_seed(t, 0))?;
+    let source = source_table(&source)?;
     let agents = AGENTS
         .iter()
         .enumerate()

@@ -25,7 +25,8 @@
 use crate::formats::{Real, RecordsError, read_json_lines, write_json_lines};
 use crate::mountain_car::analysis::{Analysis, Outcome, analyse};
 use crate::mountain_car::experiment::{
-    AGENTS, AgentRun, POOL_SIZE, Settings, TrialResult, Usage, run_agent, train_source,
+    AGENTS, AgentRun, POOL_SIZE, Settings, TrialResult, Usage, run_agent, source_table,
+    train_source,
 };
 use crate::mountain_car::records::RecordSettings;
 use crate::trials::{Shard, ShardPart, check_shard_set, trial_seed};
@@ -129,6 +130,7 @@ pub fn run_unit(grid: &GridSettings, readings: &[Reading], k: usize) -> Result<U
     let mut settings = Settings::of(&grid.cell(bits, Reading::PAPER));
     let t = trial_seed(grid.base_seed, trial);
     let (source, source_steps) = train_source(&settings.source, derive_seed(t, 0))?;
+    let source = source_table(&source)?;
     let mut runs = Vec::new();
     for (a, &method) in AGENTS.iter().enumerate() {
         let seed = derive_seed(t, a as u64 + 1);
