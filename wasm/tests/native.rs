@@ -86,13 +86,14 @@ fn handles_equal_learn_with() {
 
     src_run.episodes = SOURCE_EPISODES as usize;
     let (frozen, lab_source_steps) = mc_transfer::train_source(&src_run, SOURCE_SEED).unwrap();
+    let table = mc_transfer::source_table(&frozen).unwrap();
     assert_eq!(lab_source_steps, source_steps);
     let settings = LabSettings::paper(SOURCE_EPISODES as usize, TARGET_EPISODES as usize);
     let (lab_plain, _) =
-        mc_transfer::run_agent(mc_transfer::AGENTS[0], &frozen, &settings, TARGET_SEED).unwrap();
+        mc_transfer::run_agent(mc_transfer::AGENTS[0], &table, &settings, TARGET_SEED).unwrap();
     assert_eq!(lab_plain, plain);
     let (lab_va, usage) =
-        mc_transfer::run_agent(mc_transfer::AGENTS[4], &frozen, &settings, TARGET_SEED).unwrap();
+        mc_transfer::run_agent(mc_transfer::AGENTS[4], &table, &settings, TARGET_SEED).unwrap();
     assert_eq!(lab_va, va);
     assert!(usage.decisions > 0);
     let t = learn_with::<MountainCar3D, _>(
@@ -141,6 +142,7 @@ fn a_non_default_reading_equals_the_labs_run() {
     );
     let src_run = LearningRun::paper_mc2d(SOURCE_EPISODES as usize);
     let (frozen, _) = mc_transfer::train_source(&src_run, SOURCE_SEED).unwrap();
+    let table = mc_transfer::source_table(&frozen).unwrap();
     let mut settings = LabSettings::paper(SOURCE_EPISODES as usize, TARGET_EPISODES as usize);
     settings.reading = Reading {
         start: BestStart::NegativeInfinity,
@@ -148,7 +150,7 @@ fn a_non_default_reading_equals_the_labs_run() {
         ties: Ties::Random,
     };
     let (lab_steps, usage) =
-        mc_transfer::run_agent(mc_transfer::AGENTS[4], &frozen, &settings, TARGET_SEED).unwrap();
+        mc_transfer::run_agent(mc_transfer::AGENTS[4], &table, &settings, TARGET_SEED).unwrap();
     assert_eq!(lab_steps, steps);
     let chosen: u64 = usage.chosen.iter().sum();
     assert_eq!(usage.decisions - chosen, unrecognized as u64);

@@ -6,7 +6,7 @@
 use super::same_numbers::{c_episode, mc3d_target, ok, stepper_episode, va_mean_transfer};
 use super::*;
 use std::ffi::CString;
-use td_transfer_lab::mountain_car::experiment::{Settings, run_agent, train_source};
+use td_transfer_lab::mountain_car::experiment::{Settings, run_agent, source_table, train_source};
 use tdt_core::reading::{BestStart, Reading, Recognition, Ties};
 use tdt_core::snapshot;
 use tdt_core::transfer::{Criterion, TransferMethod};
@@ -103,13 +103,14 @@ fn a_non_default_reading_through_c_is_the_rust_run_bit_for_bit() {
     let mut settings = Settings::paper(source_episodes, target_episodes);
     settings.reading = reading;
     let (rust_source, _) = train_source(&settings.source, source_seed).expect("source");
+    let rust_table = source_table(&rust_source).expect("source table");
     let method = TransferMethod::ValueAddition(Criterion::MeanQ);
     let (rust_steps, rust_usage) =
-        run_agent(method, &rust_source, &settings, target_seed).expect("target");
+        run_agent(method, &rust_table, &settings, target_seed).expect("target");
     let rust_unrecognized = rust_usage.decisions - rust_usage.chosen.iter().sum::<u64>();
     let (_, paper_usage) = run_agent(
         method,
-        &rust_source,
+        &rust_table,
         &Settings::paper(source_episodes, target_episodes),
         target_seed,
     )

@@ -1,7 +1,7 @@
 //! A run through the C functions gives the Rust run's numbers, bit for bit.
 
 use super::*;
-use td_transfer_lab::mountain_car::experiment::{Settings, run_agent, train_source};
+use td_transfer_lab::mountain_car::experiment::{Settings, run_agent, source_table, train_source};
 use td_transfer_lab::mountain_car::run::{LearningRun, learn_with};
 use tdt_core::episode::NoTransfer;
 use tdt_core::mountain_car::{MountainCar2D, MountainCar3D};
@@ -238,9 +238,10 @@ fn value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit() {
     let (source_seed, target_seed) = (7, 8);
     let settings = Settings::paper(source_episodes, target_episodes);
     let (rust_source, _) = train_source(&settings.source, source_seed).expect("source");
+    let rust_table = source_table(&rust_source).expect("source table");
     let method = TransferMethod::ValueAddition(Criterion::MeanQ);
     let (rust_steps, rust_usage) =
-        run_agent(method, &rust_source, &settings, target_seed).expect("target");
+        run_agent(method, &rust_table, &settings, target_seed).expect("target");
 
     // The source: trained, saved to a buffer and loaded as a frozen Q through C.
     let env2 = mountain_car(2);
