@@ -28,9 +28,8 @@ use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar3D, mapping_pool};
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling};
-use td_transfer::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
-use td_transfer::value_table::ValueTable;
-use td_transfer_lab::mountain_car::experiment::pool_reach;
+use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer_lab::mountain_car::experiment::source_table;
 
 #[path = "support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
@@ -116,7 +115,7 @@ fn sarsa_step(c: &mut Bench) {
     c.bench_function("sarsa/mc3d_step_value_addition_2^20", |b| {
         b.iter(|| l.step())
     });
-    let table = value_table(&src);
+    let table = source_table(&src).unwrap();
     let va = Transfer::new(
         TransferMethod::ValueAddition(Criterion::MeanQ),
         &table,
@@ -127,13 +126,6 @@ fn sarsa_step(c: &mut Bench) {
     c.bench_function("sarsa/mc3d_step_value_addition_value_table_2^20", |b| {
         b.iter(|| l.step())
     });
-}
-
-/// `source` tabulated over the pool's reach, as `mc_transfer` runs it.
-fn value_table(source: &FrozenQ<Vec<f64>>) -> ValueTable<'_, Vec<f64>, Vec<f64>> {
-    let bounds = pool_reach().unwrap();
-    let len = ValueTable::<Vec<f64>, Vec<f64>>::storage_len(source.meta(), &bounds).unwrap();
-    ValueTable::new(source, &bounds, vec![0.0; len]).unwrap()
 }
 
 fn value_addition_decision(c: &mut Bench) {
@@ -165,7 +157,7 @@ fn value_addition_decision(c: &mut Bench) {
             black_box(&out);
         })
     });
-    let table = value_table(&src);
+    let table = source_table(&src).unwrap();
     let mut va = Transfer::new(
         TransferMethod::ValueAddition(Criterion::MeanQ),
         &table,

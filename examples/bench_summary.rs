@@ -27,9 +27,8 @@ use td_transfer::reading::Reading;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
-use td_transfer::value_table::ValueTable;
 use td_transfer_lab::keepaway::experiment::{Method, target_run, train_source};
-use td_transfer_lab::mountain_car::experiment::{Settings, pool_reach, run_trial};
+use td_transfer_lab::mountain_car::experiment::{Settings, run_trial, source_table};
 use td_transfer_lab::trials::{default_threads, run_parallel};
 
 #[path = "../benches/support/mc3d.rs"]
@@ -242,11 +241,7 @@ fn workloads() -> Vec<Work> {
         ));
     }
     // The source tabulated over the pool's reach, as `mc_transfer` runs it.
-    let bounds = pool_reach().unwrap();
-    let len = ValueTable::<Vec<f64>, Vec<f64>>::storage_len(src.meta(), &bounds).unwrap();
-    let table: &'static _ = Box::leak(Box::new(
-        ValueTable::new(src, &bounds, vec![0.0; len]).unwrap(),
-    ));
+    let table: &'static _ = Box::leak(Box::new(source_table(src).unwrap()));
     let va_table = move || {
         Transfer::new(
             TransferMethod::ValueAddition(Criterion::MeanQ),

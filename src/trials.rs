@@ -40,7 +40,7 @@ where
     pool.install(|| {
         // Every trial its own task: without the cap, rayon folds runs of neighbouring
         // trials sequentially in one piece, which cannot be stolen, so a thread that
-        // finished its share sat idle while the other ran the rest (Table 3 used 0.94 of
+        // finished its share sat idle while the other ran the rest (Table 3 used 0.93 of
         // 2 cores). The results are collected in index order either way.
         (0..count)
             .into_par_iter()

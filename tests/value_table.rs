@@ -16,7 +16,7 @@ use td_transfer::rng::{uniform_below, uniform_f64};
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{Criterion, FrozenQ, SourceQ, Transfer, TransferMethod};
 use td_transfer::value_table::ValueTable;
-use td_transfer_lab::mountain_car::experiment::{pool_reach, train_source};
+use td_transfer_lab::mountain_car::experiment::{pool_reach, source_table, train_source};
 use td_transfer_lab::mountain_car::run::LearningRun;
 
 fn meta(num_tilings: u32, bits: u32) -> QMeta {
@@ -198,7 +198,7 @@ fn decisions_equal_the_untabulated_ones() {
     let len =
         ValueTable::<Vec<f64>, Vec<f64>, Vec<u8>>::storage_len(source.meta(), &bounds).unwrap();
     assert_eq!(len, 120 * 1441 * 3);
-    let table = ValueTable::new(&source, &bounds, vec![0.0; len]).unwrap();
+    let table = source_table(&source).unwrap();
     let pool = mapping_pool();
     let visited = Reading {
         start: BestStart::Zero,

@@ -45,7 +45,7 @@ pub struct ValueTable<'a, W, S, V = &'static [u8]> {
 const _: () = assert!(JOINT_SOURCE_TILES <= fast::CELL_TILES);
 
 /// The quantised range of each input of `meta` over `bounds` (its smallest `q` and how
-/// many), and the number of cells.
+/// many), and the values the cells hold (one per cell and action).
 type Cells = ([i64; MAX_INPUTS], [usize; MAX_INPUTS], usize);
 
 /// [`Cells`] of `meta` over `bounds`, with the errors of [`ValueTable::storage_len`].
@@ -75,7 +75,10 @@ fn cells(meta: &QMeta, bounds: &ObservationBox) -> Result<Cells, Error> {
         extent[i] = span;
         total = total.checked_mul(span).ok_or(too_large)?;
     }
-    Ok((low, extent, total))
+    let len = total
+        .checked_mul(meta.num_actions as usize)
+        .ok_or(too_large)?;
+    Ok((low, extent, len))
 }
 
 impl<'a, W, S, V> ValueTable<'a, W, S, V>
@@ -92,13 +95,7 @@ where
     /// [`Error::InvalidParameter`] when the count overflows `usize`; the errors of
     /// [`quantize`] for bounds too large to quantise.
     pub fn storage_len(meta: &QMeta, bounds: &ObservationBox) -> Result<usize, Error> {
-        let (_, _, total) = cells(meta, bounds)?;
-        total
-            .checked_mul(meta.num_actions as usize)
-            .ok_or(Error::InvalidParameter {
-                name: "value table box",
-                expected: "a box whose cells (quantised states) fit usize",
-            })
+        cells(meta, bounds).map(|c| c.2)
     }
 
     /// Tabulates the values of `source` for every state in `bounds`, in `values`.
@@ -122,14 +119,13 @@ where
                 expected: "a joint tile layout with at most JOINT_SOURCE_TILES tiles for all actions",
             });
         }
-        let len = Self::storage_len(meta, bounds)?;
+        let (low, extent, len) = cells(meta, bounds)?;
         check_len("value table storage", len, values.as_ref().len())?;
-        let (low, extent, _) = cells(meta, bounds)?;
         let d = meta.num_inputs as usize;
         let actions = meta.num_actions as usize;
         let mut rows = values.as_mut().chunks_exact_mut(actions);
-        // `storage_len` bounded every bound's `q` and the cell count; `new`'s check
-        // bounded the tiles of all actions by `JOINT_SOURCE_TILES == CELL_TILES`.
+        // `cells` bounded every bound's `q` and the cell count; the check above bounded
+        // the tiles of all actions by `JOINT_SOURCE_TILES ≤ CELL_TILES`.
         fast::for_each_cell_action_tiles(
             meta.hash_bits,
             meta.num_tilings,

@@ -35,6 +35,7 @@
 //! - `tools/example.kwy` of the keepaway framework, a logged 3v2 20 × 20 learning run on
 //!   rcssserver: 8 / 10 / 12 s after 3.0 / 8.4 / 19.7 h.
 
+use super::CYCLES_PER_HOUR;
 use super::run::{DurationStats, learning_run_while, measure_policy};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -54,9 +55,6 @@ pub const CROSSING_WINDOW: usize = 1000;
 
 /// The thresholds of `crossings_h`, seconds.
 pub const CROSSING_THRESHOLDS_S: [f64; 3] = [8.0, 10.0, 12.0];
-
-/// Simulated cycles per hour (one cycle is 100 ms).
-const CYCLES_PER_HOUR: f64 = 36_000.0;
 
 /// The keepers' policy, by the names of the command line and the record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -273,7 +271,7 @@ pub fn first_crossing_hours(
             in_window -= u64::from(eps[i - window].cycles);
         }
         if i + 1 >= window && in_window as f64 >= needed {
-            return Some(total as f64 / CYCLES_PER_HOUR);
+            return Some(total as f64 / CYCLES_PER_HOUR as f64);
         }
     }
     None
@@ -340,7 +338,7 @@ pub fn calibrate(spec: &CalibrationSpec) -> Result<CalibrationRecord, Calibratio
                 (_, h) => h,
             };
             // As the experiments' target runs: play while fewer cycles than the limit.
-            let limit = hours.map(|h| (h * CYCLES_PER_HOUR) as u64);
+            let limit = hours.map(|h| (h * CYCLES_PER_HOUR as f64) as u64);
             let mut cycles = 0u64;
             let eps = learning_run_while(config, spec.seed, |eps| {
                 if let Some(e) = eps.last() {

@@ -333,7 +333,7 @@ pub fn target_run_observed(
     let mut indexer = keeper_indexer(k, t)?;
     let mut agents = keeper_agents(k, t)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let limit = (max_hours * 36_000.0) as u64;
+    let limit = (max_hours * super::CYCLES_PER_HOUR as f64) as u64;
     let mut cycles = Vec::new();
     let mut total = 0u64;
     let mut transfers: Vec<KeeperTransfer<'_>> = Vec::new();

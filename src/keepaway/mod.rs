@@ -20,3 +20,6 @@ pub mod records;
 pub mod render;
 pub mod run;
 pub mod usage;
+
+/// Simulated cycles (of 100 ms) in one hour.
+pub(crate) const CYCLES_PER_HOUR: u64 = 36_000;

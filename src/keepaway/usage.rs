@@ -20,6 +20,7 @@
 //! [`crate::keepaway::render::usage_report`] and
 //! [`crate::keepaway::render::write_usage_outputs`].
 
+use crate::keepaway::CYCLES_PER_HOUR;
 use crate::keepaway::experiment::{
     Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
 };
@@ -28,9 +29,6 @@ use crate::stats::Summary;
 use td_transfer::Error;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::reading::Reading;
-
-/// Simulated cycles (of 100 ms) in one hour.
-const CYCLES_PER_HOUR: u64 = 36_000;
 
 /// The mapping choices of one target run.
 #[derive(Debug, Clone, PartialEq)]

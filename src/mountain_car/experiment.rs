@@ -201,17 +201,20 @@ pub fn train_source(source: &LearningRun, seed: u64) -> Result<(Source, Vec<u32>
 }
 
 /// A trial's frozen source with its values tabulated over the pool's reach
-/// ([`source_table`]): what the agents read (the source's values bit for bit).
-pub type SourceTable<'a> = ValueTable<'a, Vec<f64>, Vec<f64>, Vec<u8>>;
+/// ([`source_table`]): what the agents read (the source's values bit for bit). `V` holds
+/// the source's visit map, as in [`FrozenQ`].
+pub type SourceTable<'a, V = Vec<u8>> = ValueTable<'a, Vec<f64>, Vec<f64>, V>;
 
 /// `source` tabulated over [`pool_reach`] (4.2 MB), once per trial for all its agents.
 ///
 /// # Errors
 /// None in practice for a source of [`source_meta`]'s shape; the errors of
 /// [`ValueTable::new`] otherwise.
-pub fn source_table(source: &Source) -> Result<SourceTable<'_>, Error> {
+pub fn source_table<V: AsRef<[u8]>>(
+    source: &FrozenQ<Vec<f64>, V>,
+) -> Result<SourceTable<'_, V>, Error> {
     let bounds = pool_reach()?;
-    let len = SourceTable::storage_len(source.meta(), &bounds)?;
+    let len = SourceTable::<V>::storage_len(source.meta(), &bounds)?;
     ValueTable::new(source, &bounds, vec![0.0; len])
 }
 
