@@ -34,6 +34,7 @@ use td_transfer_lab::keepaway::calibration::{
 use td_transfer_lab::keepaway::run::{
     DurationStats, freeze, learning_curve, learning_run, measure_policy, train, transfer_run,
 };
+use td_transfer_lab::reading::parse_named;
 use td_transfer_lab::snapshot_file::write_atomic;
 
 /// What `--episodes` and `--hours` mean, and what the record holds.
@@ -53,7 +54,8 @@ Record (JSON on stdout, or in --json FILE):
   episodes counts all; crossings_h holds the simulated hours at which the mean of the
   last 1000 episodes (full windows only) first reaches 8, 10 and 12 s, null if never.
 
-Perception: only `full` exists; `server` (issue 16) is refused with an error (exit 1).
+Perception: full (the exact state every cycle) or server (the soccer server's sees every
+150 ms and each player's own world model; docs: td_transfer::keepaway::perception).
 
 The Markdown tables of every policy and task: keepaway_calibrate report --help";
 
@@ -92,8 +94,9 @@ struct RunArgs {
     /// The keepers' policy
     #[arg(long, value_enum, required = true)]
     policy: Option<CalibrationPolicy>,
-    /// What the players perceive (server: not built yet)
-    #[arg(long, value_enum, default_value = "full")]
+    /// What the players perceive: full or server
+    #[arg(long, value_name = "NAME", default_value = "full",
+          value_parser = parse_named::<Perception>)]
     perception: Perception,
     /// Episodes, at least 1: a fixed policy's count (default 1000), a learning run's cap
     #[arg(long, value_name = "N",

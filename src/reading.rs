@@ -32,7 +32,12 @@ macro_rules! named {
         }
     )+};
 }
-named!(BestStart, Recognition, Ties);
+named!(
+    BestStart,
+    Recognition,
+    Ties,
+    td_transfer::keepaway::Perception
+);
 
 /// A clap value parser for a [`Named`] option: the error lists the valid names.
 ///
@@ -115,15 +120,15 @@ fn is_paper_ties(t: &Ties) -> bool {
     *t == Reading::PAPER.ties
 }
 
-/// Serde of a [`Named`] option as its name.
-mod by_name {
+/// Serde of a [`Named`] option as its name: `#[serde(with = "crate::reading::by_name")]`.
+pub(crate) mod by_name {
     use super::*;
 
-    pub(super) fn serialize<T: Named, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    pub(crate) fn serialize<T: Named, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(v.name())
     }
 
-    pub(super) fn deserialize<'de, T: Named, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
+    pub(crate) fn deserialize<'de, T: Named, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
         let name = String::deserialize(d)?;
         T::parse(&name).map_err(serde::de::Error::custom)
     }

@@ -26,7 +26,7 @@ use td_transfer::keepaway::physics::server::{
 use td_transfer::keepaway::physics::{Body, Player, Vec2};
 use td_transfer::keepaway::state::{is_angle, state_len};
 use td_transfer::keepaway::{
-    EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step, TURNOVER_CYCLES,
+    EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Perception, Step, TURNOVER_CYCLES,
 };
 
 const SLACK: f64 = 1.0 + 1e-12;
@@ -41,6 +41,7 @@ struct Case {
     length: f64,
     width: f64,
     policy: KeeperPolicy,
+    perception: Perception,
     max_cycles: u32,
     seed: u64,
     episodes: usize,
@@ -61,6 +62,7 @@ fn case() -> impl Strategy<Value = Case> {
             Just(KeeperPolicy::AlwaysHold),
             Just(KeeperPolicy::HandCoded)
         ],
+        prop_oneof![Just(Perception::Full), Just(Perception::Server)],
         prop_oneof![1u32..=50, 51u32..=1000],
         any::<u64>(),
         1usize..=2,
@@ -76,12 +78,23 @@ fn case() -> impl Strategy<Value = Case> {
         )),
     )
         .prop_map(
-            |((keepers, takers), length, width, policy, max_cycles, seed, episodes, layout)| Case {
+            |(
+                (keepers, takers),
+                length,
+                width,
+                policy,
+                perception,
+                max_cycles,
+                seed,
+                episodes,
+                layout,
+            )| Case {
                 keepers,
                 takers,
                 length,
                 width: width.unwrap_or(length),
                 policy,
+                perception,
                 max_cycles,
                 seed,
                 episodes,
@@ -158,6 +171,7 @@ proptest! {
             width: c.width,
             policy: c.policy,
             max_cycles: c.max_cycles,
+            perception: c.perception,
         };
         let mut sim = Keepaway::new(config).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(c.seed);

@@ -22,11 +22,9 @@
 //!   counting only full windows ([`first_crossing_hours`]); `null` when never reached.
 //!
 //! # Perception
-//! Only [`Perception::Full`] exists in the simulator (every player sees the exact state
-//! every cycle). [`Perception::Server`] is a valid name, so that scripts can be written
-//! against the interface, but [`calibrate`] refuses it with
-//! [`CalibrationError::PerceptionNotBuilt`] before any work: the server's perception
-//! model is issue 16, item 1.
+//! [`Perception::Full`] (every player sees the exact state every cycle) or
+//! [`Perception::Server`] (the server's sees and the framework's world model,
+//! [`td_transfer::keepaway::perception`]).
 //!
 //! # References
 //! - P. Stone, R. S. Sutton, G. Kuhlmann (2005), "Reinforcement Learning for RoboCup
@@ -39,6 +37,7 @@ use super::CYCLES_PER_HOUR;
 use super::run::{DurationStats, learning_run_while, measure_policy};
 use serde::{Deserialize, Serialize};
 use std::fmt;
+pub use td_transfer::keepaway::Perception;
 use td_transfer::keepaway::learn::EpisodeSummary;
 use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
 
@@ -78,27 +77,6 @@ impl CalibrationPolicy {
             Self::Hold => KeeperPolicy::AlwaysHold,
             Self::HandCoded => KeeperPolicy::HandCoded,
             Self::Learning => KeeperPolicy::Learning,
-        }
-    }
-}
-
-/// What the players perceive.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum Perception {
-    /// The exact full state every cycle: the simulator's only model today.
-    Full,
-    /// The server's visual sensor, the players' own world models and asynchronous timing
-    /// (issue 16, item 1): not built yet, refused with an error.
-    Server,
-}
-
-impl Perception {
-    /// The name on the command line and in records.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Full => "full",
-            Self::Server => "server",
         }
     }
 }
@@ -145,6 +123,7 @@ impl CalibrationSpec {
         KeepawayConfig::new(self.keepers, self.takers)
             .with_region(self.region)
             .with_policy(self.policy.keeper_policy())
+            .with_perception(self.perception)
     }
 }
 
@@ -185,6 +164,7 @@ pub struct CalibrationRecord {
     /// The keepers' policy.
     pub policy: CalibrationPolicy,
     /// What the players perceived.
+    #[serde(with = "crate::reading::by_name")]
     pub perception: Perception,
     /// Mean episode duration, s (a learning run's last [`CROSSING_WINDOW`] episodes).
     pub mean_s: f64,
@@ -201,8 +181,6 @@ pub struct CalibrationRecord {
 /// Why a calibration could not run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CalibrationError {
-    /// The perception model is not in the simulator yet.
-    PerceptionNotBuilt(Perception),
     /// A limit in hours was given for a fixed policy, which plays a number of episodes.
     HoursForFixedPolicy(CalibrationPolicy),
     /// A run length out of range: episodes below 1, hours not finite and above 0.
@@ -217,12 +195,6 @@ pub enum CalibrationError {
 impl fmt::Display for CalibrationError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::PerceptionNotBuilt(p) => write!(
-                f,
-                "the {} perception model is not built yet (issue 16, item 1): \
-                 the simulator has only `full` perception",
-                p.name()
-            ),
             Self::HoursForFixedPolicy(_) => f.write_str(
                 "--hours applies to the learning policy only; a fixed policy plays --episodes episodes",
             ),
@@ -309,14 +281,10 @@ pub fn parse_learning_hours(s: &str) -> Result<f64, String> {
 /// run lengths and what each figure covers.
 ///
 /// # Errors
-/// [`CalibrationError::PerceptionNotBuilt`] for [`Perception::Server`],
 /// [`CalibrationError::HoursForFixedPolicy`], [`CalibrationError::RunLength`], each
 /// before any episode; [`CalibrationError::Simulation`] for a task the simulator refuses
 /// ([`KeepawayConfig::validate`]) and for the simulator's and learners' errors.
 pub fn calibrate(spec: &CalibrationSpec) -> Result<CalibrationRecord, CalibrationError> {
-    if spec.perception != Perception::Full {
-        return Err(CalibrationError::PerceptionNotBuilt(spec.perception));
-    }
     if spec.episodes == Some(0) {
         return Err(CalibrationError::RunLength {
             expected: "at least 1 episode",
@@ -498,9 +466,17 @@ mod tests {
             assert_eq!(serde_json::to_value(p).unwrap(), name);
             assert_eq!(p.to_possible_value().unwrap().get_name(), name);
         }
-        for p in [Perception::Full, Perception::Server] {
-            assert_eq!(serde_json::to_value(p).unwrap(), p.name());
-            assert_eq!(p.to_possible_value().unwrap().get_name(), p.name());
+        for p in Perception::ALL {
+            let r = CalibrationRecord {
+                perception: *p,
+                ..record(None)
+            };
+            let json = serde_json::to_value(r).unwrap();
+            assert_eq!(json["perception"], p.name());
+            assert_eq!(
+                serde_json::from_value::<CalibrationRecord>(json).unwrap(),
+                r
+            );
         }
     }
 
@@ -520,13 +496,6 @@ mod tests {
 
     #[test]
     fn refusals_come_before_any_episode() {
-        let server = CalibrationSpec {
-            perception: Perception::Server,
-            ..CalibrationSpec::reference(CalibrationPolicy::HandCoded)
-        };
-        let e = calibrate(&server).unwrap_err();
-        assert_eq!(e, CalibrationError::PerceptionNotBuilt(Perception::Server));
-        assert!(e.to_string().contains("not built yet"), "{e}");
         let hours = CalibrationSpec {
             hours: Some(1.0),
             ..CalibrationSpec::reference(CalibrationPolicy::Random)

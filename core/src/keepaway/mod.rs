@@ -91,12 +91,15 @@
 
 pub mod learn;
 pub mod mapping;
+pub mod perception;
 pub mod physics;
 pub mod skills;
 pub mod state;
 
 use crate::error::{Error, check_finite, check_len};
 use crate::rng::{uniform_below, uniform_f64};
+pub use perception::Perception;
+use perception::{Message, Truth, Who, WorldModel};
 use physics::{Body, Command, Player, Vec2, server::KICKABLE_AREA};
 use rand_core::Rng;
 use skills::View;
@@ -141,6 +144,9 @@ pub struct KeepawayConfig {
     pub policy: KeeperPolicy,
     /// Truncation limit, cycles (≥ 1).
     pub max_cycles: u32,
+    /// How the players perceive the field ([`perception`]); [`Perception::Full`] by
+    /// default.
+    pub perception: Perception,
 }
 
 impl KeepawayConfig {
@@ -154,6 +160,7 @@ impl KeepawayConfig {
             width: 25.0,
             policy: KeeperPolicy::Learning,
             max_cycles: 36_000,
+            perception: Perception::Full,
         }
     }
 
@@ -197,6 +204,11 @@ impl KeepawayConfig {
     /// The same task with another policy.
     pub fn with_policy(self, policy: KeeperPolicy) -> Self {
         Self { policy, ..self }
+    }
+
+    /// The same task with another perception model.
+    pub fn with_perception(self, perception: Perception) -> Self {
+        Self { perception, ..self }
     }
 
     /// Number of state variables, `4K + 2T − 3`.
@@ -287,6 +299,17 @@ pub struct Keepaway {
     /// The GetOpen grid of the current cycle, kept so that scoring it each cycle writes
     /// only the entries it reads (no clearing or copying of its 2.6 KB).
     field: skills::OpenField,
+    /// Server cycles since the simulator was made (not reset between episodes): the
+    /// clock of the see pattern ([`perception::sees`]).
+    time: u64,
+    /// Whether the world models have been updated for the current cycle.
+    perceived: bool,
+    /// [`Perception::Server`]: each player's world model, keepers then takers.
+    models: [WorldModel; MAX_KEEPERS + MAX_TAKERS],
+    /// What each player said last cycle (heard this cycle), keepers then takers.
+    said: [Message; MAX_KEEPERS + MAX_TAKERS],
+    /// Each player's kick of the last cycle (power, direction) if the server executed it.
+    kicks: [Option<(f64, f64)>; MAX_KEEPERS + MAX_TAKERS],
 }
 
 impl Keepaway {
@@ -308,6 +331,11 @@ impl Keepaway {
             take_time: 0,
             ended: Some(EpisodeEnd::TimeLimit),
             field: skills::OpenField::empty(),
+            time: 0,
+            perceived: false,
+            models: [const { WorldModel::new() }; MAX_KEEPERS + MAX_TAKERS],
+            said: [Message::default(); MAX_KEEPERS + MAX_TAKERS],
+            kicks: [None; MAX_KEEPERS + MAX_TAKERS],
         })
     }
 
@@ -380,6 +408,8 @@ impl Keepaway {
         self.ball = ball;
         self.ball.accel = Vec2::default();
         self.restart();
+        // A layout set from outside starts afresh: nothing said before it is heard.
+        self.said = [Message::default(); MAX_KEEPERS + MAX_TAKERS];
         Ok(())
     }
 
@@ -388,6 +418,13 @@ impl Keepaway {
         self.cycle = 0;
         self.take_time = 0;
         self.ended = None;
+        // The referee's reset message wipes every world model (`resetEpisode`); what was
+        // said in the cycle before is still heard in the next (§9.8 of the notes).
+        for m in &mut self.models {
+            m.wipe();
+        }
+        self.kicks = [None; MAX_KEEPERS + MAX_TAKERS];
+        self.perceived = false;
     }
 
     /// The ball.
@@ -478,17 +515,29 @@ impl Keepaway {
         }
     }
 
-    /// Keeper indices sorted by distance to `keeper` (itself first) and taker indices
-    /// sorted by distance to `keeper`.
-    fn sorted(&self, keeper: usize) -> ([usize; MAX_KEEPERS], [usize; MAX_TAKERS]) {
-        let (k, t) = (self.config.keepers, self.config.takers);
-        let me = self.keepers[keeper].body.pos;
+    /// What keeper `keeper` decides from: the true state under [`Perception::Full`], its
+    /// world model under [`Perception::Server`].
+    fn seen_by(&self, keeper: usize) -> View<'_> {
+        match self.config.perception {
+            Perception::Full => self.view(),
+            Perception::Server => {
+                let half = Vec2::new(self.config.length / 2.0, self.config.width / 2.0);
+                self.models[keeper].view(self.config.keepers, self.config.takers, half)
+            }
+        }
+    }
+
+    /// Keeper indices of `view` sorted by distance to `keeper` (itself first) and taker
+    /// indices sorted by distance to `keeper`.
+    fn sorted(view: &View<'_>, keeper: usize) -> ([usize; MAX_KEEPERS], [usize; MAX_TAKERS]) {
+        let (k, t) = (view.keepers.len(), view.takers.len());
+        let me = view.keepers[keeper].body.pos;
         let mut kp = [Vec2::default(); MAX_KEEPERS];
         let mut tp = [Vec2::default(); MAX_TAKERS];
-        for (d, p) in kp.iter_mut().zip(self.keepers()) {
+        for (d, p) in kp.iter_mut().zip(view.keepers) {
             *d = p.body.pos;
         }
-        for (d, p) in tp.iter_mut().zip(self.takers()) {
+        for (d, p) in tp.iter_mut().zip(view.takers) {
             *d = p.body.pos;
         }
         let mut ki = [0, 1, 2, 3, 4, 5];
@@ -513,11 +562,12 @@ impl Keepaway {
         self.check_keeper(keeper)?;
         let (k, t) = (self.config.keepers, self.config.takers);
         check_len("positions", 2 * (k + t), out.len())?;
-        let (ki, ti) = self.sorted(keeper);
+        let view = self.seen_by(keeper);
+        let (ki, ti) = Self::sorted(&view, keeper);
         let players = ki[..k]
             .iter()
-            .map(|&i| self.keepers[i].body.pos)
-            .chain(ti[..t].iter().map(|&j| self.takers[j].body.pos));
+            .map(|&i| view.keepers[i].body.pos)
+            .chain(ti[..t].iter().map(|&j| view.takers[j].body.pos));
         for (o, p) in out.chunks_exact_mut(2).zip(players) {
             o[0] = p.x;
             o[1] = p.y;
@@ -533,14 +583,15 @@ impl Keepaway {
     pub fn state_vars(&self, keeper: usize, out: &mut [f64]) -> Result<(), Error> {
         self.check_keeper(keeper)?;
         let (k, t) = (self.config.keepers, self.config.takers);
-        let (ki, ti) = self.sorted(keeper);
+        let view = self.seen_by(keeper);
+        let (ki, ti) = Self::sorted(&view, keeper);
         let mut kp = [Vec2::default(); MAX_KEEPERS];
         let mut tp = [Vec2::default(); MAX_TAKERS];
         for (p, &i) in kp.iter_mut().zip(&ki[..k]) {
-            *p = self.keepers[i].body.pos;
+            *p = view.keepers[i].body.pos;
         }
         for (p, &j) in tp.iter_mut().zip(&ti[..t]) {
-            *p = self.takers[j].body.pos;
+            *p = view.takers[j].body.pos;
         }
         state::state_from_sorted(&kp[..k], &tp[..t], out)
     }
@@ -571,8 +622,17 @@ impl Keepaway {
         Ok(())
     }
 
+    /// Whether keeper `keeper` can kick the ball as it perceives it (under
+    /// [`Perception::Server`]: its estimate, with the ball known).
     fn kickable(&self, keeper: usize) -> bool {
-        self.keepers[keeper].body.pos.dist(self.ball.pos) < KICKABLE_AREA
+        let me = self.keepers[keeper].body.pos;
+        match self.config.perception {
+            Perception::Full => me.dist(self.ball.pos) < KICKABLE_AREA,
+            Perception::Server => {
+                let m = &self.models[keeper];
+                m.ball_known(self.time) && me.dist(m.ball().pos) < KICKABLE_AREA
+            }
+        }
     }
 
     fn continues_pass(&self, keeper: usize) -> bool {
@@ -600,7 +660,24 @@ impl Keepaway {
                 expected: "reset before stepping a finished episode",
             });
         }
+        if let Some(decision) = self.prepare_cycle(rng)? {
+            return Ok(decision);
+        }
+        self.run_cycle(rng);
+        Ok(match self.ended {
+            Some(end) => Step::Ended(end),
+            None => Step::Cycle,
+        })
+    }
+
+    /// The start of a cycle: the world models' update (once per cycle) and the decisions
+    /// of the keepers that can kick; a learning keeper's decision is returned.
+    fn prepare_cycle<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Option<Step>, Error> {
         let (k, t) = (self.config.keepers, self.config.takers);
+        let server = self.config.perception == Perception::Server;
+        if server && !self.perceived {
+            self.perceive(rng);
+        }
         for i in 0..k {
             if self.memory[i].now.is_some() || !self.kickable(i) {
                 continue;
@@ -609,12 +686,25 @@ impl Keepaway {
                 self.memory[i].now = Some(self.memory[i].last_action);
                 continue;
             }
+            let me = Who {
+                keeper: true,
+                index: i,
+            };
+            if server && !self.models[i].players_known(me, k, t, self.time) {
+                // `keeperStateVars` fails on a player not seen for 13 cycles: the
+                // framework holds the ball without a learning step.
+                let m = &mut self.memory[i];
+                m.now = Some(0);
+                m.last_action = 0;
+                m.pass_kicks = 0;
+                continue;
+            }
             let action = match self.config.policy {
                 KeeperPolicy::Learning => {
-                    return Ok(Step::Decision {
+                    return Ok(Some(Step::Decision {
                         keeper: i,
                         since_last: self.cycles_since_decision(i),
-                    });
+                    }));
                 }
                 KeeperPolicy::Random => uniform_below(rng, k as u64) as usize,
                 KeeperPolicy::AlwaysHold => 0,
@@ -627,11 +717,7 @@ impl Keepaway {
             };
             self.record_decision(i, action);
         }
-        self.run_cycle(rng);
-        Ok(match self.ended {
-            Some(end) => Step::Ended(end),
-            None => Step::Cycle,
-        })
+        Ok(None)
     }
 
     fn keeper_command(
@@ -650,7 +736,7 @@ impl Keepaway {
                     false,
                 );
             }
-            let (ki, _) = self.sorted(i);
+            let (ki, _) = Self::sorted(&view, i);
             let target = self.keepers[ki[action]].body.pos;
             let (cmd, _) = skills::pass_to(p, &self.ball, target, self.takers());
             return (cmd, true);
@@ -665,27 +751,10 @@ impl Keepaway {
 
     fn run_cycle<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         let (k, t) = (self.config.keepers, self.config.takers);
-        // Every command is chosen from the state at the start of the cycle, so what
-        // several skills read (the ball's roll-out, distances to the ball, the keepers'
-        // interception scans) is computed once here.
-        let view = View {
-            ball: &self.ball,
-            keepers: &self.keepers[..k],
-            takers: &self.takers[..t],
-            half: Vec2::new(self.config.length / 2.0, self.config.width / 2.0),
+        let (kc, tc) = match self.config.perception {
+            Perception::Full => self.full_commands(),
+            Perception::Server => self.server_commands(),
         };
-        let scene = skills::Scene::new(&view);
-        let fastest = scene.fastest_keeper(&view);
-        self.field.score(&view, scene.path().at(fastest.1));
-        let mut kc = [(Command::None, false); MAX_KEEPERS];
-        for (i, c) in kc.iter_mut().enumerate().take(k) {
-            *c = self.keeper_command(i, &scene, fastest, &self.field);
-        }
-        let mut tc = [Command::None; MAX_TAKERS];
-        let mut mark = None;
-        for (j, c) in tc.iter_mut().enumerate().take(t) {
-            *c = scene.taker(&view, j, fastest.0, &mut mark);
-        }
         for (i, &(c, _)) in kc.iter().enumerate().take(k) {
             physics::apply_command(&mut self.keepers[i], &mut self.ball, c, rng);
         }
@@ -710,7 +779,181 @@ impl Keepaway {
             }
         }
         self.cycle += 1;
+        self.time += 1;
+        self.perceived = false;
         self.referee();
+    }
+
+    /// Every player's command under [`Perception::Full`], with whether each keeper's
+    /// is a pass kick.
+    fn full_commands(&mut self) -> ([(Command, bool); MAX_KEEPERS], [Command; MAX_TAKERS]) {
+        let (k, t) = (self.config.keepers, self.config.takers);
+        // Every command is chosen from the state at the start of the cycle, so what
+        // several skills read (the ball's roll-out, distances to the ball, the keepers'
+        // interception scans) is computed once here.
+        let view = View {
+            ball: &self.ball,
+            keepers: &self.keepers[..k],
+            takers: &self.takers[..t],
+            half: Vec2::new(self.config.length / 2.0, self.config.width / 2.0),
+        };
+        let scene = skills::Scene::new(&view);
+        let fastest = scene.fastest_keeper(&view);
+        self.field.score(&view, scene.path().at(fastest.1));
+        let mut kc = [(Command::None, false); MAX_KEEPERS];
+        for (i, c) in kc.iter_mut().enumerate().take(k) {
+            *c = self.keeper_command(i, &scene, fastest, &self.field);
+        }
+        let mut tc = [Command::None; MAX_TAKERS];
+        let mut mark = None;
+        for (j, c) in tc.iter_mut().enumerate().take(t) {
+            *c = scene.taker(&view, j, fastest.0, &mut mark);
+        }
+        (kc, tc)
+    }
+
+    /// The player of world model `o` (keepers at `0..MAX_KEEPERS`, takers after).
+    fn who(o: usize) -> Who {
+        if o < MAX_KEEPERS {
+            Who {
+                keeper: true,
+                index: o,
+            }
+        } else {
+            Who {
+                keeper: false,
+                index: o - MAX_KEEPERS,
+            }
+        }
+    }
+
+    /// The world model indices in use: keepers, then takers.
+    fn model_indices(&self) -> impl Iterator<Item = usize> + use<> {
+        (0..self.config.keepers).chain(MAX_KEEPERS..MAX_KEEPERS + self.config.takers)
+    }
+
+    /// [`Perception::Server`]: every world model's body sense, see (in see cycles) and
+    /// hearing for the current cycle, in the documented order of draws.
+    fn perceive<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        let (k, t) = (self.config.keepers, self.config.takers);
+        let now = self.time;
+        for o in self.model_indices() {
+            let who = Self::who(o);
+            let truth_me = if who.keeper {
+                self.keepers[who.index]
+            } else {
+                self.takers[who.index]
+            };
+            self.models[o].sense(who, &truth_me, self.kicks[o], k, t, now);
+        }
+        if perception::sees(now) {
+            let truth = Truth {
+                ball: &self.ball,
+                keepers: &self.keepers[..k],
+                takers: &self.takers[..t],
+            };
+            for o in self.model_indices() {
+                self.models[o].see(Self::who(o), &truth, now, rng);
+            }
+        }
+        for o in self.model_indices() {
+            let who = Self::who(o);
+            let (base, n) = if who.keeper { (0, k) } else { (MAX_KEEPERS, t) };
+            let mut said = [(0, &self.said[0]); MAX_KEEPERS];
+            let mut count = 0;
+            for i in (0..n).filter(|&i| i != who.index) {
+                said[count] = (i, &self.said[base + i]);
+                count += 1;
+            }
+            if let Some(from) = perception::pick(&said[..count], rng) {
+                let msg = self.said[base + from];
+                self.models[o].hear(who, from, &msg, now);
+            }
+        }
+        self.perceived = true;
+    }
+
+    /// Every player's command under [`Perception::Server`], each from its own world model,
+    /// as sent (whole numbers); records what each says and which kicks the server will
+    /// execute.
+    fn server_commands(&mut self) -> ([(Command, bool); MAX_KEEPERS], [Command; MAX_TAKERS]) {
+        let (k, t) = (self.config.keepers, self.config.takers);
+        let half = Vec2::new(self.config.length / 2.0, self.config.width / 2.0);
+        let now = self.time;
+        let mut kc = [(Command::None, false); MAX_KEEPERS];
+        let mut tc = [Command::None; MAX_TAKERS];
+        for (i, c) in kc.iter_mut().enumerate().take(k) {
+            let me = Who {
+                keeper: true,
+                index: i,
+            };
+            let (cmd, passing) = if let Some(action) = self.memory[i].now {
+                let view = self.models[i].view(k, t, half);
+                let p = &view.keepers[i];
+                if action == 0 {
+                    (
+                        skills::hold_ball(p, view.ball, view.takers, KEEPER_HOLD_RATIO),
+                        false,
+                    )
+                } else {
+                    let (ki, _) = Self::sorted(&view, i);
+                    let target = view.keepers[ki[action]].body.pos;
+                    (skills::pass_to(p, view.ball, target, view.takers).0, true)
+                }
+            } else if !self.models[i].ball_known(now) {
+                (self.models[i].search(me, now), false)
+            } else {
+                let view = self.models[i].view(k, t, half);
+                let scene = skills::Scene::new(&view);
+                let fastest = scene.fastest_keeper(&view);
+                let cmd = if fastest.0 == i {
+                    scene.keeper_intercept(&view, i, fastest.2)
+                } else {
+                    let field = skills::OpenField::new(&view, scene.path().at(fastest.1));
+                    skills::get_open(&view, i, &field)
+                };
+                (cmd, false)
+            };
+            *c = (perception::as_sent(cmd), passing);
+        }
+        for (j, c) in tc.iter_mut().enumerate().take(t) {
+            let o = MAX_KEEPERS + j;
+            let me = Who {
+                keeper: false,
+                index: j,
+            };
+            let cmd = if !self.models[o].ball_known(now) {
+                self.models[o].search(me, now)
+            } else {
+                let view = self.models[o].view(k, t, half);
+                let scene = skills::Scene::new(&view);
+                let fastest = scene.fastest_keeper(&view);
+                scene.taker(&view, j, fastest.0, &mut None)
+            };
+            *c = perception::as_sent(cmd);
+        }
+        let commands = kc[..k].iter().map(|c| c.0).chain(tc[..t].iter().copied());
+        for (o, cmd) in self.model_indices().zip(commands) {
+            let who = Self::who(o);
+            self.said[o] = self.models[o].say(who, cmd, k, t, now);
+            let me = if who.keeper {
+                &self.keepers[who.index]
+            } else {
+                &self.takers[who.index]
+            };
+            // The server's test in `Player::kick`, as `physics::apply_command` makes it.
+            self.kicks[o] = match cmd {
+                Command::Kick(p, d)
+                    if p.is_finite()
+                        && d.is_finite()
+                        && physics::kick_power_rate(me, self.ball.pos) > 0.0 =>
+                {
+                    Some((p, d))
+                }
+                _ => None,
+            };
+        }
+        (kc, tc)
     }
 
     fn resolve_collisions(&mut self) {
@@ -756,6 +999,94 @@ impl Keepaway {
         }
         if self.cycle >= self.config.max_cycles {
             self.ended = Some(EpisodeEnd::TimeLimit);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Xoshiro256PlusPlus;
+    use rand_core::SeedableRng;
+
+    /// Moves every object but player `o` (a world-model index) by metres and gives it
+    /// another velocity and body direction.
+    fn scramble(sim: &mut Keepaway, o: usize, rng: &mut Xoshiro256PlusPlus) {
+        let mut shake = |b: &mut Body| {
+            b.pos += Vec2::new(8.0 * uniform_f64(rng) - 4.0, 8.0 * uniform_f64(rng) - 4.0);
+            b.vel = Vec2::new(uniform_f64(rng) - 0.5, uniform_f64(rng) - 0.5);
+        };
+        shake(&mut sim.ball);
+        let (k, t) = (sim.config.keepers, sim.config.takers);
+        for i in (0..k).filter(|&i| i != o) {
+            shake(&mut sim.keepers[i].body);
+            sim.keepers[i].angle = normalize(sim.keepers[i].angle + 90.0);
+        }
+        for j in (0..t).filter(|&j| MAX_KEEPERS + j != o) {
+            shake(&mut sim.takers[j].body);
+            sim.takers[j].angle = normalize(sim.takers[j].angle - 90.0);
+        }
+    }
+
+    fn normalize(a: f64) -> f64 {
+        physics::normalize_deg(a)
+    }
+
+    /// The command of player `o` this cycle, after the cycle's perception and decisions.
+    fn command_of(sim: &mut Keepaway, o: usize, rng: &mut Xoshiro256PlusPlus) -> Command {
+        sim.prepare_cycle(rng).unwrap();
+        let (kc, tc) = sim.server_commands();
+        if o < MAX_KEEPERS {
+            kc[o].0
+        } else {
+            tc[o - MAX_KEEPERS]
+        }
+    }
+
+    /// Under `Server` a player decides from its world model alone: in a cycle without a
+    /// see, scrambling the true state of every other object changes none of its commands
+    /// (its own true state is its body sense). The check is meaningful: the same scramble
+    /// in a see cycle changes commands.
+    #[test]
+    fn server_players_decide_from_their_world_models_only() {
+        for (k, t, policy) in [
+            (3, 2, KeeperPolicy::HandCoded),
+            (4, 3, KeeperPolicy::AlwaysHold),
+            (6, 5, KeeperPolicy::HandCoded),
+        ] {
+            let config = KeepawayConfig::new(k, t)
+                .with_policy(policy)
+                .with_perception(Perception::Server);
+            let mut sim = Keepaway::new(config).unwrap();
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+            let mut noise = Xoshiro256PlusPlus::seed_from_u64(6);
+            sim.reset(&mut rng);
+            let (mut blind, mut seeing_changed) = (0, 0);
+            for _ in 0..4000 {
+                if sim.ended().is_some() {
+                    sim.reset(&mut rng);
+                }
+                let see = perception::sees(sim.time);
+                for o in sim.model_indices() {
+                    let mut a = sim.clone();
+                    let mut b = sim.clone();
+                    scramble(&mut b, o, &mut noise);
+                    let (mut ra, mut rb) = (rng.clone(), rng.clone());
+                    let (ca, cb) = (
+                        command_of(&mut a, o, &mut ra),
+                        command_of(&mut b, o, &mut rb),
+                    );
+                    if see {
+                        seeing_changed += usize::from(ca != cb);
+                    } else {
+                        assert_eq!(ca, cb, "{k}v{t} player {o} at time {}", sim.time);
+                        blind += 1;
+                    }
+                }
+                sim.step(&mut rng).unwrap();
+            }
+            assert!(blind > 1000, "{blind}");
+            assert!(seeing_changed > 100, "{seeing_changed}");
         }
     }
 }
