@@ -85,6 +85,17 @@ run_hosts() {
   "$@" "$bin/mc_demo-$suffix" "${episodes[@]}" 1
   mkdir -p "$work/keepaway-$suffix"
   "$@" "$bin/keepaway_smdp-$suffix" "${ka_episodes[@]}" 1 "$work/keepaway-$suffix"
+  # The soccer server's perception (a shorter run), and an unknown perception name: exit
+  # status 2 with the valid names.
+  "$@" "$bin/keepaway_smdp-$suffix" 60 30 1 "$work/keepaway-$suffix" 0 server
+  rc=0
+  "$@" "$bin/keepaway_smdp-$suffix" 1 1 1 "$work/keepaway-$suffix" 0 noisy \
+    >/dev/null 2>"$work/bad-perception-$suffix.txt" || rc=$?
+  if ! { [ "$rc" = 2 ] && grep -q 'full, server' "$work/bad-perception-$suffix.txt"; }; then
+    echo "keepaway_smdp with an unknown perception: status $rc, not 2 with the valid names:" >&2
+    cat "$work/bad-perception-$suffix.txt" >&2
+    return 1
+  fi
 }
 
 step "run the hosts (static)"

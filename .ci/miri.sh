@@ -65,6 +65,7 @@ skip=(
   a_fifo_is_refused_without_blocking
   # ffi: whole learning runs through the C functions, compared with the Rust runs
   keepaway_3v2_then_value_addition_on_4v3_through_c_is_the_core_run_bit_for_bit
+  server_perception_through_c_is_the_core_run_bit_for_bit
   mc2d_through_c_is_the_rust_run_bit_for_bit
   value_addition_on_mc3d_through_c_is_the_rust_run_bit_for_bit
   a_non_default_reading_through_c_is_the_rust_run_bit_for_bit

@@ -95,6 +95,7 @@ run_hosts() {
   "$@" "$bin/mc_demo-$suffix" "${episodes[@]}" 1
   mkdir -p "$work/keepaway-$suffix"
   "$@" "$bin/keepaway_smdp-$suffix" "${ka_episodes[@]}" 1 "$work/keepaway-$suffix"
+  "$@" "$bin/keepaway_smdp-$suffix" 60 30 1 "$work/keepaway-$suffix" 0 server
 }
 
 step "run the hosts under AddressSanitizer + UBSan (leak detection on)"

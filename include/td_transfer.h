@@ -78,6 +78,19 @@
 #define TDT_KEEPAWAY_POLICY_HAND_CODED 3
 
 /**
+ * Perception (`tdt_keepaway_set_perception`): every player knows the exact state of
+ * every object every cycle (the core's `Perception::Full`, name `"full"`; the default).
+ */
+#define TDT_KEEPAWAY_PERCEPTION_FULL 0
+
+/**
+ * Perception: the soccer server's quantised sees every 150 ms, each player's own world
+ * model of the UT keepaway framework, say and hear (the core's `Perception::Server`,
+ * name `"server"`; `td_transfer::keepaway::perception` documents the model).
+ */
+#define TDT_KEEPAWAY_PERCEPTION_SERVER 1
+
+/**
  * `tdt_keepaway_event::kind`: a learning keeper must decide (`tdt_keepaway_decide`).
  */
 #define TDT_KEEPAWAY_DECISION 0
@@ -952,8 +965,9 @@ enum tdt_status tdt_agent_set_observation_box(struct tdt_agent *agent,
  * Creates a `keepers` v `takers` keepaway task (2..=6 keepers, 1..=5 takers) on a
  * `region_m × region_m` m region (5..=100; the paper's is 25) with keeper policy `policy`
  * (`TDT_KEEPAWAY_POLICY_*`), truncated after `TDT_KEEPAWAY_MAX_CYCLES` cycles, whose
- * generator is seeded with `seed`, and stores it in `*out_sim`. Call
- * `tdt_keepaway_reset` before stepping.
+ * generator is seeded with `seed`, and stores it in `*out_sim`. Its players perceive the
+ * exact state (`TDT_KEEPAWAY_PERCEPTION_FULL`; `tdt_keepaway_set_perception` chooses the
+ * soccer server's model instead). Call `tdt_keepaway_reset` before stepping.
  *
  * Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts, region —
  * NaN included — or policy out of range). On error `*out_sim` is not written.
@@ -975,6 +989,68 @@ enum tdt_status tdt_keepaway_new(uint32_t keepers,
  * `sim` must be NULL or a handle from `tdt_keepaway_new` that was not freed yet.
  */
 void tdt_keepaway_free(struct tdt_keepaway *sim);
+
+/**
+ * Stores in `*out_perception` the `TDT_KEEPAWAY_PERCEPTION_*` value named `name`:
+ * `"full"` or `"server"` (the core's `Perception::from_name`; case-sensitive), for hosts
+ * that take the model's name from a command line or a configuration file.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` for an unknown name
+ * or one that is not UTF-8 (the last error, `tdt_last_error_message`, names it and lists
+ * the valid ones: "full, server"). On error `*out_perception` is not written.
+ *
+ * # Safety
+ * `name` must be NULL or a NUL-terminated string; `out_perception` must be valid for one
+ * write (NULL is `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_keepaway_perception_from_name(const char *name, uint32_t *out_perception);
+
+/**
+ * The name of perception `perception` (`TDT_KEEPAWAY_PERCEPTION_*`) as a static
+ * NUL-terminated string, `"full"` or `"server"`, or NULL for a value that is no
+ * perception. The caller must not free it.
+ */
+const char *tdt_keepaway_perception_name(uint32_t perception);
+
+/**
+ * Makes the simulator's players perceive the field by `perception`
+ * (`TDT_KEEPAWAY_PERCEPTION_FULL`, the default of `tdt_keepaway_new`, or
+ * `TDT_KEEPAWAY_PERCEPTION_SERVER`). Only between episodes: before the first
+ * `tdt_keepaway_reset`, or after `tdt_keepaway_step` reported `TDT_KEEPAWAY_ENDED`.
+ * Under the server's perception each player decides from its own world model, and
+ * `tdt_keepaway_state_vars` and `tdt_keepaway_positions` describe the keeper's model
+ * (what it decides from); physics, the referee and `tdt_keepaway_frame` use the true
+ * state.
+ *
+ * A new perception gives a fresh simulator, as `tdt_keepaway_new` makes it with the same
+ * counts, region and policy and this perception: no episode (reset before stepping),
+ * the server's clock (the 150 ms see pattern) back at cycle 0 and empty world models.
+ * The simulator's generator is kept as it is, so `tdt_keepaway_new(…, seed, &sim)` then
+ * `tdt_keepaway_set_perception(sim, TDT_KEEPAWAY_PERCEPTION_SERVER)` plays the core's
+ * `Keepaway::new(config.with_perception(Perception::Server))` driven by
+ * `Xoshiro256PlusPlus::seed_from_u64(seed)`, bit for bit. Setting the perception the
+ * simulator already has changes nothing.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (not a
+ * `TDT_KEEPAWAY_PERCEPTION_*` value); `TDT_STATUS_EPISODE_STATE` (an episode is in
+ * progress: end it, by stepping to `TDT_KEEPAWAY_ENDED`, first). On error the simulator
+ * is unchanged.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle.
+ */
+enum tdt_status tdt_keepaway_set_perception(struct tdt_keepaway *sim, uint32_t perception);
+
+/**
+ * Stores the simulator's perception (`TDT_KEEPAWAY_PERCEPTION_*`) in `*out_perception`.
+ *
+ * Errors: `TDT_STATUS_NULL_POINTER`.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle; `out_perception` must be valid for one write
+ * (NULL is `TDT_STATUS_NULL_POINTER`).
+ */
+enum tdt_status tdt_keepaway_perception(const struct tdt_keepaway *sim, uint32_t *out_perception);
 
 /**
  * Stores the task's sizes: state variables `4K + 2T − 3` (`*out_state_len`), actions `K`

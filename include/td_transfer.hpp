@@ -490,6 +490,25 @@ inline std::vector<uint32_t> keepaway_features(uint32_t keepers, uint32_t takers
     return out;
 }
 
+/// The TDT_KEEPAWAY_PERCEPTION_* value named `name`, "full" or "server"
+/// (tdt_keepaway_perception_from_name); an unknown name throws tdt::Error
+/// (TDT_STATUS_INVALID_PARAMETER) whose what() names it and lists the valid ones.
+inline uint32_t keepaway_perception_from_name(const std::string &name) {
+    uint32_t p = 0;
+    check(tdt_keepaway_perception_from_name(name.c_str(), &p));
+    return p;
+}
+
+/// The name of a TDT_KEEPAWAY_PERCEPTION_* value ("full" or "server"); a value that is
+/// no perception throws tdt::Error (TDT_STATUS_INVALID_PARAMETER).
+inline std::string keepaway_perception_name(uint32_t perception) {
+    const char *name = tdt_keepaway_perception_name(perception);
+    if (name == nullptr) {
+        throw Error(TDT_STATUS_INVALID_PARAMETER, "not a TDT_KEEPAWAY_PERCEPTION_* value");
+    }
+    return std::string(name);
+}
+
 /// The keepaway simulator (tdt_keepaway).
 class Keepaway {
   public:
@@ -509,6 +528,21 @@ class Keepaway {
     size_t positions_len() const noexcept { return positions_len_; }
 
     void reset() { check(tdt_keepaway_reset(handle_.get())); }
+
+    /// How the players perceive the field, TDT_KEEPAWAY_PERCEPTION_FULL (the default) or
+    /// _SERVER (tdt_keepaway_set_perception): only between episodes, else tdt::Error with
+    /// TDT_STATUS_EPISODE_STATE; a new perception is a fresh simulator on the same
+    /// generator.
+    void set_perception(uint32_t perception) {
+        check(tdt_keepaway_set_perception(handle_.get(), perception));
+    }
+
+    /// The players' perception (TDT_KEEPAWAY_PERCEPTION_*).
+    uint32_t perception() const {
+        uint32_t p = 0;
+        check(tdt_keepaway_perception(handle_.get(), &p));
+        return p;
+    }
 
     /// One step: a decision to make, a cycle, or the episode's end.
     tdt_keepaway_event step() {

@@ -1,7 +1,7 @@
 // Keepaway 3v2 -> 4v3 with Value-Addition, through an SMDPAgent-like class.
 //
 // Usage: keepaway_smdp [source_episodes=600] [target_episodes=300] [seed=1] [dir=.]
-//                      [baseline=0]
+//                      [baseline=0] [perception=full]
 //
 // TdtSmdpAgent has methods named as the UT keepaway framework's SMDPAgent's
 // (startEpisode, step, endEpisode), backed by td-transfer: a Sarsa agent with the
@@ -18,6 +18,9 @@
 //   3. print the moving average of episode duration (s) against simulated hours, and
 //      the mapping usage;
 //   4. with baseline=1, also train 4v3 keepers without transfer (same seeds) to compare.
+// Every simulator perceives the field by `perception`: "full" (the exact state) or
+// "server" (the soccer server's sees every 150 ms and the framework's world models,
+// tdt_keepaway_set_perception); an unknown name exits with status 2 and the valid names.
 #include "td_transfer.hpp"
 
 #include <cmath>
@@ -176,9 +179,21 @@ int main(int argc, char **argv) {
         const uint64_t seed = arg(argc, argv, 3, 1);
         const std::string dir = argc > 4 ? argv[4] : ".";
         const bool baseline = arg(argc, argv, 5, 0) != 0;
+        uint32_t perception = TDT_KEEPAWAY_PERCEPTION_FULL;
+        try {
+            perception = tdt::keepaway_perception_from_name(argc > 6 ? argv[6] : "full");
+        } catch (const tdt::Error &e) {
+            if (e.status() != TDT_STATUS_INVALID_PARAMETER) {
+                throw;
+            }
+            std::fprintf(stderr, "keepaway_smdp: %s\n", e.what());
+            return 2;
+        }
+        std::printf("perception: %s\n", tdt::keepaway_perception_name(perception).c_str());
 
         // 1. 3v2 source keepers.
         tdt::Keepaway sim3(3, 2, 25.0, TDT_KEEPAWAY_POLICY_LEARNING, seed);
+        sim3.set_perception(perception);
         std::vector<TdtSmdpAgent> keepers3;
         for (uint32_t i = 0; i < 3; ++i) {
             keepers3.emplace_back(13, 3, 2, seed * 100 + i);
@@ -246,6 +261,7 @@ int main(int argc, char **argv) {
             sources.push_back(tdt::Source::from_file(p));
         }
         tdt::Keepaway sim4(4, 3, 25.0, TDT_KEEPAWAY_POLICY_LEARNING, seed + 1);
+        sim4.set_perception(perception);
         std::vector<TdtSmdpAgent> keepers4;
         for (uint32_t i = 0; i < 4; ++i) {
             keepers4.emplace_back(19, 4, 3, seed * 100 + 10 + i,
@@ -284,6 +300,7 @@ int main(int argc, char **argv) {
         // 4. The same 4v3 learners without transfer.
         if (baseline) {
             tdt::Keepaway sim(4, 3, 25.0, TDT_KEEPAWAY_POLICY_LEARNING, seed + 1);
+            sim.set_perception(perception);
             std::vector<TdtSmdpAgent> keepers;
             for (uint32_t i = 0; i < 4; ++i) {
                 keepers.emplace_back(19, 4, 3, seed * 100 + 10 + i);

@@ -1,20 +1,20 @@
-//! Keepaway: the simulator, the learner's tile features and settings, and Value-Addition
-//! over the keepaway subset mappings, which read the players' positions so that a C or
-//! C++ keepaway player needs no geometry of its own.
+//! Keepaway: the simulator and its perception model, the learner's tile features and
+//! settings, and Value-Addition over the keepaway subset mappings, which read the
+//! players' positions so that a C or C++ keepaway player needs no geometry of its own.
 
 use crate::agent::tdt_sarsa_config;
 use crate::boundary::{
     Out, free_handle, guard, handle, handle_mut, index, input, into_handle, output, try_vec,
 };
 use crate::status::{Fail, tdt_status};
-use crate::transfer::{Frozen, apply_reading, method, reading_from, tdt_source};
+use crate::transfer::{Frozen, apply_reading, method, named, reading_from, tdt_source};
 use core::ffi::c_char;
 use rand_core::SeedableRng;
 use tdt_core::Xoshiro256PlusPlus;
 use tdt_core::keepaway::learn::{KeepawayTiles, NUM_TILINGS, framework_tile_widths, sarsa_config};
 use tdt_core::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use tdt_core::keepaway::state::check_counts;
-use tdt_core::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
+use tdt_core::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Perception, Step};
 use tdt_core::mapping::InterTaskMapping;
 use tdt_core::tiles::HashedTiles;
 use tdt_core::transfer::Transfer;
@@ -27,6 +27,14 @@ pub const TDT_KEEPAWAY_POLICY_RANDOM: u32 = 1;
 pub const TDT_KEEPAWAY_POLICY_ALWAYS_HOLD: u32 = 2;
 /// Keeper policy: the framework's hand-coded policy.
 pub const TDT_KEEPAWAY_POLICY_HAND_CODED: u32 = 3;
+
+/// Perception (`tdt_keepaway_set_perception`): every player knows the exact state of
+/// every object every cycle (the core's `Perception::Full`, name `"full"`; the default).
+pub const TDT_KEEPAWAY_PERCEPTION_FULL: u32 = 0;
+/// Perception: the soccer server's quantised sees every 150 ms, each player's own world
+/// model of the UT keepaway framework, say and hear (the core's `Perception::Server`,
+/// name `"server"`; `td_transfer::keepaway::perception` documents the model).
+pub const TDT_KEEPAWAY_PERCEPTION_SERVER: u32 = 1;
 
 /// `tdt_keepaway_event::kind`: a learning keeper must decide (`tdt_keepaway_decide`).
 pub const TDT_KEEPAWAY_DECISION: u32 = 0;
@@ -117,6 +125,27 @@ fn policy(policy: u32) -> Result<KeeperPolicy, Fail> {
     })
 }
 
+fn perception(perception: u32) -> Result<Perception, Fail> {
+    match perception {
+        TDT_KEEPAWAY_PERCEPTION_FULL => Ok(Perception::Full),
+        TDT_KEEPAWAY_PERCEPTION_SERVER => Ok(Perception::Server),
+        p => Err(Fail::new(
+            tdt_status::InvalidParameter,
+            format_args!(
+                "perception {p} is not a TDT_KEEPAWAY_PERCEPTION_* value \
+                 (0 = full, 1 = server)"
+            ),
+        )),
+    }
+}
+
+fn perception_code(perception: Perception) -> u32 {
+    match perception {
+        Perception::Full => TDT_KEEPAWAY_PERCEPTION_FULL,
+        Perception::Server => TDT_KEEPAWAY_PERCEPTION_SERVER,
+    }
+}
+
 fn end_code(end: EpisodeEnd) -> u32 {
     match end {
         EpisodeEnd::BallOut => TDT_KEEPAWAY_END_BALL_OUT,
@@ -128,8 +157,9 @@ fn end_code(end: EpisodeEnd) -> u32 {
 /// Creates a `keepers` v `takers` keepaway task (2..=6 keepers, 1..=5 takers) on a
 /// `region_m × region_m` m region (5..=100; the paper's is 25) with keeper policy `policy`
 /// (`TDT_KEEPAWAY_POLICY_*`), truncated after `TDT_KEEPAWAY_MAX_CYCLES` cycles, whose
-/// generator is seeded with `seed`, and stores it in `*out_sim`. Call
-/// `tdt_keepaway_reset` before stepping.
+/// generator is seeded with `seed`, and stores it in `*out_sim`. Its players perceive the
+/// exact state (`TDT_KEEPAWAY_PERCEPTION_FULL`; `tdt_keepaway_set_perception` chooses the
+/// soccer server's model instead). Call `tdt_keepaway_reset` before stepping.
 ///
 /// Errors: `TDT_STATUS_NULL_POINTER`, `TDT_STATUS_INVALID_PARAMETER` (counts, region —
 /// NaN included — or policy out of range). On error `*out_sim` is not written.
@@ -170,6 +200,117 @@ pub unsafe extern "C" fn tdt_keepaway_new(
 pub unsafe extern "C" fn tdt_keepaway_free(sim: *mut tdt_keepaway) {
     // Safety: the caller's promise is passed on.
     unsafe { free_handle(sim) }
+}
+
+/// Stores in `*out_perception` the `TDT_KEEPAWAY_PERCEPTION_*` value named `name`:
+/// `"full"` or `"server"` (the core's `Perception::from_name`; case-sensitive), for hosts
+/// that take the model's name from a command line or a configuration file.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` for an unknown name
+/// or one that is not UTF-8 (the last error, `tdt_last_error_message`, names it and lists
+/// the valid ones: "full, server"). On error `*out_perception` is not written.
+///
+/// # Safety
+/// `name` must be NULL or a NUL-terminated string; `out_perception` must be valid for one
+/// write (NULL is `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_keepaway_perception_from_name(
+    name: *const c_char,
+    out_perception: *mut u32,
+) -> tdt_status {
+    guard(|| {
+        let out = Out::new("out_perception", out_perception)?;
+        // Safety: the caller promises a NUL-terminated string.
+        let p = unsafe { named("perception", name, Perception::from_name) }?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(perception_code(p)) };
+        Ok(())
+    })
+}
+
+/// The name of perception `perception` (`TDT_KEEPAWAY_PERCEPTION_*`) as a static
+/// NUL-terminated string, `"full"` or `"server"`, or NULL for a value that is no
+/// perception. The caller must not free it.
+#[unsafe(no_mangle)]
+pub extern "C" fn tdt_keepaway_perception_name(perception: u32) -> *const c_char {
+    let name: &'static [u8] = match perception {
+        TDT_KEEPAWAY_PERCEPTION_FULL => b"full\0",
+        TDT_KEEPAWAY_PERCEPTION_SERVER => b"server\0",
+        _ => return core::ptr::null(),
+    };
+    name.as_ptr().cast()
+}
+
+/// Makes the simulator's players perceive the field by `perception`
+/// (`TDT_KEEPAWAY_PERCEPTION_FULL`, the default of `tdt_keepaway_new`, or
+/// `TDT_KEEPAWAY_PERCEPTION_SERVER`). Only between episodes: before the first
+/// `tdt_keepaway_reset`, or after `tdt_keepaway_step` reported `TDT_KEEPAWAY_ENDED`.
+/// Under the server's perception each player decides from its own world model, and
+/// `tdt_keepaway_state_vars` and `tdt_keepaway_positions` describe the keeper's model
+/// (what it decides from); physics, the referee and `tdt_keepaway_frame` use the true
+/// state.
+///
+/// A new perception gives a fresh simulator, as `tdt_keepaway_new` makes it with the same
+/// counts, region and policy and this perception: no episode (reset before stepping),
+/// the server's clock (the 150 ms see pattern) back at cycle 0 and empty world models.
+/// The simulator's generator is kept as it is, so `tdt_keepaway_new(…, seed, &sim)` then
+/// `tdt_keepaway_set_perception(sim, TDT_KEEPAWAY_PERCEPTION_SERVER)` plays the core's
+/// `Keepaway::new(config.with_perception(Perception::Server))` driven by
+/// `Xoshiro256PlusPlus::seed_from_u64(seed)`, bit for bit. Setting the perception the
+/// simulator already has changes nothing.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_INVALID_PARAMETER` (not a
+/// `TDT_KEEPAWAY_PERCEPTION_*` value); `TDT_STATUS_EPISODE_STATE` (an episode is in
+/// progress: end it, by stepping to `TDT_KEEPAWAY_ENDED`, first). On error the simulator
+/// is unchanged.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_keepaway_set_perception(
+    sim: *mut tdt_keepaway,
+    perception: u32,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let sim = unsafe { handle_mut("sim", sim) }?;
+        let p = self::perception(perception)?;
+        if sim.sim.ended().is_none() {
+            return Err(Fail::new(
+                tdt_status::EpisodeState,
+                format_args!(
+                    "the perception can change only between episodes: an episode is in \
+                     progress (step it to TDT_KEEPAWAY_ENDED first)"
+                ),
+            ));
+        }
+        if sim.sim.config().perception != p {
+            sim.sim = Keepaway::new(sim.sim.config().with_perception(p))?;
+        }
+        Ok(())
+    })
+}
+
+/// Stores the simulator's perception (`TDT_KEEPAWAY_PERCEPTION_*`) in `*out_perception`.
+///
+/// Errors: `TDT_STATUS_NULL_POINTER`.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle; `out_perception` must be valid for one write
+/// (NULL is `TDT_STATUS_NULL_POINTER`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn tdt_keepaway_perception(
+    sim: *const tdt_keepaway,
+    out_perception: *mut u32,
+) -> tdt_status {
+    guard(|| {
+        // Safety: the caller promises a live handle.
+        let sim = unsafe { handle("sim", sim) }?;
+        let out = Out::new("out_perception", out_perception)?;
+        // Safety: checked by `Out::new`; valid by the caller's promise.
+        unsafe { out.set(perception_code(sim.sim.config().perception)) };
+        Ok(())
+    })
 }
 
 /// Stores the task's sizes: state variables `4K + 2T − 3` (`*out_state_len`), actions `K`

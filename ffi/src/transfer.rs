@@ -297,7 +297,7 @@ pub unsafe extern "C" fn tdt_source_values(
 ///
 /// # Safety
 /// `name` must be NULL or a NUL-terminated string.
-unsafe fn named<T>(
+pub(crate) unsafe fn named<T>(
     what: &str,
     name: *const c_char,
     from_name: fn(&str) -> Result<T, tdt_core::Error>,

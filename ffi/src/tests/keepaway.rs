@@ -12,18 +12,18 @@ use tdt_core::tiles::HashedTiles;
 use tdt_core::transfer::{Criterion, FrozenQ, Transfer, TransferMethod};
 use tdt_core::{Observation, SarsaLambda, Xoshiro256PlusPlus};
 
-fn ok(s: tdt_status) {
+pub(super) fn ok(s: tdt_status) {
     assert_eq!(s, tdt_status::Ok, "{}", last_error());
 }
 
-fn sim(k: u32, t: u32, seed: u64) -> *mut tdt_keepaway {
+pub(super) fn sim(k: u32, t: u32, seed: u64) -> *mut tdt_keepaway {
     let mut p = ptr::null_mut();
     // Safety: a valid out-parameter.
     ok(unsafe { tdt_keepaway_new(k, t, 25.0, TDT_KEEPAWAY_POLICY_LEARNING, seed, &mut p) });
     p
 }
 
-fn keeper_agent(k: u32, t: u32, bits: u32, seed: u64) -> *mut tdt_agent {
+pub(super) fn keeper_agent(k: u32, t: u32, bits: u32, seed: u64) -> *mut tdt_agent {
     let mut c = core::mem::MaybeUninit::<tdt_sarsa_config>::uninit();
     // Safety: a valid out-parameter.
     ok(unsafe { tdt_keepaway_sarsa_config(k, t, c.as_mut_ptr()) });
@@ -37,7 +37,7 @@ fn keeper_agent(k: u32, t: u32, bits: u32, seed: u64) -> *mut tdt_agent {
     p
 }
 
-fn weights(agent: *const tdt_agent) -> Vec<u64> {
+pub(super) fn weights(agent: *const tdt_agent) -> Vec<u64> {
     let mut n = 0;
     // Safety: live handle, valid out-parameter.
     ok(unsafe { tdt_agent_num_weights(agent, &mut n) });
@@ -48,7 +48,7 @@ fn weights(agent: *const tdt_agent) -> Vec<u64> {
 }
 
 /// Steps until the first decision and returns its keeper.
-fn first_decision(s: *mut tdt_keepaway) -> u32 {
+pub(super) fn first_decision(s: *mut tdt_keepaway) -> u32 {
     // Safety: a live handle.
     ok(unsafe { tdt_keepaway_reset(s) });
     loop {
@@ -425,23 +425,23 @@ fn bad_transfer_input_returns_statuses_and_writes_nothing() {
     }
 }
 
-const BITS: u32 = 16;
+pub(super) const BITS: u32 = 16;
 
-type CoreAgent = SarsaLambda<Vec<f64>, Vec<u32>, TDT_TRACE_CAPACITY>;
+pub(super) type CoreAgent = SarsaLambda<Vec<f64>, Vec<u32>, TDT_TRACE_CAPACITY>;
 
 /// A core transfer over the keepaway pool.
-type CoreTransfer =
+pub(super) type CoreTransfer =
     Transfer<FrozenQ<Vec<f64>>, Vec<InterTaskMapping<KeepawayMapping>>, KeepawayMapping>;
 
 /// What one episode did: cycles, end, decisions.
-type Summary = (u32, u32, u32);
+pub(super) type Summary = (u32, u32, u32);
 
 /// One episode through the C functions, in the order of the core's
 /// `keepaway::learn::run_episode_with` (state, features, offsets, agent, decide).
 ///
 /// # Safety
 /// Live handles of a `k` v `t` task.
-unsafe fn c_episode(
+pub(super) unsafe fn c_episode(
     s: *mut tdt_keepaway,
     agents: &[*mut tdt_agent],
     transfers: &[*mut tdt_keepaway_transfer],
@@ -575,7 +575,7 @@ fn end_code(end: EpisodeEnd) -> u32 {
 /// owning its own, cannot reproduce; this loop is `run_episode_with` with that one
 /// difference.
 #[allow(clippy::too_many_arguments)]
-fn core_episode(
+pub(super) fn core_episode(
     sim: &mut Keepaway,
     sim_rng: &mut Xoshiro256PlusPlus,
     agents: &mut [CoreAgent],
@@ -650,7 +650,11 @@ fn core_episode(
     }
 }
 
-fn core_agents(k: usize, t: usize, seeds: &[u64]) -> (Vec<CoreAgent>, Vec<Xoshiro256PlusPlus>) {
+pub(super) fn core_agents(
+    k: usize,
+    t: usize,
+    seeds: &[u64],
+) -> (Vec<CoreAgent>, Vec<Xoshiro256PlusPlus>) {
     let size = 1usize << BITS;
     let agents = seeds
         .iter()

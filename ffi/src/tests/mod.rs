@@ -5,6 +5,7 @@ mod files;
 mod framework;
 mod header_docs;
 mod keepaway;
+mod perception;
 mod readings;
 mod safe_save;
 mod same_numbers;
