@@ -23,6 +23,9 @@
 // - the Keepaway view at both sizes (4v3 at 1280 × 800, 6v5 at 390 × 844): both teams
 //   learning, the kept players ringed on the Value-Addition field, both duration curves,
 //   the toggle keeping focus, no horizontal overflow; a bad ?ksource= and ?kv=;
+// - ?perception=server: both Keepaway teams learn under the soccer server's perception
+//   (the handles report it), the control is locked during the run and the address keeps
+//   it; an unknown ?perception= is named with the valid ones and falls back to full;
 // and fails on any console error, page error, failed request or HTTP error. Screenshots go
 // to target/wasm-e2e-{mc,keepaway}-{1280x800,390x844}.png (full page).
 import { spawn } from 'node:child_process';
@@ -370,6 +373,32 @@ try {
     await kp.close();
   }
 
+  // ---- the Keepaway view under the soccer server's perception ------------------------------
+  {
+    const sp = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+    watch(sp);
+    await sp.goto(`${url}?task=keepaway&kv=3v2&ksource=20&perception=server`);
+    await sp.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+    expect(await sp.$eval('#notice', (n) => n.hidden), '?perception=server is a valid setting');
+    expect(await sp.$eval('#ka-perception', (e) => e.value) === 'server', '?perception=server selects the server model');
+    await sp.click('#ka-run');
+    await sp.waitForSelector('body[data-ka-state="running"]', { timeout: 60_000 });
+    await sp.waitForFunction(() => Number(document.body.dataset.kaEpisodesScratch) >= 20
+      && Number(document.body.dataset.kaEpisodesVa) >= 20, null, { timeout: 120_000, polling: 250 });
+    const r = await sp.evaluate(() => ({
+      perception: document.body.dataset.kaPerception, locked: document.getElementById('ka-perception').disabled,
+      status: document.getElementById('ka-status').textContent, search: location.search,
+    }));
+    console.log(`keepaway 3v2 under server perception: ${JSON.stringify(r)}`);
+    expect(r.perception === 'server', `the teams perceive by the server model (${r.perception})`);
+    expect(r.locked, 'the perception control is locked during a run');
+    expect(r.status.includes('server perception'), `the status names the perception (${r.status})`);
+    expect(r.search.includes('perception=server'), `the perception is in the address (${r.search})`);
+    await sp.click('#ka-reset');
+    expect(!await sp.$eval('#ka-perception', (e) => e.disabled), 'Reset unlocks the perception control');
+    await sp.close();
+  }
+
   // ---- bad input ----------------------------------------------------------------------
   const bad = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   watch(bad);
@@ -414,11 +443,14 @@ try {
     field: document.getElementById('ka-source-error').textContent,
   }));
   expect(kbad.notice.includes('ksource=abc') && kbad.field.includes('abc') && kbad.off, `?ksource=abc: a message and Start disabled (${kbad.notice})`);
-  await bad.goto(`${url}?a=nonsense&speed=300&kv=9v9`);
+  await bad.goto(`${url}?a=nonsense&speed=300&kv=9v9&perception=noisy`);
   await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
   const fallback = await bad.evaluate(() => document.getElementById('notice').textContent);
   expect(fallback.includes('a=nonsense') && fallback.includes('speed=300') && fallback.includes('kv=9v9'),
     `bad method, speed and Keepaway task named (${fallback})`);
+  expect(fallback.includes('perception=noisy') && fallback.includes('full, server'),
+    `an unknown perception is named with the valid ones (${fallback})`);
+  expect(await bad.$eval('#ka-perception', (e) => e.value) === 'full', 'an unknown perception falls back to full');
   await bad.goto(url);
   await bad.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
   await bad.fill('#seed', '12x');

@@ -4,8 +4,9 @@
 //! [`Team::cycle`] is [`td_transfer::keepaway::learn::run_episode_with`]'s loop body, run
 //! one cycle at a time: the same calls in the same order on the same generator, so a team
 //! seeded `s` plays `td_transfer_lab::keepaway::run::learning_run` (from scratch) or
-//! `transfer_run` (with a transfer method) seeded `s` episode for episode, which the
-//! native tests check. The learners' settings are the lab's: the framework's Sarsa
+//! `transfer_run` (with a transfer method) seeded `s` with the same perception model
+//! (`full` or `server`, [`Perception`]) episode for episode, which the native tests
+//! check. The learners' settings are the lab's: the framework's Sarsa
 //! ([`sarsa_config`]), 2^18 hashed weights per keeper, a 1024-entry trace list.
 
 use alloc::rc::Rc;
@@ -16,7 +17,7 @@ use rand_core::{Rng, SeedableRng};
 use td_transfer::episode::{OffsetSource, Stepper};
 use td_transfer::keepaway::learn::{KeepawayTiles, KeeperFeatures, KeeperView, sarsa_config};
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
-use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Step};
+use td_transfer::keepaway::{EpisodeEnd, Keepaway, KeepawayConfig, KeeperPolicy, Perception, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::tiles::HashedTiles;
 use td_transfer::transfer::{FrozenQ, Transfer, TransferMethod};
@@ -75,7 +76,8 @@ impl OffsetSource<KeeperView<'_>> for TeamOffsets {
 }
 
 /// A team of K learning keepers against T hand-coded takers on the paper's 25 × 25 m
-/// region, one episode after another.
+/// region, one episode after another, every player perceiving the field by one
+/// [`Perception`] model.
 #[derive(Debug)]
 pub struct Team {
     sim: Keepaway,
@@ -94,8 +96,10 @@ pub struct Team {
 }
 
 impl Team {
-    /// Zero-weight keepers of a `keepers` v `takers` task (2..=6 v 1..=5) seeded `seed`,
-    /// learning from scratch (`source` `None`) or adding `method`'s offsets from `source`.
+    /// Zero-weight keepers of a `keepers` v `takers` task (2..=6 v 1..=5) whose players
+    /// perceive the field by `perception` ([`KeepawayConfig::perception`]), seeded
+    /// `seed`, learning from scratch (`source` `None`) or adding `method`'s offsets from
+    /// `source`.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for counts out of range or a source task larger than
@@ -103,10 +107,13 @@ impl Team {
     pub fn new(
         keepers: usize,
         takers: usize,
+        perception: Perception,
         seed: u64,
         transfer: Option<(TransferMethod, &SourceTeam)>,
     ) -> Result<Self, Error> {
-        let config = KeepawayConfig::new(keepers, takers).with_policy(KeeperPolicy::Learning);
+        let config = KeepawayConfig::new(keepers, takers)
+            .with_policy(KeeperPolicy::Learning)
+            .with_perception(perception);
         config.validate()?;
         let sim = Keepaway::new(config)?;
         let tiles = KeepawayTiles::new(keepers, takers)?;
@@ -245,6 +252,11 @@ impl Team {
 
     /// Records which players the mapping chosen at `keeper`'s decision keeps: the holder,
     /// the teammates and takers of the mapping's distance ranks, as player indices.
+    ///
+    /// The ranks are of the positions `keeper` decides from: the true ones under
+    /// [`Perception::Full`], its world model's estimates under [`Perception::Server`].
+    /// Each ranked position is given to the player of its team, not yet kept, whose true
+    /// position is closest to it: under Full that is the player standing there.
     fn note_mapping(&mut self, keeper: usize) -> Result<(), Error> {
         self.kept_keepers.clear();
         self.kept_takers.clear();
@@ -253,22 +265,29 @@ impl Team {
         };
         let k = self.sim.config().keepers;
         self.sim.positions(keeper, &mut self.positions)?;
-        // The positions are sorted by distance; find each ranked player by its position.
-        let at = |players: &[td_transfer::keepaway::physics::Player], p: &[f64]| {
-            players
-                .iter()
-                .position(|q| q.body.pos.x == p[0] && q.body.pos.y == p[1])
-                .map(|i| i as u32)
-        };
+        let nearest =
+            |players: &[td_transfer::keepaway::physics::Player], kept: &[u32], p: &[f64]| {
+                let mut best: Option<(u32, f64)> = None;
+                for (i, q) in players.iter().enumerate() {
+                    let i = i as u32;
+                    let (dx, dy) = (q.body.pos.x - p[0], q.body.pos.y - p[1]);
+                    let d = dx * dx + dy * dy;
+                    if !kept.contains(&i) && best.is_none_or(|(_, b)| d < b) {
+                        best = Some((i, d));
+                    }
+                }
+                best.map(|(i, _)| i)
+            };
         self.kept_keepers.push(keeper as u32);
         for r in m.state.teammates() {
-            if let Some(i) = at(self.sim.keepers(), &self.positions[2 * r..2 * r + 2]) {
+            let p = &self.positions[2 * r..2 * r + 2];
+            if let Some(i) = nearest(self.sim.keepers(), &self.kept_keepers, p) {
                 self.kept_keepers.push(i);
             }
         }
         for r in m.state.takers() {
             let p = &self.positions[2 * (k + r)..2 * (k + r) + 2];
-            if let Some(i) = at(self.sim.takers(), p) {
+            if let Some(i) = nearest(self.sim.takers(), &self.kept_takers, p) {
                 self.kept_takers.push(i);
             }
         }

@@ -16,6 +16,7 @@
 //! | [`SourceTrainer`] | an MC2D Sarsa(λ) learner with the paper's settings, trained N episodes per call, recording the tiles it visits |
 //! | [`FrozenSource`] | its Q-function frozen with MC2D's observation box and its visit map, shared by learners without copying |
 //! | [`Mc3dLearner`] | an MC3D learner with a transfer method (Value-Addition under a reading of Algorithm 1, [`Mc3dLearner::with_reading`]), stepped K steps per call |
+//! | [`KeepawayTeam`] | learning keepers on the Keepaway simulator under a perception model (`full` or `server`), from scratch or with Value-Addition from a [`KeepawaySource`], stepped cycle by cycle |
 //!
 //! A seed means the same run as on the std side: [`Mc3dLearner`] and [`SourceTrainer`]
 //! consume `Xoshiro256PlusPlus::seed_from_u64(seed)` exactly like
@@ -34,6 +35,7 @@ use alloc::string::{String, ToString};
 use alloc::vec::Vec;
 
 use engine::{Mc2dSource, Offsets, POOL_SIZE, Runner, Settings};
+use td_transfer::keepaway::Perception;
 use td_transfer::mountain_car::{MAPPING_KINDS, MountainCar2D, MountainCar3D, mapping_pool};
 use td_transfer::reading::{BestStart, Reading, Recognition, Ties};
 use td_transfer::transfer::TransferMethod;
@@ -332,14 +334,19 @@ impl Mc3dLearner {
     }
 }
 
-/// The reading named by `start`, `recognition` and `ties`.
-fn reading(start: &str, recognition: &str, ties: &str) -> Result<Reading, JsError> {
-    let named = |what: &str, given: &str, e: td_transfer::Error| match e {
+/// The error for `given`, a name of the option `what` that the core's `from_name`
+/// refused with `e`: it names `given` and lists the valid names.
+fn named(what: &str, given: &str, e: td_transfer::Error) -> JsError {
+    match e {
         td_transfer::Error::InvalidParameter { expected, .. } => JsError::new(&alloc::format!(
             "unknown {what} {given:?}: expected {expected}"
         )),
         e => js(e),
-    };
+    }
+}
+
+/// The reading named by `start`, `recognition` and `ties`.
+fn reading(start: &str, recognition: &str, ties: &str) -> Result<Reading, JsError> {
     Ok(Reading {
         start: BestStart::from_name(start).map_err(|e| named("start", start, e))?,
         recognition: Recognition::from_name(recognition)
@@ -453,8 +460,30 @@ pub fn derive_seed(trial_seed: u64, stream: u64) -> u64 {
     td_transfer::rng::derive_seed(trial_seed, stream)
 }
 
+/// The perception model named `name` (`full` or `server`).
+fn perception(name: &str) -> Result<Perception, JsError> {
+    Perception::from_name(name).map_err(|e| named("perception", name, e))
+}
+
+/// The names of the keepaway perception models ([`Perception`]), the default (`full`, the
+/// exact state every cycle) first, then `server` (the soccer server's sees every 150 ms,
+/// each player's world model, say and hear).
+#[wasm_bindgen(js_name = perceptionNames)]
+pub fn perception_names() -> Vec<String> {
+    let default = Perception::default();
+    let mut v = alloc::vec![default.name().to_string()];
+    v.extend(
+        Perception::ALL
+            .iter()
+            .filter(|p| **p != default)
+            .map(|p| p.name().to_string()),
+    );
+    v
+}
+
 /// Learning keepers (the framework's Sarsa, 2^18 weights each) against hand-coded takers
-/// on the core's Keepaway simulator, 25 × 25 m, episodes one after another.
+/// on the core's Keepaway simulator, 25 × 25 m, episodes one after another, every player
+/// perceiving the field by one model (`perceptionNames()`).
 #[wasm_bindgen]
 #[derive(Debug)]
 pub struct KeepawayTeam {
@@ -463,39 +492,61 @@ pub struct KeepawayTeam {
 
 #[wasm_bindgen]
 impl KeepawayTeam {
-    /// `keepers` v `takers` keepers (2–6 v 1–5) learning from scratch, seeded `seed`.
+    /// `keepers` v `takers` keepers (2–6 v 1–5) learning from scratch, seeded `seed`,
+    /// whose players perceive the field by the model named `perception`: `full` (the
+    /// exact state every cycle) or `server` (the soccer server's quantised sees every
+    /// 150 ms, each player's own world model, say and hear; see
+    /// [`td_transfer::keepaway::perception`]).
     ///
     /// # Errors
-    /// Counts out of range.
+    /// Counts out of range; an unknown perception name (the message lists the valid
+    /// ones).
     #[wasm_bindgen(js_name = fromScratch)]
-    pub fn from_scratch(keepers: u32, takers: u32, seed: u64) -> Result<KeepawayTeam, JsError> {
+    pub fn from_scratch(
+        keepers: u32,
+        takers: u32,
+        seed: u64,
+        perception: &str,
+    ) -> Result<KeepawayTeam, JsError> {
+        let p = self::perception(perception)?;
         Ok(Self {
-            team: keepaway::Team::new(keepers as usize, takers as usize, seed, None).map_err(js)?,
+            team: keepaway::Team::new(keepers as usize, takers as usize, p, seed, None)
+                .map_err(js)?,
         })
     }
 
     /// Keepers that add Value-Addition (mean) offsets from `source` over every subset
-    /// mapping of this task to the source's.
+    /// mapping of this task to the source's, perceiving the field by `perception` (as
+    /// [`KeepawayTeam::from_scratch`]; the source may have learned under another model).
     ///
     /// # Errors
-    /// Counts out of range or a source task larger than this one.
+    /// Counts out of range, a source task larger than this one or an unknown perception
+    /// name (the message lists the valid ones).
     #[wasm_bindgen(js_name = withValueAddition)]
     pub fn with_value_addition(
         keepers: u32,
         takers: u32,
         source: &KeepawaySource,
         seed: u64,
+        perception: &str,
     ) -> Result<KeepawayTeam, JsError> {
+        let p = self::perception(perception)?;
         let method = TransferMethod::ValueAddition(td_transfer::transfer::Criterion::MeanQ);
         Ok(Self {
             team: keepaway::Team::new(
                 keepers as usize,
                 takers as usize,
+                p,
                 seed,
                 Some((method, &source.source)),
             )
             .map_err(js)?,
         })
+    }
+
+    /// The name of the model the players perceive the field by: `full` or `server`.
+    pub fn perception(&self) -> String {
+        self.team.sim().config().perception.name().to_string()
     }
 
     /// Advances up to `cycles` cycles of 100 ms, stopping early after `max_episodes`

@@ -4,6 +4,7 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 use td_transfer::episode::NoTransfer;
+use td_transfer::keepaway::Perception;
 use td_transfer::mountain_car::{MountainCar2D, MountainCar3D};
 use td_transfer_lab::mountain_car::experiment::{self as mc_transfer, Settings as LabSettings};
 use td_transfer_lab::mountain_car::run::{LearningRun, learn_with};
@@ -57,20 +58,23 @@ fn golden() {
     let (p, v) = final_states();
     println!("no-transfer state {p:?}\nvalue-addition-mean state {v:?}");
     println!("derive_seed(1, 0) = {:#x}", derive_seed(1, 0));
-    let (source, va) = keepaway_golden();
+    let (source, va) = keepaway_golden("full");
     println!("keepaway 3v2 {source:?}\nkeepaway 4v3 value-addition-mean {va:?}");
+    let (source, va) = keepaway_golden("server");
+    println!("keepaway server 3v2 {source:?}\nkeepaway server 4v3 value-addition-mean {va:?}");
 }
 
-/// The Keepaway golden run of tests/web.rs: 3v2 from scratch seeded 21 for 12 episodes,
-/// then 4v3 with Value-Addition from it seeded 22 for 8.
-fn keepaway_golden() -> (Vec<u32>, Vec<u32>) {
+/// The Keepaway golden run of tests/web.rs under the perception named `perception`: 3v2
+/// from scratch seeded 21 for 12 episodes, then 4v3 with Value-Addition from it seeded 22
+/// for 8.
+fn keepaway_golden(perception: &str) -> (Vec<u32>, Vec<u32>) {
     use td_transfer_wasm::KeepawayTeam;
-    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21, perception).unwrap();
     while source.episodes() < 12 {
         source.run(1000, 12 - source.episodes()).unwrap();
     }
     let frozen = source.freeze().unwrap();
-    let mut va = KeepawayTeam::with_value_addition(4, 3, &frozen, 22).unwrap();
+    let mut va = KeepawayTeam::with_value_addition(4, 3, &frozen, 22, perception).unwrap();
     while va.episodes() < 8 {
         va.run(1000, 8 - va.episodes()).unwrap();
     }
@@ -277,14 +281,15 @@ fn keepaway_teams_play_the_labs_runs() {
         team.episode_cycles(0)
     };
     // From scratch: the same episodes as learning_run.
-    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21, "full").unwrap();
     let cycles = play(&mut source, 40);
     let (eps, agents) = lab::train(KeepawayConfig::new(3, 2), 40, 21).unwrap();
     assert_eq!(cycles, eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
 
     // Value-Addition (mean) on 4v3 from that source: the same episodes as transfer_run.
     let frozen = lab::freeze(&agents, 3, 2, None).unwrap();
-    let mut va = KeepawayTeam::with_value_addition(4, 3, &source.freeze().unwrap(), 22).unwrap();
+    let mut va =
+        KeepawayTeam::with_value_addition(4, 3, &source.freeze().unwrap(), 22, "full").unwrap();
     let cycles = play(&mut va, 25);
     let lab_eps = lab::transfer_run(
         KeepawayConfig::new(4, 3),
@@ -306,7 +311,70 @@ fn keepaway_teams_play_the_labs_runs() {
     assert_eq!((k.len(), t.len()), (3, 2), "{k:?} {t:?}");
     assert!(k.iter().all(|&i| i < 4) && t.iter().all(|&i| i < 3));
     assert!(k[1..].iter().all(|&i| i != k[0]) && k[1] != k[2] && t[0] != t[1]);
-    let plain = KeepawayTeam::from_scratch(4, 3, 22).unwrap();
+    let plain = KeepawayTeam::from_scratch(4, 3, 22, "full").unwrap();
     assert!(plain.kept_keepers().is_empty());
-    assert!(td_transfer_wasm::keepaway::Team::new(7, 2, 1, None).is_err());
+    assert!(td_transfer_wasm::keepaway::Team::new(7, 2, Perception::Full, 1, None).is_err());
+}
+
+#[test]
+fn keepaway_teams_under_server_perception_play_the_labs_runs() {
+    use td_transfer::keepaway::KeepawayConfig;
+    use td_transfer::transfer::{Criterion, TransferMethod};
+    use td_transfer_lab::keepaway::run as lab;
+    use td_transfer_wasm::KeepawayTeam;
+
+    let play = |team: &mut KeepawayTeam, episodes: u32| {
+        let mut ended = 0;
+        while ended < episodes {
+            ended += team.run(1000, episodes - ended).unwrap();
+        }
+        team.episode_cycles(0)
+    };
+    let server = KeepawayConfig::new(3, 2).with_perception(Perception::Server);
+    let mut source = KeepawayTeam::from_scratch(3, 2, 21, "server").unwrap();
+    assert_eq!(source.perception(), "server");
+    let cycles = play(&mut source, 30);
+    let (eps, agents) = lab::train(server, 30, 21).unwrap();
+    assert_eq!(cycles, eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
+    // The model changes the episodes: this is not the Full run again.
+    let mut full = KeepawayTeam::from_scratch(3, 2, 21, "full").unwrap();
+    assert_eq!(full.perception(), "full");
+    assert_ne!(play(&mut full, 30), cycles);
+
+    let frozen = lab::freeze(&agents, 3, 2, None).unwrap();
+    let mut va =
+        KeepawayTeam::with_value_addition(4, 3, &source.freeze().unwrap(), 22, "server").unwrap();
+    let cycles = play(&mut va, 15);
+    let lab_eps = lab::transfer_run(
+        KeepawayConfig::new(4, 3).with_perception(Perception::Server),
+        &frozen,
+        (3, 2),
+        TransferMethod::ValueAddition(Criterion::MeanQ),
+        15,
+        22,
+    )
+    .unwrap();
+    assert_eq!(cycles, lab_eps.iter().map(|e| e.cycles).collect::<Vec<_>>());
+
+    // The highlighted players come from the holder's estimates: still the holder, 2 other
+    // keepers and 2 takers, each once.
+    va.run(1, 0).unwrap();
+    while va.kept_keepers().is_empty() {
+        va.run(1, 0).unwrap();
+    }
+    let (k, t) = (va.kept_keepers(), va.kept_takers());
+    assert_eq!((k.len(), t.len()), (3, 2), "{k:?} {t:?}");
+    assert!(k.iter().all(|&i| i < 4) && t.iter().all(|&i| i < 3));
+    assert!(k[1..].iter().all(|&i| i != k[0]) && k[1] != k[2] && t[0] != t[1]);
+}
+
+#[test]
+fn perception_names_are_the_cores_default_first() {
+    let names = td_transfer_wasm::perception_names();
+    assert_eq!(names, ["full", "server"]);
+    assert_eq!(names[0], Perception::default().name());
+    assert_eq!(names.len(), Perception::ALL.len());
+    for n in &names {
+        assert_eq!(Perception::from_name(n).unwrap().name(), n);
+    }
 }

@@ -170,20 +170,61 @@ fn pool_description() {
 const GOLDEN_KEEPAWAY_3V2: [u32; 12] = [59, 49, 57, 47, 62, 67, 75, 56, 38, 48, 65, 55];
 const GOLDEN_KEEPAWAY_4V3_VA: [u32; 8] = [53, 54, 92, 53, 58, 58, 52, 55];
 
+/// The same run under the soccer server's perception (`keepaway_golden("server")`;
+/// the native `keepaway_teams_under_server_perception_play_the_labs_runs` checks the
+/// handles under it against the lab's runs).
+const GOLDEN_KEEPAWAY_SERVER_3V2: [u32; 12] = [64, 44, 84, 91, 75, 42, 38, 40, 44, 52, 36, 63];
+const GOLDEN_KEEPAWAY_SERVER_4V3_VA: [u32; 8] = [44, 81, 68, 42, 35, 31, 37, 32];
+
 #[wasm_bindgen_test]
 fn keepaway_teams_give_the_native_episodes() {
     use td_transfer_wasm::KeepawayTeam;
-    let mut source = KeepawayTeam::from_scratch(3, 2, 21).unwrap();
-    while source.episodes() < 12 {
-        source.run(1000, 12 - source.episodes()).unwrap();
+    for (perception, golden_3v2, golden_4v3) in [
+        ("full", GOLDEN_KEEPAWAY_3V2, GOLDEN_KEEPAWAY_4V3_VA),
+        (
+            "server",
+            GOLDEN_KEEPAWAY_SERVER_3V2,
+            GOLDEN_KEEPAWAY_SERVER_4V3_VA,
+        ),
+    ] {
+        let mut source = KeepawayTeam::from_scratch(3, 2, 21, perception).unwrap();
+        assert_eq!(source.perception(), perception);
+        while source.episodes() < 12 {
+            source.run(1000, 12 - source.episodes()).unwrap();
+        }
+        assert_eq!(source.episode_cycles(0), golden_3v2, "{perception}");
+        let frozen = source.freeze().unwrap();
+        let mut va = KeepawayTeam::with_value_addition(4, 3, &frozen, 22, perception).unwrap();
+        while va.episodes() < 8 {
+            va.run(1000, 8 - va.episodes()).unwrap();
+        }
+        assert_eq!(va.episode_cycles(0), golden_4v3, "{perception}");
+        assert_eq!(va.frame().len(), 2 + 2 * 7);
     }
-    assert_eq!(source.episode_cycles(0), GOLDEN_KEEPAWAY_3V2);
-    let frozen = source.freeze().unwrap();
-    let mut va = KeepawayTeam::with_value_addition(4, 3, &frozen, 22).unwrap();
-    while va.episodes() < 8 {
-        va.run(1000, 8 - va.episodes()).unwrap();
+    assert!(KeepawayTeam::from_scratch(7, 2, 1, "full").is_err());
+}
+
+#[wasm_bindgen_test]
+fn unknown_perception_names_are_errors_listing_the_valid_ones() {
+    use td_transfer_wasm::KeepawayTeam;
+    assert_eq!(td_transfer_wasm::perception_names(), ["full", "server"]);
+    let source = KeepawayTeam::from_scratch(3, 2, 1, "full")
+        .unwrap()
+        .freeze()
+        .unwrap();
+    for bad in ["", "Server", "noisy"] {
+        let errors = [
+            KeepawayTeam::from_scratch(3, 2, 1, bad).unwrap_err(),
+            KeepawayTeam::with_value_addition(4, 3, &source, 1, bad).unwrap_err(),
+        ];
+        for e in errors {
+            // A JS Error's debug text is "Error: MESSAGE" and its stack.
+            let text = format!("{:?}", wasm_bindgen::JsValue::from(e));
+            assert!(
+                text.contains(&format!("unknown perception {bad:?}"))
+                    && text.contains("expected one of full, server"),
+                "{text}"
+            );
+        }
     }
-    assert_eq!(va.episode_cycles(0), GOLDEN_KEEPAWAY_4V3_VA);
-    assert_eq!(va.frame().len(), 2 + 2 * 7);
-    assert!(KeepawayTeam::from_scratch(7, 2, 1).is_err());
 }

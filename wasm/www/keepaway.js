@@ -1,7 +1,8 @@
 // The Keepaway view: the core's simulator on two canvases in real time (or faster), one
 // team of keepers learning from scratch and one adding Value-Addition (mean) values from
 // a 3v2 team trained first in the page; the players that the mapping chosen at the last
-// decision keeps are ringed; a curve of episode durations per team.
+// decision keeps are ringed; a curve of episode durations per team. Every team's players
+// perceive the field by the chosen model: the exact state, or the soccer server's sees.
 const REGION = 25;                    // m, the paper's 25 × 25 region
 const CYCLE_MS = 100;                 // one simulator cycle
 const FRAME_BUDGET_MS = 24;
@@ -9,7 +10,10 @@ const CURVE_REDRAW_MS = 200;
 const WINDOW = 100;                   // episodes in the moving mean
 const TASKS = ['3v2', '4v3', '5v4', '6v5'];
 const SPEEDS = ['1', '10', '100', 'max'];
-export const DEFAULTS = { kv: '4v3', ksource: '800', kspeed: 'max' };
+// The core's perception models, the default first (ready() checks them against the
+// module's perceptionNames).
+const PERCEPTIONS = ['full', 'server'];
+export const DEFAULTS = { kv: '4v3', ksource: '800', kspeed: 'max', perception: PERCEPTIONS[0] };
 const COLORS = { scratch: '#e07b39', va: '#2a77b8' };
 
 const $ = (id) => document.getElementById(id);
@@ -27,12 +31,12 @@ const teams = {
 function ui() {
   return {
     run: $('ka-run'), reset: $('ka-reset'), task: $('ka-task'), seed: $('ka-seed'),
-    source: $('ka-source'), speed: $('ka-speed'), status: $('ka-status'),
+    source: $('ka-source'), speed: $('ka-speed'), perception: $('ka-perception'), status: $('ka-status'),
     bar: $('ka-source-bar'), sourceText: $('ka-source-text'), curves: $('ka-curves'),
   };
 }
 
-/** Reads kv, kseed, ksource and kspeed from the address; notes what it cannot use. */
+/** Reads kv, ksource, kspeed and perception from the address; notes what it cannot use. */
 export function readUrl(q, problems) {
   const u = ui();
   if (q.has('kv')) {
@@ -42,6 +46,11 @@ export function readUrl(q, problems) {
   if (q.has('kspeed')) {
     if (SPEEDS.includes(q.get('kspeed'))) u.speed.value = q.get('kspeed');
     else problems.push(`kspeed=${q.get('kspeed')}: not a speed (one of ${SPEEDS.join(', ')}); using ${u.speed.value}.`);
+  }
+  if (q.has('perception')) {
+    const v = q.get('perception');
+    if (PERCEPTIONS.includes(v)) u.perception.value = v;
+    else problems.push(`perception=${v}: not a perception model (one of ${PERCEPTIONS.join(', ')}); using ${u.perception.value}.`);
   }
   if (q.has('ksource')) {
     u.source.value = q.get('ksource');
@@ -53,7 +62,7 @@ export function readUrl(q, problems) {
 /** The view's settings for the address. */
 export function urlState() {
   const u = ui();
-  return { kv: u.task.value, ksource: u.source.value.trim(), kspeed: u.speed.value };
+  return { kv: u.task.value, ksource: u.source.value.trim(), kspeed: u.speed.value, perception: u.perception.value };
 }
 
 function validate() {
@@ -71,11 +80,12 @@ function setPhase(p) {
   const u = ui();
   phase = p;
   document.body.dataset.kaState = p;
-  u.task.disabled = u.source.disabled = p !== 'idle';
+  u.task.disabled = u.source.disabled = u.perception.disabled = p !== 'idle';
   u.run.textContent = { running: 'Pause', source: 'Pause', paused: 'Resume' }[p] ?? 'Start';
   u.run.setAttribute('aria-pressed', String(p === 'running' || p === 'source'));
   u.status.textContent = {
-    idle: 'ready', source: 'training the 3v2 source team…', running: `learning ${u.task.value}`, paused: 'paused',
+    idle: 'ready', source: `training the 3v2 source team (${u.perception.value} perception)…`,
+    running: `learning ${u.task.value} (${u.perception.value} perception)`, paused: 'paused',
   }[p];
   validate();
   onChange();
@@ -129,8 +139,10 @@ function sourceFrame() {
     source = trainer.freeze();
     trainer.free(); trainer = null;
     const [k, t] = u.task.value.split('v').map(Number);
-    teams.scratch.team = mod.KeepawayTeam.fromScratch(k, t, seedOf(1));
-    teams.va.team = mod.KeepawayTeam.withValueAddition(k, t, source, seedOf(2));
+    const perception = u.perception.value;
+    teams.scratch.team = mod.KeepawayTeam.fromScratch(k, t, seedOf(1), perception);
+    teams.va.team = mod.KeepawayTeam.withValueAddition(k, t, source, seedOf(2), perception);
+    document.body.dataset.kaPerception = teams.va.team.perception();
     u.sourceText.textContent = `3v2 team trained ${sourceGoal} episodes and frozen`;
     setPhase('running');
   }
@@ -286,7 +298,7 @@ export function setup(helpers) {
     if (phase === 'idle') {
       if (!validate()) return;
       sourceGoal = parseCount(u.source.value).value;
-      trainer = mod.KeepawayTeam.fromScratch(3, 2, seedOf(0));
+      trainer = mod.KeepawayTeam.fromScratch(3, 2, seedOf(0), u.perception.value);
       sourceDone = 0;
       setPhase('source');
     } else if (phase === 'paused') setPhase(source ? 'running' : 'source');
@@ -294,7 +306,7 @@ export function setup(helpers) {
     schedule();
   });
   u.reset.addEventListener('click', () => { if (mod) reset(); });
-  for (const el of [u.task, u.speed]) el.addEventListener('change', () => { onChange(); setPhase(phase); });
+  for (const el of [u.task, u.speed, u.perception]) el.addEventListener('change', () => { onChange(); setPhase(phase); });
   u.source.addEventListener('input', () => { validate(); onChange(); });
   $('seed').addEventListener('input', validate);
   window.addEventListener('resize', () => { dirty = true; lastCurve = -Infinity; schedule(); });
@@ -303,6 +315,8 @@ export function setup(helpers) {
 /** Called once the wasm module is ready. */
 export function ready(wasm) {
   mod = wasm;
+  const core = mod.perceptionNames();
+  if (core.join() !== PERCEPTIONS.join()) console.error(`the page's perceptions ${PERCEPTIONS} are not the core's ${core}`);
   ui().reset.disabled = false;
   reset();
 }

@@ -4,7 +4,7 @@
 // draws.
 import init, {
   SourceTrainer, Mc3dLearner, KeepawayTeam, deriveSeed, agentStream, poolSize, mappingKind,
-  mappingDescription, readingNames,
+  mappingDescription, readingNames, perceptionNames,
 } from './pkg/td_transfer_wasm.js';
 import { SOURCE, AGENTS, WELCH_VA_MEAN, MAPPING_4, MEASURED_READING } from './measured.js';
 import * as ka from './keepaway.js';
@@ -788,7 +788,7 @@ async function main() {
   wasmReady = true;
   buildUsageTable();
   reset();
-  ka.ready({ KeepawayTeam, deriveSeed });
+  ka.ready({ KeepawayTeam, deriveSeed, perceptionNames });
   document.body.dataset.ready = 'true';
 }
 if (location.protocol !== 'file:') {
