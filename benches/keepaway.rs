@@ -18,6 +18,7 @@ use criterion::{Criterion as Bench, criterion_group, criterion_main};
 use rand_core::SeedableRng;
 use std::hint::black_box;
 use td_transfer::Xoshiro256PlusPlus;
+use td_transfer::keepaway::Perception;
 
 #[path = "support/keepaway.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
@@ -25,10 +26,15 @@ mod support;
 use support::{Decision6v5, HandCoded4v3};
 
 fn simulation(c: &mut Bench) {
-    let mut sim = HandCoded4v3::new();
+    let mut sim = HandCoded4v3::new(Perception::Full);
     c.bench_function("keepaway/4v3_hand_coded_one_simulated_second", |b| {
         b.iter(|| black_box(sim.one_second()))
     });
+    let mut sim = HandCoded4v3::new(Perception::Server);
+    c.bench_function(
+        "keepaway/4v3_hand_coded_one_simulated_second_server_perception",
+        |b| b.iter(|| black_box(sim.one_second())),
+    );
 }
 
 fn decision(c: &mut Bench) {

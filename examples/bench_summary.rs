@@ -22,12 +22,13 @@ use std::process::ExitCode;
 use std::time::Instant;
 use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::episode::NoTransfer;
+use td_transfer::keepaway::Perception;
 use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::reading::Reading;
 use td_transfer::rng::uniform_f64;
 use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
-use td_transfer_lab::keepaway::experiment::{Method, target_run, train_source};
+use td_transfer_lab::keepaway::experiment::{Method, RunOptions, target_run, train_source};
 use td_transfer_lab::mountain_car::experiment::{Settings, run_trial, source_table};
 use td_transfer_lab::trials::{default_threads, run_parallel};
 
@@ -289,19 +290,31 @@ fn workloads() -> Vec<Work> {
     w
 }
 
-/// Keepaway: one simulated second of hand-coded 4v3 (simulated seconds per wall second
-/// = 10^9 / the median), and a 6v5 Value-Addition decision from 3v2, naive and cached.
+/// Keepaway: one simulated second of hand-coded 4v3 under each perception (simulated
+/// seconds per wall second = 10^9 / the median; server beside full), and a 6v5
+/// Value-Addition decision from 3v2, naive and cached.
 fn keepaway_workloads() -> Vec<Work> {
-    let mut w: Vec<Work> = vec![(
-        "keepaway/4v3_hand_coded_one_simulated_second",
-        None,
-        setup(|| {
-            let mut sim = keepaway::HandCoded4v3::new();
-            Box::new(move || {
-                black_box(sim.one_second());
-            })
-        }),
-    )];
+    let full = "keepaway/4v3_hand_coded_one_simulated_second";
+    let mut w: Vec<Work> = Vec::new();
+    for (name, perception, base) in [
+        (full, Perception::Full, None),
+        (
+            "keepaway/4v3_hand_coded_one_simulated_second_server_perception",
+            Perception::Server,
+            Some(full),
+        ),
+    ] {
+        w.push((
+            name,
+            base,
+            setup(move || {
+                let mut sim = keepaway::HandCoded4v3::new(perception);
+                Box::new(move || {
+                    black_box(sim.one_second());
+                })
+            }),
+        ));
+    }
     let d: &'static _ = Box::leak(Box::new(keepaway::Decision6v5::new()));
     let table: &'static _ = Box::leak(Box::new(d.table()));
     for cached in [false, true] {
@@ -461,9 +474,9 @@ fn main() -> ExitCode {
 
 /// The kinds of row of the keepaway Tables 3–6, one after another on one thread: wall
 /// seconds per simulated target hour over the first `HOURS` hours, against the same
-/// task's no-transfer row. Sources learn 100 episodes (a row's cost hardly depends on
-/// the source's training); a table's CPU time is about the sum over its rows of this
-/// figure × `--max-hours` × `--trials`, plus its sources.
+/// task's no-transfer row, under each perception. Sources learn 100 episodes (a row's
+/// cost hardly depends on the source's training); a table's CPU time is about the sum
+/// over its rows of this figure × `--max-hours` × `--trials`, plus its sources.
 fn keepaway_rows() -> Result<(), td_transfer::Error> {
     const HOURS: f64 = 0.25;
     let mm = Method::MultipleMappings;
@@ -480,27 +493,39 @@ fn keepaway_rows() -> Result<(), td_transfer::Error> {
         ((6, 5), Some((5, 4)), mm),
     ];
     println!(
-        "\n| keepaway row ({HOURS} simulated h) | wall s per simulated hour | vs no transfer |"
+        "\n| keepaway row ({HOURS} simulated h) | perception | wall s per simulated hour | vs no transfer |"
     );
-    println!("|---|---:|---:|");
-    let mut none = f64::NAN;
+    println!("|---|---|---:|---:|");
+    let mut none = [f64::NAN; 2];
     for (target, source, method) in rows {
-        let trained = match source {
-            Some(task) => train_source(task, &[100], 7)?,
-            None => Vec::new(),
-        };
-        let src = source.map(|task| (trained[0].3.as_slice(), task));
-        let start = Instant::now();
-        target_run(target, src, method, Reading::PAPER, HOURS, 1)?;
-        let per_hour = start.elapsed().as_secs_f64() / HOURS;
-        let label = match source {
-            Some((k, t)) => format!("{}v{} from {k}v{t} {}", target.0, target.1, method.name()),
-            None => {
-                none = per_hour;
-                format!("{}v{} no transfer", target.0, target.1)
-            }
-        };
-        println!("| {label} | {per_hour:.2} | {:.2}× |", per_hour / none);
+        for (p, perception) in Perception::ALL.iter().copied().enumerate() {
+            let trained = match source {
+                Some(task) => train_source(task, &[100], perception, 7)?,
+                None => Vec::new(),
+            };
+            let src = source.map(|task| (trained[0].3.as_slice(), task));
+            let options = RunOptions {
+                reading: Reading::PAPER,
+                perception,
+            };
+            let start = Instant::now();
+            target_run(target, src, method, options, HOURS, 1)?;
+            let per_hour = start.elapsed().as_secs_f64() / HOURS;
+            let label = match source {
+                Some((k, t)) => {
+                    format!("{}v{} from {k}v{t} {}", target.0, target.1, method.name())
+                }
+                None => {
+                    none[p] = per_hour;
+                    format!("{}v{} no transfer", target.0, target.1)
+                }
+            };
+            println!(
+                "| {label} | {} | {per_hour:.2} | {:.2}× |",
+                perception.name(),
+                per_hour / none[p]
+            );
+        }
     }
     Ok(())
 }

@@ -130,6 +130,7 @@ fn keepaway_v1(text: &str) -> Result<Records, String> {
         max_hours,
         // Version-1 files predate the readings: they were made under the default.
         reading: td_transfer::reading::Reading::PAPER,
+        perception: td_transfer::keepaway::Perception::Full,
         sources: Vec::new(),
         runs: Vec::new(),
     };

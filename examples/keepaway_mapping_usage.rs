@@ -12,12 +12,14 @@ use clap::Parser;
 use clap::builder::RangedU64ValueParser;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use td_transfer::keepaway::Perception;
 use td_transfer_lab::keepaway::experiment::{
     Method, TableSpec, parse_hours, parse_table, source_checkpoints,
 };
 use td_transfer_lab::keepaway::render::{usage_report, write_usage_outputs};
 use td_transfer_lab::keepaway::usage::{mapping_usage, summarise};
 use td_transfer_lab::progress;
+use td_transfer_lab::reading::parse_named;
 use td_transfer_lab::trials::default_threads;
 
 /// Which mappings Value-Addition chooses in a Keepaway table's multiple-mapping (MM)
@@ -48,6 +50,10 @@ struct Args {
     /// Output directory [default: target/keepaway_mapping_usage/table-T]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// What the players perceive, in source training and target runs: full or server
+    #[arg(long, value_name = "NAME", default_value = "full",
+          value_parser = parse_named::<Perception>)]
+    perception: Perception,
 }
 
 fn main() -> ExitCode {
@@ -78,8 +84,13 @@ fn run(args: Args) -> Result<(), String> {
         .filter(|c| c.method == Method::MultipleMappings)
         .count();
     eprintln!(
-        "keepaway_mapping_usage: Table {}, {} trials, {mm} MM conditions, {} simulated h per run, seed {}, {} threads",
-        spec.table, args.trials, args.max_hours, args.seed, args.threads
+        "keepaway_mapping_usage: Table {}, {} trials, {mm} MM conditions, {} simulated h per run, seed {}, {} threads, perception {}",
+        spec.table,
+        args.trials,
+        args.max_hours,
+        args.seed,
+        args.threads,
+        args.perception.name()
     );
     let bar = progress::bar("source and target runs", args.trials * (sources + mm));
     let start = std::time::Instant::now();
@@ -88,6 +99,7 @@ fn run(args: Args) -> Result<(), String> {
         args.seed,
         &trials,
         args.max_hours,
+        args.perception,
         args.threads,
         &|| bar.inc(1),
     );
@@ -95,10 +107,10 @@ fn run(args: Args) -> Result<(), String> {
     let usage = usage.map_err(|e| format!("a run failed: {e}"))?;
     eprintln!("wall time {:.1} s", start.elapsed().as_secs_f64());
     let summaries = summarise(spec, &usage).map_err(|e| format!("cannot summarise: {e}"))?;
-    let text = usage_report(spec, &summaries, args.trials)
+    let text = usage_report(spec, &summaries, args.trials, args.perception)
         .map_err(|e| format!("cannot summarise: {e}"))?;
     print!("{text}");
-    write_usage_outputs(&out, spec, &usage, &summaries, args.trials)
+    write_usage_outputs(&out, spec, &usage, &summaries, args.trials, args.perception)
         .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
     eprintln!("outputs: {}", out.display());
     Ok(())

@@ -10,8 +10,11 @@
 use clap::{Parser, ValueEnum};
 use std::process::ExitCode;
 use std::time::Instant;
-use td_transfer::reading::Reading;
-use td_transfer_lab::keepaway::experiment::{Method, parse_hours, target_run, train_source};
+use td_transfer::keepaway::Perception;
+use td_transfer_lab::keepaway::experiment::{
+    Method, RunOptions, parse_hours, target_run, train_source,
+};
+use td_transfer_lab::reading::parse_named;
 
 /// A keepaway task `KvT` from a command-line argument.
 fn parse_task(s: &str) -> Result<(usize, usize), String> {
@@ -59,6 +62,10 @@ struct Args {
     /// Seed of the source (S) and the target run (S + 1)
     #[arg(long, value_name = "S", default_value_t = 5)]
     seed: u64,
+    /// What the players perceive: full or server
+    #[arg(long, value_name = "NAME", default_value = "full",
+          value_parser = parse_named::<Perception>)]
+    perception: Perception,
 }
 
 fn main() -> ExitCode {
@@ -71,7 +78,12 @@ fn main() -> ExitCode {
     let start = Instant::now();
     let trained = match method {
         Method::NoTransfer => Ok(Vec::new()),
-        _ => train_source(args.source, &[args.source_episodes], args.seed),
+        _ => train_source(
+            args.source,
+            &[args.source_episodes],
+            args.perception,
+            args.seed,
+        ),
     };
     let trained = match trained {
         Ok(t) => t,
@@ -87,7 +99,10 @@ fn main() -> ExitCode {
         args.target,
         src,
         method,
-        Reading::PAPER,
+        RunOptions {
+            perception: args.perception,
+            ..RunOptions::default()
+        },
         args.hours,
         args.seed + 1,
     ) {

@@ -13,17 +13,18 @@ use clap::Parser;
 use clap::builder::RangedU64ValueParser;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use td_transfer::keepaway::Perception;
 use td_transfer_lab::formats::read_record_files;
 use td_transfer_lab::keepaway::analysis::analyse;
 use td_transfer_lab::keepaway::experiment::{
-    TableSpec, parse_hours, parse_table, run_trials, source_checkpoints,
+    RunOptions, TableSpec, parse_hours, parse_table, run_trials, source_checkpoints,
 };
 use td_transfer_lab::keepaway::records::{
     Records, merge, part_from_str, records_to_string, shard_records_to_string,
 };
 use td_transfer_lab::keepaway::render::{report, write_outputs};
 use td_transfer_lab::progress;
-use td_transfer_lab::reading::{ReadingArgs, describe};
+use td_transfer_lab::reading::{ReadingArgs, describe, parse_named};
 use td_transfer_lab::trials::{Shard, default_threads};
 
 /// The paper's Keepaway transfer experiments (§5.2, Tables 3–6): time-to-threshold and
@@ -64,6 +65,12 @@ struct Args {
     merge: Vec<PathBuf>,
     #[command(flatten)]
     reading: ReadingArgs,
+    /// What the players perceive, in source training and target runs: full (the exact
+    /// state every cycle) or server (the soccer server's sees and each player's world
+    /// model)
+    #[arg(long, value_name = "NAME", default_value = "full",
+          value_parser = parse_named::<Perception>)]
+    perception: Perception,
 }
 
 /// The default output directory of table `table`.
@@ -91,7 +98,7 @@ fn run(args: Args) -> Result<(), String> {
             .collect();
         let out = args.out.clone().unwrap_or_else(|| default_out(spec.table));
         eprintln!(
-            "keepaway_transfer: Table {}, {} of {} trials, {} conditions, {} simulated h per target run, seed {}, {} threads; multiple mappings: {}",
+            "keepaway_transfer: Table {}, {} of {} trials, {} conditions, {} simulated h per target run, seed {}, {} threads; multiple mappings: {}; perception: {}",
             spec.table,
             mine.len(),
             args.trials,
@@ -99,7 +106,8 @@ fn run(args: Args) -> Result<(), String> {
             args.max_hours,
             args.seed,
             args.threads,
-            describe(args.reading.reading())
+            describe(args.reading.reading()),
+            args.perception.name()
         );
         let jobs = mine.len() * (spec.conditions.len() + source_checkpoints(spec).len());
         let bar = progress::bar("source and target runs", jobs);
@@ -108,7 +116,10 @@ fn run(args: Args) -> Result<(), String> {
             spec,
             args.seed,
             &mine,
-            args.reading.reading(),
+            RunOptions {
+                reading: args.reading.reading(),
+                perception: args.perception,
+            },
             args.max_hours,
             args.threads,
             &|| bar.inc(1),
@@ -122,6 +133,7 @@ fn run(args: Args) -> Result<(), String> {
             trials: args.trials,
             max_hours: args.max_hours,
             reading: args.reading.reading(),
+            perception: args.perception,
             sources,
             runs,
         };

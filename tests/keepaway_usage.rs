@@ -1,8 +1,9 @@
 //! The mapping-usage study reruns the table's own runs and counts every choice.
 
-use td_transfer::reading::Reading;
-use td_transfer_lab::keepaway::experiment::{Condition, Method, TableSpec, run_trials};
-use td_transfer_lab::keepaway::usage::{effective_mappings, mapping_usage, summarise};
+use td_transfer::keepaway::Perception;
+use td_transfer_lab::keepaway::experiment::{Condition, Method, RunOptions, TableSpec, run_trials};
+use td_transfer_lab::keepaway::records::RunRecord;
+use td_transfer_lab::keepaway::usage::{RunUsage, effective_mappings, mapping_usage, summarise};
 
 fn reduced_spec() -> TableSpec {
     let row = |source, source_episodes, method| Condition {
@@ -29,11 +30,21 @@ fn reduced_spec() -> TableSpec {
 fn usage_runs_are_the_tables_runs_and_count_every_choice() {
     let spec = reduced_spec();
     let (seed, hours) = (7, 0.08);
-    let (_, runs) = run_trials(&spec, seed, &[0, 1], Reading::PAPER, hours, 2, &|| {}).unwrap();
-    let usage = mapping_usage(&spec, seed, &[0, 1], hours, 2, &|| {}).unwrap();
+    for &perception in Perception::ALL {
+        let options = RunOptions {
+            perception,
+            ..RunOptions::default()
+        };
+        let (_, runs) = run_trials(&spec, seed, &[0, 1], options, hours, 2, &|| {}).unwrap();
+        let usage = mapping_usage(&spec, seed, &[0, 1], hours, perception, 2, &|| {}).unwrap();
+        check_usage(&spec, &runs, &usage);
+    }
+}
+
+fn check_usage(spec: &TableSpec, runs: &[RunRecord], usage: &[RunUsage]) {
     // Only the MM conditions, once per trial.
     assert_eq!(usage.len(), 4);
-    for u in &usage {
+    for u in usage {
         assert_eq!(
             spec.conditions[u.condition].method,
             Method::MultipleMappings
@@ -53,7 +64,7 @@ fn usage_runs_are_the_tables_runs_and_count_every_choice() {
         let decisions_bound: u64 = u.cycles.iter().map(|&c| u64::from(c)).sum();
         assert!(choices <= decisions_bound, "more choices than cycles");
     }
-    let s = summarise(&spec, &usage).unwrap();
+    let s = summarise(spec, usage).unwrap();
     assert_eq!(
         s.iter().map(|x| x.condition).collect::<Vec<_>>(),
         vec![1, 3]

@@ -205,7 +205,12 @@ proptest! {
                 let step = sim.step(&mut rng).unwrap();
                 if let Step::Decision { keeper, .. } = step {
                     prop_assert_eq!(c.policy, KeeperPolicy::Learning);
-                    prop_assert!(sim.keepers()[keeper].body.pos.dist(sim.ball().pos) < KICKABLE_AREA);
+                    // The keeper can kick the ball as it perceives it.
+                    let ball = match sim.world_model(true, keeper) {
+                        Some(m) => m.ball().pos,
+                        None => sim.ball().pos,
+                    };
+                    prop_assert!(sim.keepers()[keeper].body.pos.dist(ball) < KICKABLE_AREA);
                     let mut s = vec![f64::NAN; state_len(k, t)];
                     sim.state_vars(keeper, &mut s).unwrap();
                     for (i, &x) in s.iter().enumerate() {

@@ -296,8 +296,9 @@ fn keepaway_sources_recognize_in_bounds_through_the_term_table() {
 
 #[test]
 fn keepaway_sources_record_each_keepers_visits() {
+    use td_transfer::keepaway::Perception;
     use td_transfer_lab::keepaway::experiment::train_source;
-    let frozen = &train_source((3, 2), &[30], 4).unwrap()[0].3;
+    let frozen = &train_source((3, 2), &[30], Perception::Full, 4).unwrap()[0].3;
     for (i, f) in frozen.iter().enumerate() {
         let v = f.visits().expect("keepaway sources record visits");
         let moved = f.weights().iter().filter(|&&w| w != 0.0).count();

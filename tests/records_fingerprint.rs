@@ -7,8 +7,9 @@
 //! single number of these runs, or a record file that does not read back exactly, fails
 //! here.
 
+use td_transfer::keepaway::Perception;
 use td_transfer::reading::Reading;
-use td_transfer_lab::keepaway::experiment::{Condition, Method, TableSpec, run_trials};
+use td_transfer_lab::keepaway::experiment::{Condition, Method, RunOptions, TableSpec, run_trials};
 use td_transfer_lab::keepaway::records::{self as kr, Records};
 use td_transfer_lab::mountain_car::experiment::{Settings, TrialResult, run_trial};
 use td_transfer_lab::mountain_car::records::{self as mr, RecordSettings};
@@ -114,13 +115,15 @@ fn reduced_keepaway_table_keeps_its_numbers() {
             row(Some((3, 2)), 40, Method::NearestAgents),
         ],
     };
-    let (sources, runs) = run_trials(&spec, 5, &[0, 1], Reading::PAPER, 0.05, 2, &|| {}).unwrap();
+    let (sources, runs) =
+        run_trials(&spec, 5, &[0, 1], RunOptions::default(), 0.05, 2, &|| {}).unwrap();
     let records = Records {
         table: 6,
         seed: 5,
         trials: 2,
         max_hours: 0.05,
         reading: Reading::PAPER,
+        perception: Perception::Full,
         sources,
         runs,
     };

@@ -5,20 +5,23 @@
 use rand_core::SeedableRng;
 use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
-use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Step};
+use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Perception, Step};
 use td_transfer::mapping::InterTaskMapping;
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
 use td_transfer_lab::keepaway::run::{KeeperSource, SourceTable, freeze, term_tables, train};
 
-/// 4v3 on 25 × 25 m with the hand-coded keepers, episodes restarted as they end.
+/// 4v3 on 25 × 25 m with the hand-coded keepers under a perception model, episodes
+/// restarted as they end.
 pub struct HandCoded4v3 {
     sim: Keepaway,
     rng: Xoshiro256PlusPlus,
 }
 
 impl HandCoded4v3 {
-    pub fn new() -> Self {
-        let config = KeepawayConfig::new(4, 3).with_policy(KeeperPolicy::HandCoded);
+    pub fn new(perception: Perception) -> Self {
+        let config = KeepawayConfig::new(4, 3)
+            .with_policy(KeeperPolicy::HandCoded)
+            .with_perception(perception);
         let mut sim = Keepaway::new(config).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
         sim.reset(&mut rng);

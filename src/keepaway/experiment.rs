@@ -29,7 +29,7 @@ use td_transfer::keepaway::learn::{
     KeepawayTiles, run_episode, run_episode_recording, run_episode_with,
 };
 use td_transfer::keepaway::mapping::{mapping_pool, nearest_agents};
-use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy};
+use td_transfer::keepaway::{KeepawayConfig, KeeperPolicy, Perception};
 use td_transfer::reading::Reading;
 use td_transfer::recognition::PerLearner;
 use td_transfer::rng::derive_seed;
@@ -38,6 +38,17 @@ use td_transfer::{Error, Xoshiro256PlusPlus};
 
 /// Consecutive episodes averaged by the time-to-threshold criterion (the paper's 1000).
 pub const WINDOW: usize = 1000;
+
+/// What a table's runs are made under besides the table: Value-Addition's reading for
+/// the multiple-mapping rows, and what the players perceive (in the sources' training and
+/// every target run). The default is the paper's reading with [`Perception::Full`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunOptions {
+    /// The multiple-mapping rows' reading.
+    pub reading: Reading,
+    /// The simulator's perception model.
+    pub perception: Perception,
+}
 
 /// How a target run uses its source.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -219,18 +230,21 @@ type Frozen = Vec<KeeperSource>;
 /// Frozen source keepers and their task `(Ks, Ts)`.
 pub type Source<'a> = (&'a [KeeperSource], (usize, usize));
 
-/// Trains a `task` source from `seed` and freezes it after each of `checkpoints`
-/// (increasing episode counts), recording each keeper's visited tiles (recording
-/// changes no number of the training).
+/// Trains a `task` source from `seed` with `perception` and freezes it after each of
+/// `checkpoints` (increasing episode counts), recording each keeper's visited tiles
+/// (recording changes no number of the training).
 ///
 /// # Errors
 /// The simulator's and learners' errors.
 pub fn train_source(
     task: (usize, usize),
     checkpoints: &[usize],
+    perception: Perception,
     seed: u64,
 ) -> Result<Vec<(usize, f64, f64, Frozen)>, Error> {
-    let config = KeepawayConfig::new(task.0, task.1).with_policy(KeeperPolicy::Learning);
+    let config = KeepawayConfig::new(task.0, task.1)
+        .with_policy(KeeperPolicy::Learning)
+        .with_perception(perception);
     let mut sim = td_transfer::keepaway::Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(task.0, task.1)?;
     let mut indexer = keeper_indexer(task.0, task.1)?;
@@ -266,8 +280,8 @@ pub fn train_source(
 }
 
 /// Learns `target` for `max_hours` simulated hours from `seed`, using `source` (frozen
-/// keepers of a `(Ks, Ts)` task) as `method` says, multiple mappings deciding under
-/// `reading`; returns the episode durations in cycles.
+/// keepers of a `(Ks, Ts)` task) as `method` says, under `options` (the multiple
+/// mappings' reading, the perception); returns the episode durations in cycles.
 ///
 /// # Errors
 /// The simulator's, learners' and transfer's errors; a reading whose recognition the
@@ -276,7 +290,7 @@ pub fn target_run(
     target: (usize, usize),
     source: Option<Source<'_>>,
     method: Method,
-    reading: Reading,
+    options: RunOptions,
     max_hours: f64,
     seed: u64,
 ) -> Result<Vec<u32>, Error> {
@@ -288,7 +302,7 @@ pub fn target_run(
         target,
         source,
         method,
-        reading,
+        options,
         max_hours,
         seed,
         &mut observer,
@@ -321,13 +335,15 @@ pub fn target_run_observed(
     target: (usize, usize),
     source: Option<Source<'_>>,
     method: Method,
-    reading: Reading,
+    options: RunOptions,
     max_hours: f64,
     seed: u64,
     observer: &mut Observer<'_>,
 ) -> Result<Vec<u32>, Error> {
     let (k, t) = target;
-    let config = KeepawayConfig::new(k, t).with_policy(KeeperPolicy::Learning);
+    let config = KeepawayConfig::new(k, t)
+        .with_policy(KeeperPolicy::Learning)
+        .with_perception(options.perception);
     let mut sim = td_transfer::keepaway::Keepaway::new(config)?;
     let tiles = KeepawayTiles::new(k, t)?;
     let mut indexer = keeper_indexer(k, t)?;
@@ -355,7 +371,7 @@ pub fn target_run_observed(
         for i in 0..k {
             transfers.push(
                 Transfer::new(tm, &tables[i % tables.len()], pool.clone())?
-                    .with_reading(reading)?,
+                    .with_reading(options.reading)?,
             );
         }
     }
@@ -424,8 +440,9 @@ impl TrainedSources {
     }
 }
 
-/// Trains and freezes the sources that `trials` (trial indices) of `spec` need, on
-/// `threads` threads; `on_done` is called after each source task of each trial.
+/// Trains and freezes the sources that `trials` (trial indices) of `spec` need, with
+/// `perception`, on `threads` threads; `on_done` is called after each source task of
+/// each trial.
 ///
 /// # Errors
 /// The first error of any job.
@@ -433,6 +450,7 @@ pub fn train_sources(
     spec: &TableSpec,
     seed: u64,
     trials: &[usize],
+    perception: Perception,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<TrainedSources, Error> {
@@ -451,6 +469,7 @@ pub fn train_sources(
             train_source(
                 task,
                 eps,
+                perception,
                 derive_seed(ts, 100 + 10 * task.0 as u64 + task.1 as u64),
             )
         },
@@ -483,8 +502,8 @@ pub fn target_seed(seed: u64, trial: usize) -> u64 {
 }
 
 /// Runs `trials` (trial indices) of `spec` on `threads` threads: the sources first, then
-/// every target run, multiple mappings deciding under `reading`; `on_done` is called
-/// after each job (sources and runs).
+/// every target run, under `options`; `on_done` is called after each job (sources and
+/// runs).
 ///
 /// # Errors
 /// The first error of any job.
@@ -492,12 +511,12 @@ pub fn run_trials(
     spec: &TableSpec,
     seed: u64,
     trials: &[usize],
-    reading: Reading,
+    options: RunOptions,
     max_hours: f64,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<(Vec<SourceRecord>, Vec<RunRecord>), Error> {
-    let sources = train_sources(spec, seed, trials, threads, on_done)?;
+    let sources = train_sources(spec, seed, trials, options.perception, threads, on_done)?;
     let runs: Vec<(usize, usize)> = trials
         .iter()
         .flat_map(|&tr| (0..spec.conditions.len()).map(move |c| (tr, c)))
@@ -513,7 +532,7 @@ pub fn run_trials(
                 spec.target,
                 src,
                 c.method,
-                reading,
+                options,
                 max_hours,
                 target_seed(seed, tr),
             )

@@ -23,3 +23,9 @@ pub mod usage;
 
 /// Simulated cycles (of 100 ms) in one hour.
 pub(crate) const CYCLES_PER_HOUR: u64 = 36_000;
+
+/// Whether `p` is the first perception model, whose record and output files leave the
+/// choice unsaid (so that they read, and fingerprint, as before it existed).
+pub(crate) fn is_full(p: &td_transfer::keepaway::Perception) -> bool {
+    *p == td_transfer::keepaway::Perception::Full
+}

@@ -21,6 +21,7 @@
 //! | `trials` | integer | trials of the whole experiment (a shard holds some of them) |
 //! | `max_hours` | float | length of every target run, simulated hours |
 //! | `start`, `recognition`, `ties` | strings | the multiple-mapping rows' Value-Addition reading ([`crate::reading`]); each absent when the default's |
+//! | `perception` | string | the players' perception ([`td_transfer::keepaway::perception`]), `server`; absent for `full` |
 //! | `shard` | string | shard files only: `"I/N"`, the `--shard` that wrote the file |
 //!
 //! A file without `shard` holds a whole run. A merge ([`merge`]) uses it to refuse a set
@@ -56,6 +57,7 @@ use crate::keepaway::experiment::{source_checkpoints, table_spec};
 use crate::trials::{Shard, ShardPart, ShardSetError, check_shard_set};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use td_transfer::keepaway::Perception;
 use td_transfer::reading::Reading;
 
 /// The `"format"` of the header line.
@@ -107,6 +109,8 @@ pub struct Records {
     pub max_hours: f64,
     /// Value-Addition's reading for the multiple-mapping rows.
     pub reading: Reading,
+    /// What the players perceive, in the sources' training and every target run.
+    pub perception: Perception,
     /// Frozen sources.
     pub sources: Vec<SourceRecord>,
     /// Target runs.
@@ -132,6 +136,14 @@ struct Header {
     max_hours: f64,
     #[serde(flatten, with = "crate::reading::header")]
     reading: Reading,
+    /// Left out for [`Perception::Full`], so files of the first model read (and
+    /// fingerprint) as before the choice existed.
+    #[serde(
+        default,
+        skip_serializing_if = "super::is_full",
+        with = "crate::reading::by_name"
+    )]
+    perception: Perception,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     shard: Option<Shard>,
 }
@@ -171,6 +183,7 @@ fn write_records(r: &Records, shard: Option<Shard>) -> String {
         trials: r.trials,
         max_hours: r.max_hours,
         reading: r.reading,
+        perception: r.perception,
         shard,
     };
     let lines: Vec<LineRef<'_>> = r
@@ -212,6 +225,7 @@ pub fn part_from_str(text: &str) -> Result<Part, RecordsError> {
         trials: h.trials,
         max_hours: h.max_hours,
         reading: h.reading,
+        perception: h.perception,
         sources: Vec::new(),
         runs: Vec::new(),
     };
@@ -258,6 +272,7 @@ pub fn merge(parts: Vec<Part>) -> Result<Records, RecordsError> {
                 ("seed", p.records.seed.to_string()),
                 ("max_hours", p.records.max_hours.to_string()),
                 ("reading", crate::reading::describe(p.records.reading)),
+                ("perception", p.records.perception.name().to_string()),
             ],
             trials: whole_trials(&p.records, shard)?,
         });
@@ -328,6 +343,7 @@ mod tests {
             trials: 2,
             max_hours: 0.5,
             reading: Reading::PAPER,
+            perception: Perception::Full,
             sources: vec![SourceRecord {
                 trial: 1,
                 task: (3, 2),
@@ -468,6 +484,7 @@ mod tests {
             trials,
             max_hours: 0.25,
             reading: Reading::PAPER,
+            perception: Perception::Full,
             sources: Vec::new(),
             runs: Vec::new(),
         };

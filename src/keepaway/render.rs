@@ -14,6 +14,7 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 use td_transfer::Error;
+use td_transfer::keepaway::Perception;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 
 // ---- A table's report and files ----
@@ -41,6 +42,7 @@ pub fn report(a: &Analysis, rec: &Records) -> String {
             crate::reading::describe(rec.reading)
         );
     }
+    let _ = write!(s, "{}", perception_line(rec.perception));
     let _ = writeln!(
         s,
         "thresholds: paper = {} s (the paper's); calibrated = {:.3} s (mean no-transfer 1000-episode average at {:.2} h; the paper's no-transfer time-to-threshold is {} h)",
@@ -189,6 +191,12 @@ struct ResultsJson<'a> {
     /// The multiple-mapping rows' reading, each field absent when the default's.
     #[serde(flatten, with = "crate::reading::header")]
     reading: td_transfer::reading::Reading,
+    /// Absent for full perception, so results of the first model read as before.
+    #[serde(
+        skip_serializing_if = "super::is_full",
+        with = "crate::reading::by_name"
+    )]
+    perception: Perception,
     window: usize,
     calibration_hour: f64,
     thresholds: Vec<ThresholdJson<'a>>,
@@ -296,6 +304,7 @@ pub fn write_outputs(dir: &Path, a: &Analysis, rec: &Records) -> std::io::Result
         seed: rec.seed as f64,
         max_hours: rec.max_hours,
         reading: rec.reading,
+        perception: rec.perception,
         window: WINDOW,
         calibration_hour: a.calibration_hour,
         thresholds: a
@@ -348,6 +357,19 @@ pub fn describe(m: &KeepawayMapping) -> String {
     )
 }
 
+/// The report line naming a perception other than full (full is left unsaid, so that
+/// reports of it read as before the choice existed).
+fn perception_line(perception: Perception) -> String {
+    if super::is_full(&perception) {
+        String::new()
+    } else {
+        format!(
+            "players perceive: {} (the soccer server's sees and each player's world model)\n",
+            perception.name()
+        )
+    }
+}
+
 /// The mapping-usage report: one row per MM condition of
 /// [`crate::keepaway::usage::summarise`]'s output, over `trials` trials.
 ///
@@ -357,6 +379,7 @@ pub fn usage_report(
     spec: &TableSpec,
     summaries: &[UsageSummary],
     trials: usize,
+    perception: Perception,
 ) -> Result<String, Error> {
     let mut s = String::new();
     let _ = writeln!(
@@ -364,6 +387,7 @@ pub fn usage_report(
         "Table {}: mappings chosen by Value-Addition (mean-Q) on {}v{}, {} trials",
         spec.table, spec.target.0, spec.target.1, trials
     );
+    let _ = write!(s, "{}", perception_line(perception));
     let _ = writeln!(
         s,
         "| condition | mappings | NA share | effective mappings | keeps closest taker | keeps closest teammate | added to hold s | mean episode s | most chosen | its share | NA share, first hour | NA share, last hour |"
@@ -425,6 +449,7 @@ pub fn write_usage_outputs(
     usage: &[RunUsage],
     summaries: &[UsageSummary],
     trials: usize,
+    perception: Perception,
 ) -> std::io::Result<()> {
     let invalid = |e: Error| std::io::Error::new(std::io::ErrorKind::InvalidInput, e.to_string());
     std::fs::create_dir_all(dir)?;
@@ -453,7 +478,7 @@ pub fn write_usage_outputs(
     )?;
     std::fs::write(
         dir.join("report.txt"),
-        usage_report(spec, summaries, trials).map_err(invalid)?,
+        usage_report(spec, summaries, trials, perception).map_err(invalid)?,
     )?;
     let mut plot = Plot::new(
         format!(

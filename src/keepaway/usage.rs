@@ -22,13 +22,13 @@
 
 use crate::keepaway::CYCLES_PER_HOUR;
 use crate::keepaway::experiment::{
-    Method, Observer, TableSpec, target_run_observed, target_seed, train_sources,
+    Method, Observer, RunOptions, TableSpec, target_run_observed, target_seed, train_sources,
 };
 use crate::keepaway::run::KeeperTransfer;
 use crate::stats::Summary;
 use td_transfer::Error;
+use td_transfer::keepaway::Perception;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
-use td_transfer::reading::Reading;
 
 /// The mapping choices of one target run.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,8 +72,9 @@ fn sum_chosen(transfers: &[KeeperTransfer<'_>], out: &mut [u64]) {
 }
 
 /// Reruns the Value-Addition (MM) conditions of `spec` for `trials` (trial indices) with
-/// the experiment's sources and seeds (base `seed`), `max_hours` simulated hours each, on
-/// `threads` threads; `on_done` is called after each source task and each run.
+/// the experiment's sources and seeds (base `seed`), `max_hours` simulated hours each,
+/// the paper's reading and `perception`, on `threads` threads; `on_done` is called after
+/// each source task and each run.
 ///
 /// # Errors
 /// The simulator's, learners' and transfer's errors.
@@ -82,10 +83,11 @@ pub fn mapping_usage(
     seed: u64,
     trials: &[usize],
     max_hours: f64,
+    perception: Perception,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunUsage>, Error> {
-    let sources = train_sources(spec, seed, trials, threads, on_done)?;
+    let sources = train_sources(spec, seed, trials, perception, threads, on_done)?;
     let runs: Vec<(usize, usize)> = trials
         .iter()
         .flat_map(|&tr| {
@@ -128,7 +130,10 @@ pub fn mapping_usage(
                 spec.target,
                 sources.source(tr, c),
                 c.method,
-                Reading::PAPER,
+                RunOptions {
+                    perception,
+                    ..RunOptions::default()
+                },
                 max_hours,
                 target_seed(seed, tr),
                 &mut observer,

@@ -466,6 +466,19 @@ impl Keepaway {
         Ok(())
     }
 
+    /// Under [`Perception::Server`], the world model of a player (`keeper` says which team,
+    /// `index` which of its players): what it believes of the field. `None` under
+    /// [`Perception::Full`] or for an index out of range.
+    pub fn world_model(&self, keeper: bool, index: usize) -> Option<&WorldModel> {
+        let (base, n) = if keeper {
+            (0, self.config.keepers)
+        } else {
+            (MAX_KEEPERS, self.config.takers)
+        };
+        (self.config.perception == Perception::Server && index < n)
+            .then(|| &self.models[base + index])
+    }
+
     /// Cycles since the episode started.
     pub fn cycle(&self) -> u32 {
         self.cycle
