@@ -9,8 +9,10 @@
 //! §4.1). Only the keeper with the ball makes decisions; every other player follows a
 //! fixed behaviour. The physics are those of rcssserver 13 ([`physics::server`]), the
 //! referee that of rcssserver ≥ 10.0.4's `KeepawayRef`, the behaviours those of the
-//! framework's `KeepawayPlayer.cc` with full, noiseless state (no 150 ms vision, no
-//! communication). Stamina is not modelled: it stays full, as on rcssserver 12.x (where
+//! framework's `KeepawayPlayer.cc`, deciding either from the exact state
+//! ([`Perception::Full`]) or each from its own world model built from the server's
+//! quantised sees and the teammates' messages ([`Perception::Server`], [`perception`]).
+//! Stamina is not modelled: it stays full, as on rcssserver 12.x (where
 //! the framework's `stamina_inc_max = 3500` restores more per cycle than a dash uses) and
 //! on 14.0 and later (whose keepaway referee also restores it at each episode start).
 //! rcssserver 13.x differs: it caps recovery by a per-player stamina capacity (148,600 by
@@ -68,9 +70,11 @@
 //!   m/cycle, kick_rand 0.1 with the v12+ polar kick and movement noise, single-leg dash
 //!   with powers −100..100); the seed paper (2014) most likely ran v13–v15. The referee
 //!   is that of ≥ 10.0.4 (4 cycles within 1.085 m), not 9.4.5's 5 cycles.
-//! - **Perception**: full, exact state every cycle (as RoboCup# and the full-state
-//!   option of later forks); the real players see every 150 ms with noise. Episodes with
-//!   good passing are therefore longer than on the server (see the calibration example).
+//! - **Perception**: [`Perception::Full`] by default, the exact state every cycle (as
+//!   RoboCup# and the full-state option of later forks); episodes with good passing are
+//!   longer than on the server. [`Perception::Server`] models the server's sees every
+//!   150 ms, the framework's world model, say and hear, and the timing of commands
+//!   (see [`perception`] for every choice and `keepaway_calibrate` for its figures).
 //! - **Pass end speed** 1.2 m/cycle (the compiled default; `player.conf` is not loaded by
 //!   `keepaway.sh`), `player_when_to_kick` 0.85.
 //! - **Reward** in seconds, tile widths 3 m and 10° by default (the papers); the widths
@@ -85,8 +89,8 @@
 //!   [`MAX_PASS_KICKS`] kicks; the marking taker faces the ball instead of turning ±80°.
 //!
 //! # Modules
-//! [`physics`] (server model), [`skills`] (player skills), [`state`] (state variables
-//! and the hand-coded policy), [`learn`] (tile coding and the SMDP Sarsa driver),
+//! [`physics`] (server model), [`perception`] (what each player knows), [`skills`]
+//! (player skills), [`state`] (state variables and the hand-coded policy), [`learn`] (tile coding and the SMDP Sarsa driver),
 //! [`mapping`] (3v2 ← 4v3 … mappings).
 
 pub mod learn;

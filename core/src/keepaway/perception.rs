@@ -33,7 +33,7 @@
 //! **The world model** (§9):
 //! - *Own state* is the true one. The body sensor gives speed to 0.01 m/cycle and
 //!   direction to 1°, and the particle filter over about 50 flags localises within a few
-//!   centimetres and well under a degree (§9.3, [U]); this model neglects those errors.
+//!   centimetres and well under a degree (§9.3, an estimate, not measured); this model neglects those errors.
 //! - *After a see* (§9.3): a seen object's position is `me + polar(qd, dir + body)`; a
 //!   velocity from the change information is `dist_chg·u + rad(dir_chg)·qd·u⊥` plus mine;
 //!   players' speeds at or above 1.1 × 1.05 m/cycle are set to 1.05; the body direction is
