@@ -82,6 +82,9 @@ fn keepaway_fingerprint(r: &Records) -> u64 {
 const MC_FINGERPRINT: u64 = 0x1bfd_3999_1127_990b;
 /// Recorded from the reduced table below with the v1 record code (main at b36bd41).
 const KEEPAWAY_FINGERPRINT: u64 = 0x228d_d54f_7d60_f5e5;
+/// Recorded from the same reduced table under server perception when the model was added
+/// (main at 485c145).
+const KEEPAWAY_SERVER_FINGERPRINT: u64 = 0x8a54_c41b_184d_2f6c;
 
 #[test]
 fn reduced_mountain_car_run_keeps_its_numbers() {
@@ -98,6 +101,19 @@ fn reduced_mountain_car_run_keeps_its_numbers() {
 
 #[test]
 fn reduced_keepaway_table_keeps_its_numbers() {
+    let fp = reduced_keepaway_fingerprint(Perception::Full);
+    assert_eq!(fp, KEEPAWAY_FINGERPRINT, "fingerprint {fp:#018x}");
+}
+
+#[test]
+fn reduced_keepaway_table_with_server_perception_keeps_its_numbers() {
+    let fp = reduced_keepaway_fingerprint(Perception::Server);
+    assert_eq!(fp, KEEPAWAY_SERVER_FINGERPRINT, "fingerprint {fp:#018x}");
+}
+
+/// The fingerprint of a reduced Table 6 (2 trials, 0.05 h, 40-episode sources) under
+/// `perception`, after a round trip through the record file.
+fn reduced_keepaway_fingerprint(perception: Perception) -> u64 {
     let row = |source, source_episodes, method| Condition {
         source,
         source_episodes,
@@ -115,20 +131,22 @@ fn reduced_keepaway_table_keeps_its_numbers() {
             row(Some((3, 2)), 40, Method::NearestAgents),
         ],
     };
-    let (sources, runs) =
-        run_trials(&spec, 5, &[0, 1], RunOptions::default(), 0.05, 2, &|| {}).unwrap();
+    let options = RunOptions {
+        perception,
+        ..RunOptions::default()
+    };
+    let (sources, runs) = run_trials(&spec, 5, &[0, 1], options, 0.05, 2, &|| {}).unwrap();
     let records = Records {
         table: 6,
         seed: 5,
         trials: 2,
         max_hours: 0.05,
         reading: Reading::PAPER,
-        perception: Perception::Full,
+        perception,
         sources,
         runs,
     };
     let back = kr::records_from_str(&kr::records_to_string(&records)).unwrap();
     assert_eq!(back, records);
-    let fp = keepaway_fingerprint(&back);
-    assert_eq!(fp, KEEPAWAY_FINGERPRINT, "fingerprint {fp:#018x}");
+    keepaway_fingerprint(&back)
 }
