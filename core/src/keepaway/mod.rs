@@ -874,6 +874,9 @@ impl Keepaway {
             }
         }
         for o in self.model_indices() {
+            self.models[o].settle(Self::who(o), k, t);
+        }
+        for o in self.model_indices() {
             let who = Self::who(o);
             let (base, n) = if who.keeper { (0, k) } else { (MAX_KEEPERS, t) };
             let mut said = [(0, &self.said[0]); MAX_KEEPERS];
@@ -926,8 +929,9 @@ impl Keepaway {
                 let cmd = if fastest.0 == i {
                     scene.keeper_intercept(&view, i, fastest.2)
                 } else {
-                    let field = skills::OpenField::new(&view, scene.path().at(fastest.1));
-                    skills::get_open(&view, i, &field)
+                    // The kept grid, scored for this keeper's view (see `field`).
+                    self.field.score(&view, scene.path().at(fastest.1));
+                    skills::get_open(&view, i, &self.field)
                 };
                 (cmd, false)
             };

@@ -177,6 +177,12 @@ fn confidence(age: Option<u64>) -> f64 {
     }
 }
 
+/// Whether an estimate last seen at `at` is extrapolated at `now` (confidence ≥ 0.88,
+/// an age of at most 12 cycles).
+fn recent(at: Option<u64>, now: u64) -> bool {
+    at.is_some_and(|a| now.saturating_sub(a) <= 12)
+}
+
 /// One polar observation relative to the observer, as the framework reconstructs it: the
 /// position, and the velocity when the change information came with it.
 struct Observed {
@@ -208,6 +214,22 @@ fn observe(me: &Player, obj: &Body, with_change: impl FnOnce(f64) -> bool) -> Ob
             + me.body.vel
     });
     Observed { pos, vel, qd }
+}
+
+/// One other player as a see reports it.
+#[derive(Debug, Clone, Copy, Default)]
+struct SeenPlayer {
+    keeper: bool,
+    index: usize,
+    pos: Vec2,
+    /// From the change information (players seen with their number).
+    vel: Option<Vec2>,
+    /// Body direction, degrees (used for players seen with their number).
+    angle: f64,
+    /// The team, when the see gives it.
+    team: Option<bool>,
+    /// Whether the see gives the number.
+    numbered: bool,
 }
 
 /// What one player said in a cycle (decoded as its hearers read it, in field
@@ -335,6 +357,11 @@ pub struct WorldModel {
     taker_at: [Option<u64>; MAX_TAKERS],
     /// Server time and side (+1 or −1) of the last search turn.
     search: Option<(u64, f64)>,
+    /// The opponents' dead reckoning of this cycle, not applied yet: the ball estimate it
+    /// reads and the server time. A see that observes every opponent with its number
+    /// overwrites all it would write, so it is applied only when something reads it
+    /// ([`WorldModel::settle`]); the result is the same as applying it at once.
+    pending: Option<(Body, u64)>,
 }
 
 impl WorldModel {
@@ -361,6 +388,7 @@ impl WorldModel {
             keeper_at: [None; MAX_KEEPERS],
             taker_at: [None; MAX_TAKERS],
             search: None,
+            pending: None,
         }
     }
 
@@ -437,26 +465,21 @@ impl WorldModel {
         now: u64,
     ) {
         let before = *self.own(me);
-        let flip = me.flip();
-        let (mates, mate_at, opps, opp_at) = if me.keeper {
+        let (mates, mate_at, opps) = if me.keeper {
             (
                 &mut self.keepers[..k],
                 &self.keeper_at[..k],
-                &mut self.takers[..t],
-                &self.taker_at[..t],
+                &self.takers[..t],
             )
         } else {
             (
                 &mut self.takers[..t],
                 &self.taker_at[..t],
-                &mut self.keepers[..k],
-                &self.keeper_at[..k],
+                &self.keepers[..k],
             )
         };
-        // The ball first; the opponents' heuristic reads its prior estimate.
         let prior_ball = self.ball;
         let kicked = kick.filter(|_| prior_ball.pos.dist(before.body.pos) < KICKABLE_AREA);
-        let fastest = fastest_to_ball(opps, &prior_ball).0;
         self.ball = match kicked {
             Some((power, dir)) => kicked_ball(&before, &prior_ball, power, dir),
             None => {
@@ -473,14 +496,34 @@ impl WorldModel {
                 b
             }
         };
-        let recent = |at: Option<u64>| at.is_some_and(|a| now.saturating_sub(a) <= 12);
         for (i, (m, &at)) in mates.iter_mut().zip(mate_at).enumerate() {
-            if i == me.index || i == 0 || !recent(at) {
+            if i == me.index || i == 0 || !recent(at, now) {
                 continue;
             }
             m.body.pos += m.body.vel;
             m.body.vel = m.body.vel * PLAYER_DECAY;
         }
+        // The opponents' heuristic reads the ball's prior estimate.
+        self.pending = Some((prior_ball, now));
+        let own = self.own_mut(me);
+        *own = *truth_me;
+        own.body.accel = Vec2::default();
+    }
+
+    /// Applies the opponents' dead reckoning of [`WorldModel::sense`] if it is pending:
+    /// the opponent fastest to the prior ball estimate moves 0.3 m toward it, the others
+    /// 0.25 m (0.5 m) along my x axis in the sign of the ball's x velocity; `v ×= 0.4`.
+    pub fn settle(&mut self, me: Who, k: usize, t: usize) {
+        let Some((prior_ball, now)) = self.pending.take() else {
+            return;
+        };
+        let flip = me.flip();
+        let (opps, opp_at) = if me.keeper {
+            (&mut self.takers[..t], &self.taker_at[..t])
+        } else {
+            (&mut self.keepers[..k], &self.keeper_at[..k])
+        };
+        let fastest = fastest_to_ball(opps, &prior_ball).0;
         let ball_vx = flip * prior_ball.vel.x;
         let shift = flip
             * if ball_vx > 0.0 {
@@ -491,7 +534,7 @@ impl WorldModel {
                 -0.25
             };
         for (j, (o, &at)) in opps.iter_mut().zip(opp_at).enumerate() {
-            if !recent(at) {
+            if !recent(at, now) {
                 continue;
             }
             if j == fastest {
@@ -502,9 +545,6 @@ impl WorldModel {
             }
             o.body.vel = o.body.vel * PLAYER_DECAY;
         }
-        let own = self.own_mut(me);
-        *own = *truth_me;
-        own.body.accel = Vec2::default();
     }
 
     /// A see at server time `now` of the true state (see the [module docs](self)).
@@ -517,47 +557,70 @@ impl WorldModel {
         };
         // The draws in the documented order: ball, then keepers, then takers.
         let ball = observe(&mine, truth.ball, |qd| !decide(rng, (qd - 20.0) / 20.0));
-        // Players: known ones first, then those seen without a number (or team).
-        let mut unknown = [(Vec2::default(), None::<bool>); MAX_KEEPERS + MAX_TAKERS];
-        let mut unknowns = 0;
-        let mut seen_k = [false; MAX_KEEPERS];
-        let mut seen_t = [false; MAX_TAKERS];
+        // Every player is observed (with its draws) before any estimate changes, so that
+        // the pending dead reckoning is applied only if the see leaves some of it standing.
+        let mut seen = [SeenPlayer::default(); MAX_KEEPERS + MAX_TAKERS];
+        let mut n = 0;
         let players = truth
             .keepers
             .iter()
             .enumerate()
             .map(|(i, p)| (true, i, p))
             .chain(truth.takers.iter().enumerate().map(|(j, p)| (false, j, p)));
-        for (keeper, i, p) in players {
-            if keeper == me.keeper && i == me.index {
+        for (keeper, index, p) in players {
+            if keeper == me.keeper && index == me.index {
                 continue;
             }
             let mut team_known = true;
-            let mut number_known = true;
+            let mut numbered = true;
             let o = observe(&mine, &p.body, |qd| {
                 team_known = !decide(rng, (qd - 40.0) / 20.0);
-                number_known = team_known && !decide(rng, (qd - 20.0) / 20.0);
-                number_known
+                numbered = team_known && !decide(rng, (qd - 20.0) / 20.0);
+                numbered
             });
-            if !number_known {
-                unknown[unknowns] = (o.pos, team_known.then_some(keeper));
+            seen[n] = SeenPlayer {
+                keeper,
+                index,
+                pos: o.pos,
+                vel: o.vel,
+                angle: normalize_deg(libm::rint(normalize_deg(p.angle - mine.angle)) + mine.angle),
+                team: team_known.then_some(keeper),
+                numbered,
+            };
+            n += 1;
+        }
+        let seen = &seen[..n];
+        if seen.iter().all(|p| p.numbered || p.keeper == me.keeper) {
+            // Every opponent is seen with its number: the see overwrites all that the
+            // pending dead reckoning would write.
+            self.pending = None;
+        } else {
+            self.settle(me, k, t);
+        }
+        let mut unknown = [(Vec2::default(), None::<bool>); MAX_KEEPERS + MAX_TAKERS];
+        let mut unknowns = 0;
+        let mut seen_k = [false; MAX_KEEPERS];
+        let mut seen_t = [false; MAX_TAKERS];
+        for p in seen {
+            if !p.numbered {
+                unknown[unknowns] = (p.pos, p.team);
                 unknowns += 1;
                 continue;
             }
-            let (est, at) = if keeper {
-                seen_k[i] = true;
-                (&mut self.keepers[i], &mut self.keeper_at[i])
+            let (est, at) = if p.keeper {
+                seen_k[p.index] = true;
+                (&mut self.keepers[p.index], &mut self.keeper_at[p.index])
             } else {
-                seen_t[i] = true;
-                (&mut self.takers[i], &mut self.taker_at[i])
+                seen_t[p.index] = true;
+                (&mut self.takers[p.index], &mut self.taker_at[p.index])
             };
-            est.body.pos = o.pos;
-            let mut v = o.vel.unwrap_or(est.body.vel);
+            est.body.pos = p.pos;
+            let mut v = p.vel.unwrap_or(est.body.vel);
             if v.norm() >= 1.1 * PLAYER_SPEED_MAX {
                 v = v.with_norm(PLAYER_SPEED_MAX);
             }
             est.body.vel = v;
-            est.angle = normalize_deg(libm::rint(normalize_deg(p.angle - mine.angle)) + mine.angle);
+            est.angle = p.angle;
             *at = Some(now);
         }
         for &(pos, team) in &unknown[..unknowns] {
