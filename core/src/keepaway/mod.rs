@@ -82,7 +82,7 @@
 //!   count ([`skills::cycles_to_reach`]); a ball in an opponent's kickable area is chased
 //!   where it is ([`skills::intercept`]); `moveToPos` accepts a lateral miss below 0.5 m
 //!   near its target ([`skills::move_to`]); a pass decision takes at most
-//!   [`MAX_PASS_KICKS`] kicks; the marking taker faces the ball instead of turning ±80°.
+//!   [`MAX_PASS_KICKS`] kicks.
 //!
 //! # Modules
 //! [`physics`] (server model), [`skills`] (player skills), [`state`] (state variables

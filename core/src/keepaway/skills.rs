@@ -857,14 +857,14 @@ impl Scene {
         )
     }
 
-    /// [`taker`] for taker `me`; `mark` holds the marking point once a taker has needed
-    /// it (the same for every marking taker of the cycle; pass `None` at first).
+    /// [`taker`] for taker `me`; `mark` holds the marking of rule 2 once a taker has
+    /// needed it (the same for every marking taker of the cycle; pass `None` at first).
     pub fn taker(
         &self,
         view: &View<'_>,
         me: usize,
         fastest_keeper: usize,
-        mark: &mut Option<Vec2>,
+        mark: &mut Option<Mark>,
     ) -> Command {
         let p = &view.takers[me];
         let ball = view.ball;
@@ -880,11 +880,8 @@ impl Scene {
             return hold_ball(p, ball, view.keepers, 0.3);
         }
         if takers.len() > 2 && rank >= 2 {
-            let mark = *mark.get_or_insert_with(|| mark_point(view, fastest_keeper));
-            if p.body.pos.dist(mark) < 2.0 {
-                return turn_body_to(p, ball.pos);
-            }
-            return move_to(p, mark, 25.0);
+            let mark = *mark.get_or_insert_with(|| Mark::new(view, fastest_keeper));
+            return mark.command(p, ball.pos);
         }
         let closest_player_is_taker = takers
             .iter()
@@ -900,33 +897,80 @@ impl Scene {
     }
 }
 
-/// The marking point of [`taker`]'s rule 2: 4 m from the most open keeper (fewest takers
-/// in the cone from `with_ball`, the keeper fastest to the ball) toward the ball, minus
-/// the framework's 1 m in x.
-fn mark_point(view: &View<'_>, with_ball: usize) -> Vec2 {
-    let from = view.keepers[with_ball].body.pos;
-    let mut seen = [Seen {
-        rel: Vec2::default(),
-        dist: 0.0,
-    }; MAX_TAKERS];
-    for (s, t) in seen.iter_mut().zip(view.takers) {
-        *s = Seen::new(from, t.body.pos);
-    }
-    let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
-    let mut best = (usize::MAX, with_ball);
-    for (k, keeper) in view.keepers.iter().enumerate() {
-        if k == with_ball {
-            continue;
+/// The marking of [`taker`]'s rule 2 (`markMostOpenOpponent` with `mark(o, 4.0,
+/// MARK_BALL)`): the most open keeper and the point 4 m from it toward the ball.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mark {
+    /// Position of the marked keeper, m.
+    pub keeper: Vec2,
+    /// Where the marking taker stands, m.
+    pub point: Vec2,
+}
+
+impl Mark {
+    /// The most open keeper is the one with the fewest takers in the cone from `with_ball`
+    /// (the keeper fastest to the ball) to it. The framework scans its opponents from the
+    /// highest number down and keeps the first with the fewest (a strict `<`), so ties go
+    /// to the highest index; the keeper `with_ball` takes part with its zero-length cone,
+    /// which holds no taker, so it is marked whenever no keeper of a higher index has a free
+    /// lane. The framework moves the keeper's position 1 m toward its own goal first
+    /// (`getMarkingPosition`: `x − 1` in the taker's frame); the takers play on the right,
+    /// whose frame is the field's turned by 180°, so that is `x + 1` here.
+    pub fn new(view: &View<'_>, with_ball: usize) -> Self {
+        let from = view.keepers[with_ball].body.pos;
+        let mut seen = [Seen {
+            rel: Vec2::default(),
+            dist: 0.0,
+        }; MAX_TAKERS];
+        for (s, t) in seen.iter_mut().zip(view.takers) {
+            *s = Seen::new(from, t.body.pos);
         }
-        let n = Cone::new(from, keeper.body.pos)
-            .map_or(0, |c| seen.iter().filter(|&&q| c.contains(q)).count());
-        if n < best.0 {
-            best = (n, k);
+        let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
+        let mut best = (usize::MAX, with_ball);
+        for (k, keeper) in view.keepers.iter().enumerate().rev() {
+            let n = Cone::new(from, keeper.body.pos)
+                .map_or(0, |c| seen.iter().filter(|&&q| c.contains(q)).count());
+            if n < best.0 {
+                best = (n, k);
+            }
+        }
+        let keeper = view.keepers[best.1].body.pos;
+        let base = keeper + Vec2::new(1.0, 0.0);
+        Self {
+            keeper,
+            point: base + Vec2::polar(4.0, (view.ball.pos - base).dir()),
         }
     }
-    let o = view.keepers[best.1].body.pos;
-    let base = o - Vec2::new(1.0, 0.0);
-    base + Vec2::polar(4.0, (view.ball.pos - base).dir())
+
+    /// `mark` for taker `p` with the ball at `ball`: within 2 m of the point, turn to 80°
+    /// off the direction of the marked keeper, on the side of the ball (so that keeper and
+    /// ball stay in view); farther, move to the point (turning beyond 25°).
+    pub fn command(&self, p: &Player, ball: Vec2) -> Command {
+        let me = p.body.pos;
+        if me.dist(self.point) >= 2.0 {
+            return move_to(p, self.point, 25.0);
+        }
+        let to_keeper = (self.keeper - me).dir();
+        let to_ball = (ball - me).dir();
+        let side = if angle_in_interval(to_ball, to_keeper, normalize_deg(to_keeper + 180.0)) {
+            80.0
+        } else {
+            -80.0
+        };
+        turn_body_to(p, me + Vec2::polar(1.0, normalize_deg(to_keeper + side)))
+    }
+}
+
+/// `isAngInInterval`: whether `ang` lies strictly inside the arc going counter-clockwise
+/// from `min` to `max` (all in degrees, in (−180, 180]).
+fn angle_in_interval(ang: f64, min: f64, max: f64) -> bool {
+    let full = |a: f64| if a < 0.0 { a + 360.0 } else { a };
+    let (ang, min, max) = (full(ang), full(min), full(max));
+    if min < max {
+        min < ang && ang < max
+    } else {
+        !(max < ang && ang < min)
+    }
 }
 
 /// The taker behaviour of `KeepawayPlayer::taker()` for taker `me`, given the keeper
@@ -934,9 +978,8 @@ fn mark_point(view: &View<'_>, with_ball: usize) -> Vec2 {
 ///
 /// 1. ball kickable and `me` the taker closest to the ball: hold it (ratio 0.3);
 /// 2. with more than two takers, a taker not among the two closest to the ball marks the
-///    most open keeper (fewest takers in the cone from the keeper fastest to the ball):
-///    to 4 m from it toward the ball (minus the framework's 1 m in x), facing the ball
-///    within 2 m of that point;
+///    most open keeper ([`Mark`]): to 4 m from it toward the ball, turned 80° off the
+///    keeper within 2 m of that point;
 /// 3. if another taker is the player closest to the ball and can kick it, face the ball;
 /// 4. otherwise intercept.
 pub fn taker(view: &View<'_>, me: usize, fastest_keeper: usize) -> Command {
@@ -968,6 +1011,51 @@ mod tests {
         assert_eq!(g[0], Vec2::new(-7.0, -8.75));
         assert_eq!(g[12], Vec2::new(0.0, 0.0));
         assert_eq!(g[24], Vec2::new(7.0, 8.75));
+    }
+
+    #[test]
+    fn marking_follows_the_framework_scan() {
+        let at = |x, y| {
+            let mut p = Player::default();
+            p.body.pos = Vec2::new(x, y);
+            p
+        };
+        let keepers = [at(0.0, 0.0), at(10.0, 0.0), at(0.0, 10.0)];
+        let ball = Body {
+            pos: Vec2::new(-3.0, 0.0),
+            ..Body::default()
+        };
+        let half = Vec2::new(12.5, 12.5);
+        // Both lanes from keeper 0 blocked: the keeper with the ball is the most open.
+        let takers = [at(5.0, 0.5), at(0.5, 5.0), at(3.0, 3.0)];
+        let view = View {
+            ball: &ball,
+            keepers: &keepers,
+            takers: &takers,
+            half,
+        };
+        let mark = Mark::new(&view, 0);
+        assert_eq!(mark.keeper, keepers[0].body.pos);
+        // 1 m toward the takers' own goal (+x on the field), then 4 m toward the ball.
+        assert!(mark.point.dist(Vec2::new(-3.0, 0.0)) < 1e-12, "{mark:?}");
+        // Every lane free: ties go to the highest index.
+        let takers = [at(-5.0, -5.0), at(-6.0, -5.0), at(-7.0, -5.0)];
+        let view = View {
+            takers: &takers,
+            ..view
+        };
+        assert_eq!(Mark::new(&view, 0).keeper, keepers[2].body.pos);
+        // Near the point, the taker turns 80° off the keeper toward the ball's side.
+        let m = Mark {
+            keeper: Vec2::new(10.0, 0.0),
+            point: Vec2::new(0.0, 0.0),
+        };
+        let turn = |ball| match m.command(&Player::default(), ball) {
+            Command::Turn(a) => a,
+            c => panic!("{c:?}"),
+        };
+        assert!((turn(Vec2::new(5.0, 5.0)) - 80.0).abs() < 1e-9);
+        assert!((turn(Vec2::new(5.0, -5.0)) + 80.0).abs() < 1e-9);
     }
 
     #[test]
