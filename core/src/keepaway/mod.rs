@@ -657,7 +657,10 @@ impl Keepaway {
         }
         if fastest.0 == i {
             // The interception point is the one the fastest-to-ball scan found.
-            (scene.keeper_intercept(&view, i, fastest.2), false)
+            (
+                scene.keeper_intercept(&view, i, fastest.1, fastest.2),
+                false,
+            )
         } else {
             (skills::get_open(&view, i, field), false)
         }

@@ -32,6 +32,36 @@ pub struct View<'a> {
     pub half: Vec2,
 }
 
+/// The team a player belongs to, which fixes the frame its skills think in (the UvA
+/// world model's, with its own goal on the left): the keepers start the server first
+/// and play on the left, in the field's frame; the takers play on the right, whose frame
+/// is the field's turned by 180°.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The keepers.
+    Left,
+    /// The takers.
+    Right,
+}
+
+impl Side {
+    /// The field direction, degrees, of the direction `deg` of the side's own frame.
+    pub fn field_dir(self, deg: f64) -> f64 {
+        match self {
+            Side::Left => normalize_deg(deg),
+            Side::Right => normalize_deg(deg + 180.0),
+        }
+    }
+
+    /// The x coordinate, m, of the field point `v` in the side's own frame.
+    pub fn own_x(self, v: Vec2) -> f64 {
+        match self {
+            Side::Left => v.x,
+            Side::Right => -v.x,
+        }
+    }
+}
+
 /// Where `p` will be next cycle without a command, m.
 pub fn next_pos(p: &Player) -> Vec2 {
     p.body.pos + p.body.vel
@@ -50,8 +80,26 @@ pub fn turn_body_to(p: &Player, target: Vec2) -> Command {
 
 /// `moveToPos`: turn if the target is more than `turn_deg` degrees off the body
 /// direction, else dash with the power that brings the player as close to the target as
-/// one cycle allows.
+/// one cycle allows ([`dash_power_for`] over one cycle).
 pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
+    move_to_in(p, target, turn_deg, 1)
+}
+
+/// `getPowerForDash`: the dash power that paces `p` to cover its forward distance to
+/// `target` in `cycles` (at least 1) dashes: the first speed of a series decaying by 0.4
+/// per cycle that sums to that distance, capped at 1.05 m/cycle, less the forward speed
+/// it already has, over the 0.006 m/cycle² per power unit, within [−100, 100].
+pub fn dash_power_for(p: &Player, target: Vec2, cycles: u32) -> f64 {
+    let u = Vec2::polar(1.0, p.angle);
+    let dist = (target - p.body.pos).dot(u);
+    let n = f64::from(cycles.max(1));
+    let first = dist * (1.0 - PLAYER_DECAY) / (1.0 - libm::pow(PLAYER_DECAY, n));
+    let accel = first.min(PLAYER_SPEED_MAX) - p.body.vel.dot(u);
+    (accel / DASH_POWER_RATE).clamp(MIN_POWER, MAX_POWER)
+}
+
+/// [`move_to`] arriving in `cycles`: the same turn, a dash paced by [`dash_power_for`].
+pub fn move_to_in(p: &Player, target: Vec2, turn_deg: f64, cycles: u32) -> Command {
     let rel = target - next_pos(p);
     let d = rel.norm();
     if d < 0.05 {
@@ -67,12 +115,11 @@ pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
     if off > turn_deg && (off > 90.0 || off > libm::atan2(0.5, d).to_degrees()) {
         return Command::Turn(turn_moment(p, ang));
     }
-    let forward = d * libm::cos(ang.to_radians());
-    Command::Dash((forward / DASH_POWER_RATE).clamp(MIN_POWER, MAX_POWER))
+    Command::Dash(dash_power_for(p, target, cycles))
 }
 
-/// Cycles `p` needs to bring `target` within its kickable area (with a safety buffer of
-/// a sixth of the kickable margin): the turns needed, then dashes at full power from its
+/// Cycles `p` needs to bring `target` within its kickable area (1.085 m, the
+/// `getMaximalKickDist` of `predictNrCyclesToPoint`): the turns needed, then dashes at full power from its
 /// current forward speed, each speed capped at 1.05 m/cycle and decayed by 0.4.
 pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
     Runner::new(p).count(target, u32::MAX)
@@ -111,8 +158,8 @@ fn dash_cover(n: u32, e: f64) -> f64 {
 const COVER_MARGIN: f64 = 1e-9;
 
 /// Distance within which [`cycles_to_reach`] counts a target reached, m: the kickable
-/// area less a sixth of the kickable margin.
-const REACH: f64 = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
+/// area, as the framework's interception counts.
+const REACH: f64 = KICKABLE_AREA;
 
 /// A player as the interception scan sees it: what [`cycles_to_reach`] needs of it that
 /// does not depend on the target, computed once per scan instead of once per cycle of the
@@ -375,36 +422,153 @@ pub fn intercept_point_on(p: &Player, path: &BallPath) -> (u32, Vec2) {
     Runner::new(p).intercept_point(path)
 }
 
-/// `intercept`: if the ball will be kickable next cycle anyway, turn toward it; if an
-/// opponent of `p` controls the ball (it is in one of `opponents`' kickable areas), go
-/// to where the ball is, since its free roll-out does not predict a dribbled ball; otherwise
-/// move to the interception point.
-pub fn intercept(p: &Player, ball: &Body, opponents: &[Player]) -> Command {
+/// `intercept(false)` for player `p` of `side` against `opponents`: `interceptClose`
+/// ([`intercept_close`]) when the ball is reached within 3 cycles or an opponent controls
+/// it (is within its kickable area; the ball's free roll-out does not predict a dribbled
+/// ball, so the simulator then goes to where the ball is); otherwise the interception
+/// point of [`intercept_point`], reached with dashes paced to arrive on the cycle the scan
+/// found (the horizon's 31 when none), or, when `p` drifts within 0.5 m of it anyway, a
+/// turn to the direction 0° of its own frame.
+pub fn intercept(p: &Player, ball: &Body, opponents: &[Player], side: Side) -> Command {
     let controlled = opponents
         .iter()
         .any(|o| o.body.pos.dist(ball.pos) < KICKABLE_AREA);
-    intercept_with(p, ball, predict_ball(ball, 1), controlled, || {
-        intercept_point(p, ball).1
+    let next = [predict_ball(ball, 1), predict_ball(ball, 2)];
+    intercept_with(p, ball, next, opponents, controlled, side, || {
+        intercept_point(p, ball)
     })
 }
 
-/// [`intercept`] given the ball's position next cycle, whether an opponent controls the
-/// ball, and the interception point (asked for only when needed).
+/// [`intercept`] given the ball's positions after 1 and 2 cycles, whether an opponent
+/// controls the ball, and the interception cycle and point (asked for only when needed).
 fn intercept_with(
     p: &Player,
     ball: &Body,
-    next_ball: Vec2,
+    next: [Vec2; 2],
+    opponents: &[Player],
     controlled: bool,
-    point: impl FnOnce() -> Vec2,
+    side: Side,
+    target: impl FnOnce() -> (u32, Vec2),
 ) -> Command {
-    let me = next_pos(p);
-    if me.dist(next_ball) < KICKABLE_AREA - KICKABLE_MARGIN / 6.0 {
-        return turn_body_to(p, next_ball);
-    }
+    let close = intercept_close(p, ball, next, opponents, side);
     if controlled {
-        return move_to(p, ball.pos, GET_OPEN_TURN_DEG);
+        return close.unwrap_or_else(|| move_to(p, ball.pos, GET_OPEN_TURN_DEG));
     }
-    move_to(p, point(), GET_OPEN_TURN_DEG)
+    let (cycles, point) = target();
+    if cycles < 3
+        && let Some(c) = close
+    {
+        return c;
+    }
+    // Where `p` ends without commands after up to 4 cycles (its speed decaying by 0.4).
+    let n = f64::from(cycles.min(4));
+    let drift = p.body.vel * ((1.0 - libm::pow(PLAYER_DECAY, n)) / (1.0 - PLAYER_DECAY));
+    if (p.body.pos + drift).dist(point) < 0.5 {
+        return turn_body_to(p, p.body.pos + Vec2::polar(1.0, side.field_dir(0.0)));
+    }
+    move_to_in(p, point, GET_OPEN_TURN_DEG, cycles)
+}
+
+/// Where `p` is after one dash of `power` (noiseless, the speed capped at 1.05 m/cycle), m.
+fn after_dash(p: &Player, power: f64) -> Vec2 {
+    let mut vel = p.body.vel + Vec2::polar(power * DASH_POWER_RATE, p.angle);
+    if vel.norm() > PLAYER_SPEED_MAX {
+        vel = vel.with_norm(PLAYER_SPEED_MAX);
+    }
+    p.body.pos + vel
+}
+
+/// `interceptClose` for `p` of `side`, the ball `next` after 1 and 2 cycles; `None` when
+/// it finds no command (the ball farther than 3 player and 2 ball cycles, or no sequence
+/// ends near it).
+///
+/// The one-dash interception is a dash to where the body line next cycle meets the
+/// circle of `0.3 + 0.085 + 0.7/6` m around the ball (of the two, the one farther forward
+/// in the side's frame, then the other), else a dash toward the ball, kept if it ends
+/// within 0.95 × 1.085 m of the ball; with an opponent within 3 m of `p` it is taken at
+/// once. Otherwise a turn to the side's 0° that leaves the ball within 0.8 × 1.085 m after
+/// one (or two) turns is taken when it ends within 25° of 0°; failing that, when `p` faces
+/// more than 25° away, a dash that stops it if that keeps the ball near after 2 cycles;
+/// then the turn, then the dash. (The framework's deliberate collision with the ball,
+/// `collideWithBall`, is not modelled.)
+pub fn intercept_close(
+    p: &Player,
+    ball: &Body,
+    next: [Vec2; 2],
+    opponents: &[Player],
+    side: Side,
+) -> Option<Command> {
+    let far = 3.0 * PLAYER_SPEED_MAX + (1.0 + BALL_DECAY) * BALL_SPEED_MAX + KICKABLE_AREA;
+    if p.body.pos.dist(ball.pos) > far {
+        return None;
+    }
+    let [b1, b2] = next;
+    let me1 = next_pos(p);
+    let near_after_dash =
+        |power: f64| after_dash(p, libm::trunc(power)).dist(b1) < 0.95 * KICKABLE_AREA;
+    let mut dash1 = None;
+    // The body line next cycle against the circle around the ball: |me1 + t·u − b1| = r.
+    let u = Vec2::polar(1.0, p.angle);
+    let w = me1 - b1;
+    let r = PLAYER_SIZE + BALL_SIZE + KICKABLE_MARGIN / 6.0;
+    let (half_b, c) = (u.dot(w), w.dot(w) - r * r);
+    let disc = half_b * half_b - c;
+    if disc >= 0.0 {
+        let root = libm::sqrt(disc);
+        let (mut s1, mut s2) = (me1 + u * (-half_b - root), me1 + u * (-half_b + root));
+        if side.own_x(s2) > side.own_x(s1) {
+            core::mem::swap(&mut s1, &mut s2);
+        }
+        for s in [s1, s2] {
+            let power = dash_power_for(p, s, 1);
+            if near_after_dash(power) {
+                dash1 = Some(Command::Dash(power));
+                break;
+            }
+        }
+    }
+    if dash1.is_none() {
+        let power = dash_power_for(p, b1, 1);
+        if near_after_dash(power) {
+            dash1 = Some(Command::Dash(power));
+        }
+    }
+    let opponent_close = opponents.iter().any(|o| o.body.pos.dist(p.body.pos) < 3.0);
+    if opponent_close && dash1.is_some() {
+        return dash1;
+    }
+    let des = side.field_dir(0.0);
+    let safe = 0.8 * KICKABLE_AREA;
+    let turn = turn_body_to(p, me1 + Vec2::polar(1.0, des));
+    // The body direction after a turn toward `des` at speed `speed` (noiseless).
+    let turned = |angle: f64, speed: f64| {
+        let m = (normalize_deg(des - angle) * (1.0 + INERTIA_MOMENT * speed))
+            .clamp(-MAX_MOMENT, MAX_MOMENT);
+        normalize_deg(angle + m / (1.0 + INERTIA_MOMENT * speed))
+    };
+    let aligned = |angle: f64| libm::fabs(normalize_deg(des - angle)) < 25.0;
+    let mut turn_ok = None;
+    let body1 = turned(p.angle, p.body.vel.norm());
+    if me1.dist(b1) < safe {
+        turn_ok = Some(turn);
+        if aligned(body1) {
+            return turn_ok;
+        }
+    }
+    let v1 = p.body.vel * PLAYER_DECAY;
+    if (me1 + v1).dist(b2) < safe {
+        turn_ok = Some(turn);
+        if aligned(turned(body1, v1.norm())) {
+            return turn_ok;
+        }
+    }
+    if !aligned(p.angle) {
+        let power = dash_power_for(p, p.body.pos, 1);
+        if after_dash(p, power).dist(b2) < safe {
+            return Some(Command::Dash(power));
+        }
+    }
+    turn_ok.or(dash1)
 }
 
 /// The index of the player of `set` with the fewest interception cycles (ties: lowest
@@ -842,18 +1006,26 @@ impl Scene {
         fastest_on(view.keepers, &self.path)
     }
 
-    /// [`intercept`] for keeper `me` against the takers, given its interception point
-    /// (from [`Scene::fastest_keeper`]).
-    pub fn keeper_intercept(&self, view: &View<'_>, me: usize, point: Vec2) -> Command {
+    /// [`intercept`] for keeper `me` against the takers, given its interception cycle and
+    /// point (from [`Scene::fastest_keeper`]).
+    pub fn keeper_intercept(
+        &self,
+        view: &View<'_>,
+        me: usize,
+        cycles: u32,
+        point: Vec2,
+    ) -> Command {
         let controlled = self.taker_ball[..self.takers]
             .iter()
             .any(|&d| d < KICKABLE_AREA);
         intercept_with(
             &view.keepers[me],
             view.ball,
-            self.path.at(1),
+            [self.path.at(1), self.path.at(2)],
+            view.takers,
             controlled,
-            || point,
+            Side::Left,
+            || (cycles, point),
         )
     }
 
@@ -891,9 +1063,15 @@ impl Scene {
             return turn_body_to(p, ball.pos);
         }
         let controlled = keepers.iter().any(|&d| d < KICKABLE_AREA);
-        intercept_with(p, ball, self.path.at(1), controlled, || {
-            intercept_point_on(p, &self.path).1
-        })
+        intercept_with(
+            p,
+            ball,
+            [self.path.at(1), self.path.at(2)],
+            view.keepers,
+            controlled,
+            Side::Right,
+            || intercept_point_on(p, &self.path),
+        )
     }
 }
 
