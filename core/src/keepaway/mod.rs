@@ -40,7 +40,7 @@
 //!
 //! **Actions** (`K`): 0 = HoldBall; `a ≥ 1` = pass to the `a`-th closest teammate. A
 //! pass that needs several kicks is carried on without a new decision while the ball
-//! stays kickable (at most [`MAX_PASS_KICKS`] kicks).
+//! stays kickable (as the framework does, with no limit on the kicks).
 //!
 //! **Transition**, per cycle: every player picks one command (dash, turn or kick) from
 //! the state at the start of the cycle; turns apply at once, dashes and kicks add
@@ -81,8 +81,7 @@
 //!   interception is a scan of the ball's free roll-out with a turn-then-dash cycle
 //!   count ([`skills::cycles_to_reach`]); a ball in an opponent's kickable area is chased
 //!   where it is ([`skills::intercept`]); `moveToPos` accepts a lateral miss below 0.5 m
-//!   near its target ([`skills::move_to`]); a pass decision takes at most
-//!   [`MAX_PASS_KICKS`] kicks.
+//!   near its target ([`skills::move_to`]).
 //!
 //! # Modules
 //! [`physics`] (server model), [`skills`] (player skills), [`state`] (state variables
@@ -108,8 +107,6 @@ pub const MAX_KEEPERS: usize = 6;
 pub const MAX_TAKERS: usize = 5;
 /// Cycles a taker must be within the kickable area to take the ball (rcssserver ≥ 10.0.4).
 pub const TURNOVER_CYCLES: u32 = 4;
-/// The most kicks one pass decision may take before the keeper decides again.
-pub const MAX_PASS_KICKS: u32 = 10;
 /// Holding distance ratio of the keepers' HoldBall (`holdBall(0.7)`).
 pub const KEEPER_HOLD_RATIO: f64 = 0.7;
 
@@ -266,7 +263,6 @@ struct KeeperMemory {
     last_decision: Option<u32>,
     last_action: usize,
     last_kick_cycle: Option<u32>,
-    pass_kicks: u32,
     /// The action for the current cycle, if already chosen.
     now: Option<usize>,
 }
@@ -577,16 +573,13 @@ impl Keepaway {
 
     fn continues_pass(&self, keeper: usize) -> bool {
         let m = &self.memory[keeper];
-        m.last_action > 0
-            && m.last_kick_cycle.is_some_and(|c| c + 1 == self.cycle)
-            && m.pass_kicks < MAX_PASS_KICKS
+        m.last_action > 0 && m.last_kick_cycle.is_some_and(|c| c + 1 == self.cycle)
     }
 
     fn record_decision(&mut self, keeper: usize, action: usize) {
         let m = &mut self.memory[keeper];
         m.last_decision = Some(self.cycle);
         m.last_action = action;
-        m.pass_kicks = 0;
         m.now = Some(action);
     }
 
@@ -640,29 +633,22 @@ impl Keepaway {
         scene: &skills::Scene,
         fastest: (usize, u32, Vec2),
         field: &skills::OpenField,
-    ) -> (Command, bool) {
+    ) -> Command {
         let view = self.view();
         let p = &self.keepers[i];
         if let Some(action) = self.memory[i].now {
             if action == 0 {
-                return (
-                    skills::hold_ball(p, &self.ball, self.takers(), KEEPER_HOLD_RATIO),
-                    false,
-                );
+                return skills::hold_ball(p, &self.ball, self.takers(), KEEPER_HOLD_RATIO);
             }
             let (ki, _) = self.sorted(i);
             let target = self.keepers[ki[action]].body.pos;
-            let (cmd, _) = skills::pass_to(p, &self.ball, target, self.takers());
-            return (cmd, true);
+            return skills::pass_to(p, &self.ball, target, self.takers());
         }
         if fastest.0 == i {
             // The interception point is the one the fastest-to-ball scan found.
-            (
-                scene.keeper_intercept(&view, i, fastest.1, fastest.2),
-                false,
-            )
+            scene.keeper_intercept(&view, i, fastest.1, fastest.2)
         } else {
-            (skills::get_open(&view, i, field), false)
+            skills::get_open(&view, i, field)
         }
     }
 
@@ -680,7 +666,7 @@ impl Keepaway {
         let scene = skills::Scene::new(&view);
         let fastest = scene.fastest_keeper(&view);
         self.field.score(&view, scene.path().at(fastest.1));
-        let mut kc = [(Command::None, false); MAX_KEEPERS];
+        let mut kc = [Command::None; MAX_KEEPERS];
         for (i, c) in kc.iter_mut().enumerate().take(k) {
             *c = self.keeper_command(i, &scene, fastest, &self.field);
         }
@@ -689,7 +675,7 @@ impl Keepaway {
         for (j, c) in tc.iter_mut().enumerate().take(t) {
             *c = scene.taker(&view, j, fastest.0, &mut mark);
         }
-        for (i, &(c, _)) in kc.iter().enumerate().take(k) {
+        for (i, &c) in kc.iter().enumerate().take(k) {
             physics::apply_command(&mut self.keepers[i], &mut self.ball, c, rng);
         }
         for (j, &c) in tc.iter().enumerate().take(t) {
@@ -703,13 +689,9 @@ impl Keepaway {
             physics::move_player(&mut p.body, rng);
         }
         self.resolve_collisions();
-        for (i, &(_, passing)) in kc.iter().enumerate().take(k) {
-            let m = &mut self.memory[i];
+        for m in &mut self.memory[..k] {
             if m.now.take().is_some() {
                 m.last_kick_cycle = Some(self.cycle);
-                if passing {
-                    m.pass_kicks += 1;
-                }
             }
         }
         self.cycle += 1;

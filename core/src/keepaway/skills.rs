@@ -616,14 +616,65 @@ pub fn kick_close_to_body(p: &Player, ball: &Body, ang: f64, ratio: f64) -> Comm
     Command::Kick(power.min(MAX_POWER), need.dir() - p.angle)
 }
 
-/// `freezeBall`: the kick that cancels the ball's velocity (as far as 100 power allows).
+/// `freezeBall`: the kick that cancels the ball's velocity (as far as 100 power allows),
+/// kept when the ball it leaves (predicted as the framework does, with the power and
+/// direction truncated to whole numbers) lies within 0.8 × 1.085 m of `p` next cycle;
+/// otherwise the kick toward the point `min(0.7 × 1.085, d − 0.1)` m from `p`'s next
+/// position on the line to the ball (`d` that distance, m), which keeps the ball close
+/// while `p` moves ([`accelerate_ball_to`]).
 pub fn freeze_ball(p: &Player, ball: &Body) -> Command {
     let rate = kick_power_rate(p, ball.pos);
     if rate <= 0.0 {
         return Command::None;
     }
-    let need = ball.vel * -1.0;
-    Command::Kick((need.norm() / rate).min(MAX_POWER), need.dir() - p.angle)
+    let power = (ball.vel.norm() / rate).min(MAX_POWER);
+    let dir = normalize_deg(ball.vel.dir() + 180.0 - p.angle);
+    let mut vel = ball.vel
+        + Vec2::polar(
+            rate * libm::trunc(power),
+            normalize_deg(libm::trunc(dir) + p.angle),
+        );
+    if vel.norm() > BALL_SPEED_MAX {
+        vel = vel.with_norm(BALL_SPEED_MAX);
+    }
+    let me = next_pos(p);
+    if (ball.pos + vel).dist(me) < 0.8 * KICKABLE_AREA {
+        return Command::Kick(power, dir);
+    }
+    let to = ball.pos - me;
+    let keep = me + Vec2::polar((0.7 * KICKABLE_AREA).min(to.norm() - 0.1), to.dir());
+    accelerate_ball_to(p, ball, keep - ball.pos)
+}
+
+/// `accelerateBallToVelocity`: the kick that gives the ball the velocity `vel_des`
+/// (m/cycle) when the acceleration needed is below 2.7 m/cycle² and at most 100 power;
+/// otherwise a full-power kick whose direction is corrected for the ball's velocity
+/// across `vel_des`, so that the ball leaves along `vel_des`, slower.
+pub fn accelerate_ball_to(p: &Player, ball: &Body, vel_des: Vec2) -> Command {
+    let rate = kick_power_rate(p, ball.pos);
+    if rate <= 0.0 {
+        return Command::None;
+    }
+    let need = vel_des - ball.vel;
+    if need.norm() < BALL_ACCEL_MAX {
+        let power = need.norm() / rate;
+        if power <= MAX_POWER {
+            return Command::Kick(power, normalize_deg(need.dir() - p.angle));
+        }
+    }
+    let dir = full_power_dir(rate, ball.vel, vel_des);
+    Command::Kick(MAX_POWER, normalize_deg(dir - p.angle))
+}
+
+/// The field direction, degrees, of a full-power kick (`rate × 100` m/cycle) that sends a
+/// ball moving at `ball_vel` along `vel_des`: `vel_des`'s direction less the asin of the
+/// ball's speed across it over the kick's (clamped to ±90°, as `asinDeg`).
+fn full_power_dir(rate: f64, ball_vel: Vec2, vel_des: Vec2) -> f64 {
+    let dir = vel_des.dir();
+    let u = Vec2::polar(1.0, dir);
+    let across = u.x * ball_vel.y - u.y * ball_vel.x;
+    let ratio = (across / (rate * MAX_POWER)).clamp(-1.0, 1.0);
+    dir - libm::asin(ratio).to_degrees()
 }
 
 /// `holdBall(dist_ratio)`: keep the ball on the side away from the nearest opponent
@@ -668,42 +719,50 @@ pub fn kick_speed_to_travel(d: f64, end: f64) -> f64 {
     end * libm::pow(r, libm::round(n))
 }
 
-/// `directPass` / `kickTo(target, 1.2)`: one kick when the needed power is at most 105
-/// (130 with an opponent within 2 m), a full-power kick when the ideal speed exceeds the
-/// ball's maximum, otherwise a repositioning kick (the multi-kick pass, continued next
-/// cycle). Returns the command and whether it sent the ball toward `target`.
-pub fn pass_to(p: &Player, ball: &Body, target: Vec2, opponents: &[Player]) -> (Command, bool) {
+/// `directPass` / `kickTo(target, 1.2)`: the ball's desired velocity is
+/// [`kick_speed_to_travel`] toward `target`, shortened (or lengthened) by the player and
+/// ball radii when kicking it so would send it through the kicker's body next cycle.
+/// When that speed exceeds the ball's 3 m/cycle, a full-power kick along it
+/// ([`accelerate_ball_to`]) if the ball would leave faster than 0.85 × 2.7 m/cycle, else
+/// [`freeze_ball`] when the ball lies well for a kick (power rate above 0.85 × 0.027),
+/// else a repositioning kick; otherwise [`accelerate_ball_to`] when the power needed is at
+/// most 105 (130 with an opponent within 2 m of the ball), else a repositioning kick
+/// ([`kick_close_to_body`] at 0°, ratio 0.16; the pass goes on next cycle).
+pub fn pass_to(p: &Player, ball: &Body, target: Vec2, opponents: &[Player]) -> Command {
     let rate = kick_power_rate(p, ball.pos);
     if rate <= 0.0 {
-        return (Command::None, false);
+        return Command::None;
     }
     let to = target - ball.pos;
-    let speed = kick_speed_to_travel(to.norm(), PASS_END_SPEED);
-    let vel_des = Vec2::polar(speed.min(BALL_SPEED_MAX), to.dir());
-    let need = vel_des - ball.vel;
-    let power = need.norm() / rate;
-    // A kick through the kicker's own body would collide: reposition instead.
-    let blocked = (ball.pos + vel_des).dist(next_pos(p)) < PLAYER_SIZE + BALL_SIZE;
-    if !blocked {
-        if speed > BALL_SPEED_MAX {
-            if rate * MAX_POWER > 0.85 * BALL_ACCEL_MAX {
-                return (Command::Kick(MAX_POWER, need.dir() - p.angle), true);
-            }
-            if rate > 0.85 * KICK_POWER_RATE {
-                return (freeze_ball(p, ball), false);
-            }
+    let mut vel_des = Vec2::polar(kick_speed_to_travel(to.norm(), PASS_END_SPEED), to.dir());
+    let body = PLAYER_SIZE + BALL_SIZE;
+    if next_pos(p).dist(ball.pos + vel_des) < body {
+        // Stop short of the body's projection on the ball's line, or pass beyond it.
+        let along = libm::fabs((p.body.pos - ball.pos).dot(vel_des.with_norm(1.0)));
+        let len = if vel_des.norm() < along {
+            along - body
         } else {
-            let pressed = opponents.iter().any(|o| o.body.pos.dist(p.body.pos) < 2.0);
-            let limit = if pressed { 1.30 } else { 1.05 } * MAX_POWER;
-            if power <= limit {
-                return (
-                    Command::Kick(power.min(MAX_POWER), need.dir() - p.angle),
-                    true,
-                );
-            }
-        }
+            along + body
+        };
+        vel_des = Vec2::polar(len, vel_des.dir());
     }
-    (kick_close_to_body(p, ball, 0.0, 0.16), false)
+    let opponent_near_ball = opponents.iter().any(|o| o.body.pos.dist(ball.pos) < 2.0);
+    if vel_des.norm() > BALL_SPEED_MAX {
+        let dir = full_power_dir(rate, ball.vel, vel_des);
+        let leaves = (ball.vel + Vec2::polar(rate * MAX_POWER, dir)).norm();
+        if leaves > 0.85 * BALL_ACCEL_MAX {
+            return accelerate_ball_to(p, ball, vel_des);
+        }
+        if rate > 0.85 * KICK_POWER_RATE {
+            return freeze_ball(p, ball);
+        }
+        return kick_close_to_body(p, ball, 0.0, 0.16);
+    }
+    let power = (vel_des - ball.vel).norm() / rate;
+    if power <= 1.05 * MAX_POWER || (opponent_near_ball && power <= 1.30 * MAX_POWER) {
+        return accelerate_ball_to(p, ball, vel_des);
+    }
+    kick_close_to_body(p, ball, 0.0, 0.16)
 }
 
 /// Whether `q` lies in the cone from `from` to `to` (ratio [`CONE_RATIO`]): its
