@@ -79,8 +79,10 @@ fn keepaway_fingerprint(r: &Records) -> u64 {
 
 /// Recorded from the reduced run below with the v1 record code (main at b36bd41).
 const MC_FINGERPRINT: u64 = 0x1bfd_3999_1127_990b;
-/// Recorded from the reduced table below with the v1 record code (main at b36bd41).
-const KEEPAWAY_FINGERPRINT: u64 = 0x228d_d54f_7d60_f5e5;
+/// Recorded from the reduced table below with the v1 record code (main at b36bd41); changed
+/// with the skill fixes of issue 16 (`docs/notes/keepaway-skill-fixes.md`), which alter the
+/// simulator's episodes (it was `0x228d_d54f_7d60_f5e5`).
+const KEEPAWAY_FINGERPRINT: u64 = 0x3f80_af9e_7e36_cda0;
 
 #[test]
 fn reduced_mountain_car_run_keeps_its_numbers() {

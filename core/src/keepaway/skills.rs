@@ -677,34 +677,47 @@ fn full_power_dir(rate: f64, ball_vel: Vec2, vel_des: Vec2) -> f64 {
     dir - libm::asin(ratio).to_degrees()
 }
 
-/// `holdBall(dist_ratio)`: keep the ball on the side away from the nearest opponent
-/// (within 5 m, 45° off the line from the opponent, away from its body direction), or in
-/// front when no opponent is near; when the ball already rests near that point, turn
-/// toward (52.5, 0) as the framework does.
+/// `holdBall(dist_ratio)` for a keeper ([`hold_ball_on`] on the left side).
 pub fn hold_ball(p: &Player, ball: &Body, opponents: &[Player], dist_ratio: f64) -> Command {
+    hold_ball_on(p, ball, opponents, dist_ratio, Side::Left)
+}
+
+/// `holdBall(dist_ratio)` for `p` of `side`: keep the ball 45° off the line from the
+/// opponent closest to the ball when that opponent is within 5 m of the ball, on the side
+/// away from its body direction, else straight ahead ([`kick_close_to_body`]). When the
+/// ball already lies within 0.3 m of the point `dist_ratio` m from `p` in that direction
+/// (the framework takes the body-relative angle as a direction of its own frame), and a
+/// turn toward the opponents' goal, (52.5, 0) in the side's frame, leaves it within
+/// 0.85 × 1.085 m next cycle, that turn instead.
+pub fn hold_ball_on(
+    p: &Player,
+    ball: &Body,
+    opponents: &[Player],
+    dist_ratio: f64,
+    side: Side,
+) -> Command {
     let me = p.body.pos;
     let near = opponents
         .iter()
         .map(|o| (o, o.body.pos.dist(ball.pos)))
         .min_by(|a, b| a.1.total_cmp(&b.1));
     let mut ang = 0.0;
-    if let Some((opp, _)) = near
-        && opp.body.pos.dist(me) < 5.0
+    if let Some((opp, d)) = near
+        && d < 5.0
     {
         let away = (me - opp.body.pos).dir();
-        let side = normalize_deg(opp.angle - away);
-        let sign = if side > 0.0 { -1.0 } else { 1.0 };
+        let heading = normalize_deg(opp.angle - away);
+        let sign = if heading > 0.0 { -1.0 } else { 1.0 };
         ang = normalize_deg(away + sign * 45.0 - p.angle);
     }
-    let dist = PLAYER_SIZE + BALL_SIZE + KICKABLE_MARGIN * dist_ratio;
-    let point = next_pos(p) + Vec2::polar(dist, p.angle + ang);
-    let b1 = predict_ball(ball, 1);
-    if b1.dist(point) < 0.3 && b1.dist(next_pos(p)) < 0.85 * KICKABLE_AREA {
-        let turn = turn_body_to(p, Vec2::new(52.5, 0.0));
-        if let Command::Turn(m) = turn
-            && libm::fabs(m) > 1.0
-        {
-            return turn;
+    if ball
+        .pos
+        .dist(me + Vec2::polar(dist_ratio, side.field_dir(ang)))
+        < 0.3
+    {
+        let goal = Vec2::new(side.own_x(Vec2::new(52.5, 0.0)), 0.0);
+        if predict_ball(ball, 1).dist(next_pos(p)) < 0.85 * KICKABLE_AREA {
+            return turn_body_to(p, goal);
         }
     }
     kick_close_to_body(p, ball, ang, dist_ratio)
@@ -1108,7 +1121,7 @@ impl Scene {
         };
         let rank = (0..takers.len()).filter(|&i| i != me && closer(i)).count();
         if d_me < KICKABLE_AREA && rank == 0 {
-            return hold_ball(p, ball, view.keepers, 0.3);
+            return hold_ball_on(p, ball, view.keepers, 0.3, Side::Right);
         }
         if takers.len() > 2 && rank >= 2 {
             let mark = *mark.get_or_insert_with(|| Mark::new(view, fastest_keeper));
