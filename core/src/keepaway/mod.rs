@@ -42,7 +42,7 @@
 //!
 //! **Actions** (`K`): 0 = HoldBall; `a ≥ 1` = pass to the `a`-th closest teammate. A
 //! pass that needs several kicks is carried on without a new decision while the ball
-//! stays kickable (at most [`MAX_PASS_KICKS`] kicks).
+//! stays kickable (as the framework does, with no limit on the kicks).
 //!
 //! **Transition**, per cycle: every player picks one command (dash, turn or kick) from
 //! the state at the start of the cycle; turns apply at once, dashes and kicks add
@@ -85,8 +85,7 @@
 //!   interception is a scan of the ball's free roll-out with a turn-then-dash cycle
 //!   count ([`skills::cycles_to_reach`]); a ball in an opponent's kickable area is chased
 //!   where it is ([`skills::intercept`]); `moveToPos` accepts a lateral miss below 0.5 m
-//!   near its target ([`skills::move_to`]); a pass decision takes at most
-//!   [`MAX_PASS_KICKS`] kicks; the marking taker faces the ball instead of turning ±80°.
+//!   near its target ([`skills::move_to`]).
 //!
 //! # Modules
 //! [`physics`] (server model), [`perception`] (what each player knows), [`skills`]
@@ -115,8 +114,6 @@ pub const MAX_KEEPERS: usize = 6;
 pub const MAX_TAKERS: usize = 5;
 /// Cycles a taker must be within the kickable area to take the ball (rcssserver ≥ 10.0.4).
 pub const TURNOVER_CYCLES: u32 = 4;
-/// The most kicks one pass decision may take before the keeper decides again.
-pub const MAX_PASS_KICKS: u32 = 10;
 /// Holding distance ratio of the keepers' HoldBall (`holdBall(0.7)`).
 pub const KEEPER_HOLD_RATIO: f64 = 0.7;
 
@@ -282,7 +279,6 @@ struct KeeperMemory {
     last_decision: Option<u32>,
     last_action: usize,
     last_kick_cycle: Option<u32>,
-    pass_kicks: u32,
     /// The action for the current cycle, if already chosen.
     now: Option<usize>,
 }
@@ -654,16 +650,13 @@ impl Keepaway {
 
     fn continues_pass(&self, keeper: usize) -> bool {
         let m = &self.memory[keeper];
-        m.last_action > 0
-            && m.last_kick_cycle.is_some_and(|c| c + 1 == self.cycle)
-            && m.pass_kicks < MAX_PASS_KICKS
+        m.last_action > 0 && m.last_kick_cycle.is_some_and(|c| c + 1 == self.cycle)
     }
 
     fn record_decision(&mut self, keeper: usize, action: usize) {
         let m = &mut self.memory[keeper];
         m.last_decision = Some(self.cycle);
         m.last_action = action;
-        m.pass_kicks = 0;
         m.now = Some(action);
     }
 
@@ -713,7 +706,6 @@ impl Keepaway {
                 let m = &mut self.memory[i];
                 m.now = Some(0);
                 m.last_action = 0;
-                m.pass_kicks = 0;
                 continue;
             }
             let action = match self.config.policy {
@@ -743,26 +735,22 @@ impl Keepaway {
         scene: &skills::Scene,
         fastest: (usize, u32, Vec2),
         field: &skills::OpenField,
-    ) -> (Command, bool) {
+    ) -> Command {
         let view = self.view();
         let p = &self.keepers[i];
         if let Some(action) = self.memory[i].now {
             if action == 0 {
-                return (
-                    skills::hold_ball(p, &self.ball, self.takers(), KEEPER_HOLD_RATIO),
-                    false,
-                );
+                return skills::hold_ball(p, &self.ball, self.takers(), KEEPER_HOLD_RATIO);
             }
             let (ki, _) = Self::sorted(&view, i);
             let target = self.keepers[ki[action]].body.pos;
-            let (cmd, _) = skills::pass_to(p, &self.ball, target, self.takers());
-            return (cmd, true);
+            return skills::pass_to(p, &self.ball, target, self.takers());
         }
         if fastest.0 == i {
             // The interception point is the one the fastest-to-ball scan found.
-            (scene.keeper_intercept(&view, i, fastest.2), false)
+            scene.keeper_intercept(&view, i, fastest.1, fastest.2)
         } else {
-            (skills::get_open(&view, i, field), false)
+            skills::get_open(&view, i, field)
         }
     }
 
@@ -772,7 +760,7 @@ impl Keepaway {
             Perception::Full => self.full_commands(),
             Perception::Server => self.server_commands(),
         };
-        for (i, &(c, _)) in kc.iter().enumerate().take(k) {
+        for (i, &c) in kc.iter().enumerate().take(k) {
             physics::apply_command(&mut self.keepers[i], &mut self.ball, c, rng);
         }
         for (j, &c) in tc.iter().enumerate().take(t) {
@@ -786,13 +774,9 @@ impl Keepaway {
             physics::move_player(&mut p.body, rng);
         }
         self.resolve_collisions();
-        for (i, &(_, passing)) in kc.iter().enumerate().take(k) {
-            let m = &mut self.memory[i];
+        for m in &mut self.memory[..k] {
             if m.now.take().is_some() {
                 m.last_kick_cycle = Some(self.cycle);
-                if passing {
-                    m.pass_kicks += 1;
-                }
             }
         }
         self.cycle += 1;
@@ -803,7 +787,7 @@ impl Keepaway {
 
     /// Every player's command under [`Perception::Full`], with whether each keeper's
     /// is a pass kick.
-    fn full_commands(&mut self) -> ([(Command, bool); MAX_KEEPERS], [Command; MAX_TAKERS]) {
+    fn full_commands(&mut self) -> ([Command; MAX_KEEPERS], [Command; MAX_TAKERS]) {
         let (k, t) = (self.config.keepers, self.config.takers);
         // Every command is chosen from the state at the start of the cycle, so what
         // several skills read (the ball's roll-out, distances to the ball, the keepers'
@@ -817,7 +801,7 @@ impl Keepaway {
         let scene = skills::Scene::new(&view);
         let fastest = scene.fastest_keeper(&view);
         self.field.score(&view, scene.path().at(fastest.1));
-        let mut kc = [(Command::None, false); MAX_KEEPERS];
+        let mut kc = [Command::None; MAX_KEEPERS];
         for (i, c) in kc.iter_mut().enumerate().take(k) {
             *c = self.keeper_command(i, &scene, fastest, &self.field);
         }
@@ -896,46 +880,42 @@ impl Keepaway {
     /// Every player's command under [`Perception::Server`], each from its own world model,
     /// as sent (whole numbers); records what each says and which kicks the server will
     /// execute.
-    fn server_commands(&mut self) -> ([(Command, bool); MAX_KEEPERS], [Command; MAX_TAKERS]) {
+    fn server_commands(&mut self) -> ([Command; MAX_KEEPERS], [Command; MAX_TAKERS]) {
         let (k, t) = (self.config.keepers, self.config.takers);
         let half = Vec2::new(self.config.length / 2.0, self.config.width / 2.0);
         let now = self.time;
-        let mut kc = [(Command::None, false); MAX_KEEPERS];
+        let mut kc = [Command::None; MAX_KEEPERS];
         let mut tc = [Command::None; MAX_TAKERS];
         for (i, c) in kc.iter_mut().enumerate().take(k) {
             let me = Who {
                 keeper: true,
                 index: i,
             };
-            let (cmd, passing) = if let Some(action) = self.memory[i].now {
+            let cmd = if let Some(action) = self.memory[i].now {
                 let view = self.models[i].view(k, t, half);
                 let p = &view.keepers[i];
                 if action == 0 {
-                    (
-                        skills::hold_ball(p, view.ball, view.takers, KEEPER_HOLD_RATIO),
-                        false,
-                    )
+                    skills::hold_ball(p, view.ball, view.takers, KEEPER_HOLD_RATIO)
                 } else {
                     let (ki, _) = Self::sorted(&view, i);
                     let target = view.keepers[ki[action]].body.pos;
-                    (skills::pass_to(p, view.ball, target, view.takers).0, true)
+                    skills::pass_to(p, view.ball, target, view.takers)
                 }
             } else if !self.models[i].ball_known(now) {
-                (self.models[i].search(me, now), false)
+                self.models[i].search(me, now)
             } else {
                 let view = self.models[i].view(k, t, half);
                 let scene = skills::Scene::new(&view);
                 let fastest = scene.fastest_keeper(&view);
-                let cmd = if fastest.0 == i {
-                    scene.keeper_intercept(&view, i, fastest.2)
+                if fastest.0 == i {
+                    scene.keeper_intercept(&view, i, fastest.1, fastest.2)
                 } else {
                     // The kept grid, scored for this keeper's view (see `field`).
                     self.field.score(&view, scene.path().at(fastest.1));
                     skills::get_open(&view, i, &self.field)
-                };
-                (cmd, false)
+                }
             };
-            *c = (perception::as_sent(cmd), passing);
+            *c = perception::as_sent(cmd);
         }
         for (j, c) in tc.iter_mut().enumerate().take(t) {
             let o = MAX_KEEPERS + j;
@@ -953,7 +933,7 @@ impl Keepaway {
             };
             *c = perception::as_sent(cmd);
         }
-        let commands = kc[..k].iter().map(|c| c.0).chain(tc[..t].iter().copied());
+        let commands = kc[..k].iter().chain(&tc[..t]).copied();
         for (o, cmd) in self.model_indices().zip(commands) {
             let who = Self::who(o);
             self.said[o] = self.models[o].say(who, cmd, k, t, now);
@@ -1058,7 +1038,7 @@ mod tests {
         sim.prepare_cycle(rng).unwrap();
         let (kc, tc) = sim.server_commands();
         if o < MAX_KEEPERS {
-            kc[o].0
+            kc[o]
         } else {
             tc[o - MAX_KEEPERS]
         }
