@@ -7,8 +7,9 @@
 //! single number of these runs, or a record file that does not read back exactly, fails
 //! here.
 
+use td_transfer::keepaway::Perception;
 use td_transfer::reading::Reading;
-use td_transfer_lab::keepaway::experiment::{Condition, Method, TableSpec, run_trials};
+use td_transfer_lab::keepaway::experiment::{Condition, Method, RunOptions, TableSpec, run_trials};
 use td_transfer_lab::keepaway::records::{self as kr, Records};
 use td_transfer_lab::mountain_car::experiment::{Settings, TrialResult, run_trial};
 use td_transfer_lab::mountain_car::records::{self as mr, RecordSettings};
@@ -79,8 +80,12 @@ fn keepaway_fingerprint(r: &Records) -> u64 {
 
 /// Recorded from the reduced run below with the v1 record code (main at b36bd41).
 const MC_FINGERPRINT: u64 = 0x1bfd_3999_1127_990b;
-/// Recorded from the reduced table below with the v1 record code (main at b36bd41).
-const KEEPAWAY_FINGERPRINT: u64 = 0x228d_d54f_7d60_f5e5;
+/// Recorded from the reduced table below with the v1 record code (main at b36bd41); changed
+/// with the skill fixes of issue 16 (`docs/notes/keepaway-skill-fixes.md`), which alter the
+/// simulator's episodes (it was `0x228d_d54f_7d60_f5e5`).
+const KEEPAWAY_FINGERPRINT: u64 = 0x3f80_af9e_7e36_cda0;
+/// Recorded from the same reduced table under server perception, with the skill fixes.
+const KEEPAWAY_SERVER_FINGERPRINT: u64 = 0x8b11_7260_e133_4329;
 
 #[test]
 fn reduced_mountain_car_run_keeps_its_numbers() {
@@ -97,6 +102,19 @@ fn reduced_mountain_car_run_keeps_its_numbers() {
 
 #[test]
 fn reduced_keepaway_table_keeps_its_numbers() {
+    let fp = reduced_keepaway_fingerprint(Perception::Full);
+    assert_eq!(fp, KEEPAWAY_FINGERPRINT, "fingerprint {fp:#018x}");
+}
+
+#[test]
+fn reduced_keepaway_table_with_server_perception_keeps_its_numbers() {
+    let fp = reduced_keepaway_fingerprint(Perception::Server);
+    assert_eq!(fp, KEEPAWAY_SERVER_FINGERPRINT, "fingerprint {fp:#018x}");
+}
+
+/// The fingerprint of a reduced Table 6 (2 trials, 0.05 h, 40-episode sources) under
+/// `perception`, after a round trip through the record file.
+fn reduced_keepaway_fingerprint(perception: Perception) -> u64 {
     let row = |source, source_episodes, method| Condition {
         source,
         source_episodes,
@@ -114,18 +132,22 @@ fn reduced_keepaway_table_keeps_its_numbers() {
             row(Some((3, 2)), 40, Method::NearestAgents),
         ],
     };
-    let (sources, runs) = run_trials(&spec, 5, &[0, 1], Reading::PAPER, 0.05, 2, &|| {}).unwrap();
+    let options = RunOptions {
+        perception,
+        ..RunOptions::default()
+    };
+    let (sources, runs) = run_trials(&spec, 5, &[0, 1], options, 0.05, 2, &|| {}).unwrap();
     let records = Records {
         table: 6,
         seed: 5,
         trials: 2,
         max_hours: 0.05,
         reading: Reading::PAPER,
+        perception,
         sources,
         runs,
     };
     let back = kr::records_from_str(&kr::records_to_string(&records)).unwrap();
     assert_eq!(back, records);
-    let fp = keepaway_fingerprint(&back);
-    assert_eq!(fp, KEEPAWAY_FINGERPRINT, "fingerprint {fp:#018x}");
+    keepaway_fingerprint(&back)
 }

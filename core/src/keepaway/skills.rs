@@ -32,6 +32,36 @@ pub struct View<'a> {
     pub half: Vec2,
 }
 
+/// The team a player belongs to, which fixes the frame its skills think in (the UvA
+/// world model's, with its own goal on the left): the keepers start the server first
+/// and play on the left, in the field's frame; the takers play on the right, whose frame
+/// is the field's turned by 180°.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The keepers.
+    Left,
+    /// The takers.
+    Right,
+}
+
+impl Side {
+    /// The field direction, degrees, of the direction `deg` of the side's own frame.
+    pub fn field_dir(self, deg: f64) -> f64 {
+        match self {
+            Side::Left => normalize_deg(deg),
+            Side::Right => normalize_deg(deg + 180.0),
+        }
+    }
+
+    /// The x coordinate, m, of the field point `v` in the side's own frame.
+    pub fn own_x(self, v: Vec2) -> f64 {
+        match self {
+            Side::Left => v.x,
+            Side::Right => -v.x,
+        }
+    }
+}
+
 /// Where `p` will be next cycle without a command, m.
 pub fn next_pos(p: &Player) -> Vec2 {
     p.body.pos + p.body.vel
@@ -50,8 +80,26 @@ pub fn turn_body_to(p: &Player, target: Vec2) -> Command {
 
 /// `moveToPos`: turn if the target is more than `turn_deg` degrees off the body
 /// direction, else dash with the power that brings the player as close to the target as
-/// one cycle allows.
+/// one cycle allows ([`dash_power_for`] over one cycle).
 pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
+    move_to_in(p, target, turn_deg, 1)
+}
+
+/// `getPowerForDash`: the dash power that paces `p` to cover its forward distance to
+/// `target` in `cycles` (at least 1) dashes: the first speed of a series decaying by 0.4
+/// per cycle that sums to that distance, capped at 1.05 m/cycle, less the forward speed
+/// it already has, over the 0.006 m/cycle² per power unit, within [−100, 100].
+pub fn dash_power_for(p: &Player, target: Vec2, cycles: u32) -> f64 {
+    let u = Vec2::polar(1.0, p.angle);
+    let dist = (target - p.body.pos).dot(u);
+    let n = f64::from(cycles.max(1));
+    let first = dist * (1.0 - PLAYER_DECAY) / (1.0 - libm::pow(PLAYER_DECAY, n));
+    let accel = first.min(PLAYER_SPEED_MAX) - p.body.vel.dot(u);
+    (accel / DASH_POWER_RATE).clamp(MIN_POWER, MAX_POWER)
+}
+
+/// [`move_to`] arriving in `cycles`: the same turn, a dash paced by [`dash_power_for`].
+pub fn move_to_in(p: &Player, target: Vec2, turn_deg: f64, cycles: u32) -> Command {
     let rel = target - next_pos(p);
     let d = rel.norm();
     if d < 0.05 {
@@ -67,12 +115,11 @@ pub fn move_to(p: &Player, target: Vec2, turn_deg: f64) -> Command {
     if off > turn_deg && (off > 90.0 || off > libm::atan2(0.5, d).to_degrees()) {
         return Command::Turn(turn_moment(p, ang));
     }
-    let forward = d * libm::cos(ang.to_radians());
-    Command::Dash((forward / DASH_POWER_RATE).clamp(MIN_POWER, MAX_POWER))
+    Command::Dash(dash_power_for(p, target, cycles))
 }
 
-/// Cycles `p` needs to bring `target` within its kickable area (with a safety buffer of
-/// a sixth of the kickable margin): the turns needed, then dashes at full power from its
+/// Cycles `p` needs to bring `target` within its kickable area (1.085 m, the
+/// `getMaximalKickDist` of `predictNrCyclesToPoint`): the turns needed, then dashes at full power from its
 /// current forward speed, each speed capped at 1.05 m/cycle and decayed by 0.4.
 pub fn cycles_to_reach(p: &Player, target: Vec2) -> u32 {
     Runner::new(p).count(target, u32::MAX)
@@ -111,8 +158,8 @@ fn dash_cover(n: u32, e: f64) -> f64 {
 const COVER_MARGIN: f64 = 1e-9;
 
 /// Distance within which [`cycles_to_reach`] counts a target reached, m: the kickable
-/// area less a sixth of the kickable margin.
-const REACH: f64 = KICKABLE_AREA - KICKABLE_MARGIN / 6.0;
+/// area, as the framework's interception counts.
+const REACH: f64 = KICKABLE_AREA;
 
 /// A player as the interception scan sees it: what [`cycles_to_reach`] needs of it that
 /// does not depend on the target, computed once per scan instead of once per cycle of the
@@ -375,36 +422,153 @@ pub fn intercept_point_on(p: &Player, path: &BallPath) -> (u32, Vec2) {
     Runner::new(p).intercept_point(path)
 }
 
-/// `intercept`: if the ball will be kickable next cycle anyway, turn toward it; if an
-/// opponent of `p` controls the ball (it is in one of `opponents`' kickable areas), go
-/// to where the ball is, since its free roll-out does not predict a dribbled ball; otherwise
-/// move to the interception point.
-pub fn intercept(p: &Player, ball: &Body, opponents: &[Player]) -> Command {
+/// `intercept(false)` for player `p` of `side` against `opponents`: `interceptClose`
+/// ([`intercept_close`]) when the ball is reached within 3 cycles or an opponent controls
+/// it (is within its kickable area; the ball's free roll-out does not predict a dribbled
+/// ball, so the simulator then goes to where the ball is); otherwise the interception
+/// point of [`intercept_point`], reached with dashes paced to arrive on the cycle the scan
+/// found (the horizon's 31 when none), or, when `p` drifts within 0.5 m of it anyway, a
+/// turn to the direction 0° of its own frame.
+pub fn intercept(p: &Player, ball: &Body, opponents: &[Player], side: Side) -> Command {
     let controlled = opponents
         .iter()
         .any(|o| o.body.pos.dist(ball.pos) < KICKABLE_AREA);
-    intercept_with(p, ball, predict_ball(ball, 1), controlled, || {
-        intercept_point(p, ball).1
+    let next = [predict_ball(ball, 1), predict_ball(ball, 2)];
+    intercept_with(p, ball, next, opponents, controlled, side, || {
+        intercept_point(p, ball)
     })
 }
 
-/// [`intercept`] given the ball's position next cycle, whether an opponent controls the
-/// ball, and the interception point (asked for only when needed).
+/// [`intercept`] given the ball's positions after 1 and 2 cycles, whether an opponent
+/// controls the ball, and the interception cycle and point (asked for only when needed).
 fn intercept_with(
     p: &Player,
     ball: &Body,
-    next_ball: Vec2,
+    next: [Vec2; 2],
+    opponents: &[Player],
     controlled: bool,
-    point: impl FnOnce() -> Vec2,
+    side: Side,
+    target: impl FnOnce() -> (u32, Vec2),
 ) -> Command {
-    let me = next_pos(p);
-    if me.dist(next_ball) < KICKABLE_AREA - KICKABLE_MARGIN / 6.0 {
-        return turn_body_to(p, next_ball);
-    }
+    let close = intercept_close(p, ball, next, opponents, side);
     if controlled {
-        return move_to(p, ball.pos, GET_OPEN_TURN_DEG);
+        return close.unwrap_or_else(|| move_to(p, ball.pos, GET_OPEN_TURN_DEG));
     }
-    move_to(p, point(), GET_OPEN_TURN_DEG)
+    let (cycles, point) = target();
+    if cycles < 3
+        && let Some(c) = close
+    {
+        return c;
+    }
+    // Where `p` ends without commands after up to 4 cycles (its speed decaying by 0.4).
+    let n = f64::from(cycles.min(4));
+    let drift = p.body.vel * ((1.0 - libm::pow(PLAYER_DECAY, n)) / (1.0 - PLAYER_DECAY));
+    if (p.body.pos + drift).dist(point) < 0.5 {
+        return turn_body_to(p, p.body.pos + Vec2::polar(1.0, side.field_dir(0.0)));
+    }
+    move_to_in(p, point, GET_OPEN_TURN_DEG, cycles)
+}
+
+/// Where `p` is after one dash of `power` (noiseless, the speed capped at 1.05 m/cycle), m.
+fn after_dash(p: &Player, power: f64) -> Vec2 {
+    let mut vel = p.body.vel + Vec2::polar(power * DASH_POWER_RATE, p.angle);
+    if vel.norm() > PLAYER_SPEED_MAX {
+        vel = vel.with_norm(PLAYER_SPEED_MAX);
+    }
+    p.body.pos + vel
+}
+
+/// `interceptClose` for `p` of `side`, the ball `next` after 1 and 2 cycles; `None` when
+/// it finds no command (the ball farther than 3 player and 2 ball cycles, or no sequence
+/// ends near it).
+///
+/// The one-dash interception is a dash to where the body line next cycle meets the
+/// circle of `0.3 + 0.085 + 0.7/6` m around the ball (of the two, the one farther forward
+/// in the side's frame, then the other), else a dash toward the ball, kept if it ends
+/// within 0.95 × 1.085 m of the ball; with an opponent within 3 m of `p` it is taken at
+/// once. Otherwise a turn to the side's 0° that leaves the ball within 0.8 × 1.085 m after
+/// one (or two) turns is taken when it ends within 25° of 0°; failing that, when `p` faces
+/// more than 25° away, a dash that stops it if that keeps the ball near after 2 cycles;
+/// then the turn, then the dash. (The framework's deliberate collision with the ball,
+/// `collideWithBall`, is not modelled.)
+pub fn intercept_close(
+    p: &Player,
+    ball: &Body,
+    next: [Vec2; 2],
+    opponents: &[Player],
+    side: Side,
+) -> Option<Command> {
+    let far = 3.0 * PLAYER_SPEED_MAX + (1.0 + BALL_DECAY) * BALL_SPEED_MAX + KICKABLE_AREA;
+    if p.body.pos.dist(ball.pos) > far {
+        return None;
+    }
+    let [b1, b2] = next;
+    let me1 = next_pos(p);
+    let near_after_dash =
+        |power: f64| after_dash(p, libm::trunc(power)).dist(b1) < 0.95 * KICKABLE_AREA;
+    let mut dash1 = None;
+    // The body line next cycle against the circle around the ball: |me1 + t·u − b1| = r.
+    let u = Vec2::polar(1.0, p.angle);
+    let w = me1 - b1;
+    let r = PLAYER_SIZE + BALL_SIZE + KICKABLE_MARGIN / 6.0;
+    let (half_b, c) = (u.dot(w), w.dot(w) - r * r);
+    let disc = half_b * half_b - c;
+    if disc >= 0.0 {
+        let root = libm::sqrt(disc);
+        let (mut s1, mut s2) = (me1 + u * (-half_b - root), me1 + u * (-half_b + root));
+        if side.own_x(s2) > side.own_x(s1) {
+            core::mem::swap(&mut s1, &mut s2);
+        }
+        for s in [s1, s2] {
+            let power = dash_power_for(p, s, 1);
+            if near_after_dash(power) {
+                dash1 = Some(Command::Dash(power));
+                break;
+            }
+        }
+    }
+    if dash1.is_none() {
+        let power = dash_power_for(p, b1, 1);
+        if near_after_dash(power) {
+            dash1 = Some(Command::Dash(power));
+        }
+    }
+    let opponent_close = opponents.iter().any(|o| o.body.pos.dist(p.body.pos) < 3.0);
+    if opponent_close && dash1.is_some() {
+        return dash1;
+    }
+    let des = side.field_dir(0.0);
+    let safe = 0.8 * KICKABLE_AREA;
+    let turn = turn_body_to(p, me1 + Vec2::polar(1.0, des));
+    // The body direction after a turn toward `des` at speed `speed` (noiseless).
+    let turned = |angle: f64, speed: f64| {
+        let m = (normalize_deg(des - angle) * (1.0 + INERTIA_MOMENT * speed))
+            .clamp(-MAX_MOMENT, MAX_MOMENT);
+        normalize_deg(angle + m / (1.0 + INERTIA_MOMENT * speed))
+    };
+    let aligned = |angle: f64| libm::fabs(normalize_deg(des - angle)) < 25.0;
+    let mut turn_ok = None;
+    let body1 = turned(p.angle, p.body.vel.norm());
+    if me1.dist(b1) < safe {
+        turn_ok = Some(turn);
+        if aligned(body1) {
+            return turn_ok;
+        }
+    }
+    let v1 = p.body.vel * PLAYER_DECAY;
+    if (me1 + v1).dist(b2) < safe {
+        turn_ok = Some(turn);
+        if aligned(turned(body1, v1.norm())) {
+            return turn_ok;
+        }
+    }
+    if !aligned(p.angle) {
+        let power = dash_power_for(p, p.body.pos, 1);
+        if after_dash(p, power).dist(b2) < safe {
+            return Some(Command::Dash(power));
+        }
+    }
+    turn_ok.or(dash1)
 }
 
 /// The index of the player of `set` with the fewest interception cycles (ties: lowest
@@ -452,44 +616,108 @@ pub fn kick_close_to_body(p: &Player, ball: &Body, ang: f64, ratio: f64) -> Comm
     Command::Kick(power.min(MAX_POWER), need.dir() - p.angle)
 }
 
-/// `freezeBall`: the kick that cancels the ball's velocity (as far as 100 power allows).
+/// `freezeBall`: the kick that cancels the ball's velocity (as far as 100 power allows),
+/// kept when the ball it leaves (predicted as the framework does, with the power and
+/// direction truncated to whole numbers) lies within 0.8 × 1.085 m of `p` next cycle;
+/// otherwise the kick toward the point `min(0.7 × 1.085, d − 0.1)` m from `p`'s next
+/// position on the line to the ball (`d` that distance, m), which keeps the ball close
+/// while `p` moves ([`accelerate_ball_to`]).
 pub fn freeze_ball(p: &Player, ball: &Body) -> Command {
     let rate = kick_power_rate(p, ball.pos);
     if rate <= 0.0 {
         return Command::None;
     }
-    let need = ball.vel * -1.0;
-    Command::Kick((need.norm() / rate).min(MAX_POWER), need.dir() - p.angle)
+    let power = (ball.vel.norm() / rate).min(MAX_POWER);
+    let dir = normalize_deg(ball.vel.dir() + 180.0 - p.angle);
+    let mut vel = ball.vel
+        + Vec2::polar(
+            rate * libm::trunc(power),
+            normalize_deg(libm::trunc(dir) + p.angle),
+        );
+    if vel.norm() > BALL_SPEED_MAX {
+        vel = vel.with_norm(BALL_SPEED_MAX);
+    }
+    let me = next_pos(p);
+    if (ball.pos + vel).dist(me) < 0.8 * KICKABLE_AREA {
+        return Command::Kick(power, dir);
+    }
+    let to = ball.pos - me;
+    let keep = me + Vec2::polar((0.7 * KICKABLE_AREA).min(to.norm() - 0.1), to.dir());
+    accelerate_ball_to(p, ball, keep - ball.pos)
 }
 
-/// `holdBall(dist_ratio)`: keep the ball on the side away from the nearest opponent
-/// (within 5 m, 45° off the line from the opponent, away from its body direction), or in
-/// front when no opponent is near; when the ball already rests near that point, turn
-/// toward (52.5, 0) as the framework does.
+/// `accelerateBallToVelocity`: the kick that gives the ball the velocity `vel_des`
+/// (m/cycle) when the acceleration needed is below 2.7 m/cycle² and at most 100 power;
+/// otherwise a full-power kick whose direction is corrected for the ball's velocity
+/// across `vel_des`, so that the ball leaves along `vel_des`, slower.
+pub fn accelerate_ball_to(p: &Player, ball: &Body, vel_des: Vec2) -> Command {
+    let rate = kick_power_rate(p, ball.pos);
+    if rate <= 0.0 {
+        return Command::None;
+    }
+    let need = vel_des - ball.vel;
+    if need.norm() < BALL_ACCEL_MAX {
+        let power = need.norm() / rate;
+        if power <= MAX_POWER {
+            return Command::Kick(power, normalize_deg(need.dir() - p.angle));
+        }
+    }
+    let dir = full_power_dir(rate, ball.vel, vel_des);
+    Command::Kick(MAX_POWER, normalize_deg(dir - p.angle))
+}
+
+/// The field direction, degrees, of a full-power kick (`rate × 100` m/cycle) that sends a
+/// ball moving at `ball_vel` along `vel_des`: `vel_des`'s direction less the asin of the
+/// ball's speed across it over the kick's (clamped to ±90°, as `asinDeg`).
+fn full_power_dir(rate: f64, ball_vel: Vec2, vel_des: Vec2) -> f64 {
+    let dir = vel_des.dir();
+    let u = Vec2::polar(1.0, dir);
+    let across = u.x * ball_vel.y - u.y * ball_vel.x;
+    let ratio = (across / (rate * MAX_POWER)).clamp(-1.0, 1.0);
+    dir - libm::asin(ratio).to_degrees()
+}
+
+/// `holdBall(dist_ratio)` for a keeper ([`hold_ball_on`] on the left side).
 pub fn hold_ball(p: &Player, ball: &Body, opponents: &[Player], dist_ratio: f64) -> Command {
+    hold_ball_on(p, ball, opponents, dist_ratio, Side::Left)
+}
+
+/// `holdBall(dist_ratio)` for `p` of `side`: keep the ball 45° off the line from the
+/// opponent closest to the ball when that opponent is within 5 m of the ball, on the side
+/// away from its body direction, else straight ahead ([`kick_close_to_body`]). When the
+/// ball already lies within 0.3 m of the point `dist_ratio` m from `p` in that direction
+/// (the framework takes the body-relative angle as a direction of its own frame), and a
+/// turn toward the opponents' goal, (52.5, 0) in the side's frame, leaves it within
+/// 0.85 × 1.085 m next cycle, that turn instead.
+pub fn hold_ball_on(
+    p: &Player,
+    ball: &Body,
+    opponents: &[Player],
+    dist_ratio: f64,
+    side: Side,
+) -> Command {
     let me = p.body.pos;
     let near = opponents
         .iter()
         .map(|o| (o, o.body.pos.dist(ball.pos)))
         .min_by(|a, b| a.1.total_cmp(&b.1));
     let mut ang = 0.0;
-    if let Some((opp, _)) = near
-        && opp.body.pos.dist(me) < 5.0
+    if let Some((opp, d)) = near
+        && d < 5.0
     {
         let away = (me - opp.body.pos).dir();
-        let side = normalize_deg(opp.angle - away);
-        let sign = if side > 0.0 { -1.0 } else { 1.0 };
+        let heading = normalize_deg(opp.angle - away);
+        let sign = if heading > 0.0 { -1.0 } else { 1.0 };
         ang = normalize_deg(away + sign * 45.0 - p.angle);
     }
-    let dist = PLAYER_SIZE + BALL_SIZE + KICKABLE_MARGIN * dist_ratio;
-    let point = next_pos(p) + Vec2::polar(dist, p.angle + ang);
-    let b1 = predict_ball(ball, 1);
-    if b1.dist(point) < 0.3 && b1.dist(next_pos(p)) < 0.85 * KICKABLE_AREA {
-        let turn = turn_body_to(p, Vec2::new(52.5, 0.0));
-        if let Command::Turn(m) = turn
-            && libm::fabs(m) > 1.0
-        {
-            return turn;
+    if ball
+        .pos
+        .dist(me + Vec2::polar(dist_ratio, side.field_dir(ang)))
+        < 0.3
+    {
+        let goal = Vec2::new(side.own_x(Vec2::new(52.5, 0.0)), 0.0);
+        if predict_ball(ball, 1).dist(next_pos(p)) < 0.85 * KICKABLE_AREA {
+            return turn_body_to(p, goal);
         }
     }
     kick_close_to_body(p, ball, ang, dist_ratio)
@@ -504,42 +732,50 @@ pub fn kick_speed_to_travel(d: f64, end: f64) -> f64 {
     end * libm::pow(r, libm::round(n))
 }
 
-/// `directPass` / `kickTo(target, 1.2)`: one kick when the needed power is at most 105
-/// (130 with an opponent within 2 m), a full-power kick when the ideal speed exceeds the
-/// ball's maximum, otherwise a repositioning kick (the multi-kick pass, continued next
-/// cycle). Returns the command and whether it sent the ball toward `target`.
-pub fn pass_to(p: &Player, ball: &Body, target: Vec2, opponents: &[Player]) -> (Command, bool) {
+/// `directPass` / `kickTo(target, 1.2)`: the ball's desired velocity is
+/// [`kick_speed_to_travel`] toward `target`, shortened (or lengthened) by the player and
+/// ball radii when kicking it so would send it through the kicker's body next cycle.
+/// When that speed exceeds the ball's 3 m/cycle, a full-power kick along it
+/// ([`accelerate_ball_to`]) if the ball would leave faster than 0.85 × 2.7 m/cycle, else
+/// [`freeze_ball`] when the ball lies well for a kick (power rate above 0.85 × 0.027),
+/// else a repositioning kick; otherwise [`accelerate_ball_to`] when the power needed is at
+/// most 105 (130 with an opponent within 2 m of the ball), else a repositioning kick
+/// ([`kick_close_to_body`] at 0°, ratio 0.16; the pass goes on next cycle).
+pub fn pass_to(p: &Player, ball: &Body, target: Vec2, opponents: &[Player]) -> Command {
     let rate = kick_power_rate(p, ball.pos);
     if rate <= 0.0 {
-        return (Command::None, false);
+        return Command::None;
     }
     let to = target - ball.pos;
-    let speed = kick_speed_to_travel(to.norm(), PASS_END_SPEED);
-    let vel_des = Vec2::polar(speed.min(BALL_SPEED_MAX), to.dir());
-    let need = vel_des - ball.vel;
-    let power = need.norm() / rate;
-    // A kick through the kicker's own body would collide: reposition instead.
-    let blocked = (ball.pos + vel_des).dist(next_pos(p)) < PLAYER_SIZE + BALL_SIZE;
-    if !blocked {
-        if speed > BALL_SPEED_MAX {
-            if rate * MAX_POWER > 0.85 * BALL_ACCEL_MAX {
-                return (Command::Kick(MAX_POWER, need.dir() - p.angle), true);
-            }
-            if rate > 0.85 * KICK_POWER_RATE {
-                return (freeze_ball(p, ball), false);
-            }
+    let mut vel_des = Vec2::polar(kick_speed_to_travel(to.norm(), PASS_END_SPEED), to.dir());
+    let body = PLAYER_SIZE + BALL_SIZE;
+    if next_pos(p).dist(ball.pos + vel_des) < body {
+        // Stop short of the body's projection on the ball's line, or pass beyond it.
+        let along = libm::fabs((p.body.pos - ball.pos).dot(vel_des.with_norm(1.0)));
+        let len = if vel_des.norm() < along {
+            along - body
         } else {
-            let pressed = opponents.iter().any(|o| o.body.pos.dist(p.body.pos) < 2.0);
-            let limit = if pressed { 1.30 } else { 1.05 } * MAX_POWER;
-            if power <= limit {
-                return (
-                    Command::Kick(power.min(MAX_POWER), need.dir() - p.angle),
-                    true,
-                );
-            }
-        }
+            along + body
+        };
+        vel_des = Vec2::polar(len, vel_des.dir());
     }
-    (kick_close_to_body(p, ball, 0.0, 0.16), false)
+    let opponent_near_ball = opponents.iter().any(|o| o.body.pos.dist(ball.pos) < 2.0);
+    if vel_des.norm() > BALL_SPEED_MAX {
+        let dir = full_power_dir(rate, ball.vel, vel_des);
+        let leaves = (ball.vel + Vec2::polar(rate * MAX_POWER, dir)).norm();
+        if leaves > 0.85 * BALL_ACCEL_MAX {
+            return accelerate_ball_to(p, ball, vel_des);
+        }
+        if rate > 0.85 * KICK_POWER_RATE {
+            return freeze_ball(p, ball);
+        }
+        return kick_close_to_body(p, ball, 0.0, 0.16);
+    }
+    let power = (vel_des - ball.vel).norm() / rate;
+    if power <= 1.05 * MAX_POWER || (opponent_near_ball && power <= 1.30 * MAX_POWER) {
+        return accelerate_ball_to(p, ball, vel_des);
+    }
+    kick_close_to_body(p, ball, 0.0, 0.16)
 }
 
 /// Whether `q` lies in the cone from `from` to `to` (ratio [`CONE_RATIO`]): its
@@ -842,29 +1078,37 @@ impl Scene {
         fastest_on(view.keepers, &self.path)
     }
 
-    /// [`intercept`] for keeper `me` against the takers, given its interception point
-    /// (from [`Scene::fastest_keeper`]).
-    pub fn keeper_intercept(&self, view: &View<'_>, me: usize, point: Vec2) -> Command {
+    /// [`intercept`] for keeper `me` against the takers, given its interception cycle and
+    /// point (from [`Scene::fastest_keeper`]).
+    pub fn keeper_intercept(
+        &self,
+        view: &View<'_>,
+        me: usize,
+        cycles: u32,
+        point: Vec2,
+    ) -> Command {
         let controlled = self.taker_ball[..self.takers]
             .iter()
             .any(|&d| d < KICKABLE_AREA);
         intercept_with(
             &view.keepers[me],
             view.ball,
-            self.path.at(1),
+            [self.path.at(1), self.path.at(2)],
+            view.takers,
             controlled,
-            || point,
+            Side::Left,
+            || (cycles, point),
         )
     }
 
-    /// [`taker`] for taker `me`; `mark` holds the marking point once a taker has needed
-    /// it (the same for every marking taker of the cycle; pass `None` at first).
+    /// [`taker`] for taker `me`; `mark` holds the marking of rule 2 once a taker has
+    /// needed it (the same for every marking taker of the cycle; pass `None` at first).
     pub fn taker(
         &self,
         view: &View<'_>,
         me: usize,
         fastest_keeper: usize,
-        mark: &mut Option<Vec2>,
+        mark: &mut Option<Mark>,
     ) -> Command {
         let p = &view.takers[me];
         let ball = view.ball;
@@ -877,14 +1121,11 @@ impl Scene {
         };
         let rank = (0..takers.len()).filter(|&i| i != me && closer(i)).count();
         if d_me < KICKABLE_AREA && rank == 0 {
-            return hold_ball(p, ball, view.keepers, 0.3);
+            return hold_ball_on(p, ball, view.keepers, 0.3, Side::Right);
         }
         if takers.len() > 2 && rank >= 2 {
-            let mark = *mark.get_or_insert_with(|| mark_point(view, fastest_keeper));
-            if p.body.pos.dist(mark) < 2.0 {
-                return turn_body_to(p, ball.pos);
-            }
-            return move_to(p, mark, 25.0);
+            let mark = *mark.get_or_insert_with(|| Mark::new(view, fastest_keeper));
+            return mark.command(p, ball.pos);
         }
         let closest_player_is_taker = takers
             .iter()
@@ -894,39 +1135,92 @@ impl Scene {
             return turn_body_to(p, ball.pos);
         }
         let controlled = keepers.iter().any(|&d| d < KICKABLE_AREA);
-        intercept_with(p, ball, self.path.at(1), controlled, || {
-            intercept_point_on(p, &self.path).1
-        })
+        intercept_with(
+            p,
+            ball,
+            [self.path.at(1), self.path.at(2)],
+            view.keepers,
+            controlled,
+            Side::Right,
+            || intercept_point_on(p, &self.path),
+        )
     }
 }
 
-/// The marking point of [`taker`]'s rule 2: 4 m from the most open keeper (fewest takers
-/// in the cone from `with_ball`, the keeper fastest to the ball) toward the ball, minus
-/// the framework's 1 m in x.
-fn mark_point(view: &View<'_>, with_ball: usize) -> Vec2 {
-    let from = view.keepers[with_ball].body.pos;
-    let mut seen = [Seen {
-        rel: Vec2::default(),
-        dist: 0.0,
-    }; MAX_TAKERS];
-    for (s, t) in seen.iter_mut().zip(view.takers) {
-        *s = Seen::new(from, t.body.pos);
-    }
-    let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
-    let mut best = (usize::MAX, with_ball);
-    for (k, keeper) in view.keepers.iter().enumerate() {
-        if k == with_ball {
-            continue;
+/// The marking of [`taker`]'s rule 2 (`markMostOpenOpponent` with `mark(o, 4.0,
+/// MARK_BALL)`): the most open keeper and the point 4 m from it toward the ball.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mark {
+    /// Position of the marked keeper, m.
+    pub keeper: Vec2,
+    /// Where the marking taker stands, m.
+    pub point: Vec2,
+}
+
+impl Mark {
+    /// The most open keeper is the one with the fewest takers in the cone from `with_ball`
+    /// (the keeper fastest to the ball) to it. The framework scans its opponents from the
+    /// highest number down and keeps the first with the fewest (a strict `<`), so ties go
+    /// to the highest index; the keeper `with_ball` takes part with its zero-length cone,
+    /// which holds no taker, so it is marked whenever no keeper of a higher index has a free
+    /// lane. The framework moves the keeper's position 1 m toward its own goal first
+    /// (`getMarkingPosition`: `x − 1` in the taker's frame); the takers play on the right,
+    /// whose frame is the field's turned by 180°, so that is `x + 1` here.
+    pub fn new(view: &View<'_>, with_ball: usize) -> Self {
+        let from = view.keepers[with_ball].body.pos;
+        let mut seen = [Seen {
+            rel: Vec2::default(),
+            dist: 0.0,
+        }; MAX_TAKERS];
+        for (s, t) in seen.iter_mut().zip(view.takers) {
+            *s = Seen::new(from, t.body.pos);
         }
-        let n = Cone::new(from, keeper.body.pos)
-            .map_or(0, |c| seen.iter().filter(|&&q| c.contains(q)).count());
-        if n < best.0 {
-            best = (n, k);
+        let seen = &seen[..view.takers.len().min(MAX_TAKERS)];
+        let mut best = (usize::MAX, with_ball);
+        for (k, keeper) in view.keepers.iter().enumerate().rev() {
+            let n = Cone::new(from, keeper.body.pos)
+                .map_or(0, |c| seen.iter().filter(|&&q| c.contains(q)).count());
+            if n < best.0 {
+                best = (n, k);
+            }
+        }
+        let keeper = view.keepers[best.1].body.pos;
+        let base = keeper + Vec2::new(1.0, 0.0);
+        Self {
+            keeper,
+            point: base + Vec2::polar(4.0, (view.ball.pos - base).dir()),
         }
     }
-    let o = view.keepers[best.1].body.pos;
-    let base = o - Vec2::new(1.0, 0.0);
-    base + Vec2::polar(4.0, (view.ball.pos - base).dir())
+
+    /// `mark` for taker `p` with the ball at `ball`: within 2 m of the point, turn to 80°
+    /// off the direction of the marked keeper, on the side of the ball (so that keeper and
+    /// ball stay in view); farther, move to the point (turning beyond 25°).
+    pub fn command(&self, p: &Player, ball: Vec2) -> Command {
+        let me = p.body.pos;
+        if me.dist(self.point) >= 2.0 {
+            return move_to(p, self.point, 25.0);
+        }
+        let to_keeper = (self.keeper - me).dir();
+        let to_ball = (ball - me).dir();
+        let side = if angle_in_interval(to_ball, to_keeper, normalize_deg(to_keeper + 180.0)) {
+            80.0
+        } else {
+            -80.0
+        };
+        turn_body_to(p, me + Vec2::polar(1.0, normalize_deg(to_keeper + side)))
+    }
+}
+
+/// `isAngInInterval`: whether `ang` lies strictly inside the arc going counter-clockwise
+/// from `min` to `max` (all in degrees, in (−180, 180]).
+fn angle_in_interval(ang: f64, min: f64, max: f64) -> bool {
+    let full = |a: f64| if a < 0.0 { a + 360.0 } else { a };
+    let (ang, min, max) = (full(ang), full(min), full(max));
+    if min < max {
+        min < ang && ang < max
+    } else {
+        !(max < ang && ang < min)
+    }
 }
 
 /// The taker behaviour of `KeepawayPlayer::taker()` for taker `me`, given the keeper
@@ -934,9 +1228,8 @@ fn mark_point(view: &View<'_>, with_ball: usize) -> Vec2 {
 ///
 /// 1. ball kickable and `me` the taker closest to the ball: hold it (ratio 0.3);
 /// 2. with more than two takers, a taker not among the two closest to the ball marks the
-///    most open keeper (fewest takers in the cone from the keeper fastest to the ball):
-///    to 4 m from it toward the ball (minus the framework's 1 m in x), facing the ball
-///    within 2 m of that point;
+///    most open keeper ([`Mark`]): to 4 m from it toward the ball, turned 80° off the
+///    keeper within 2 m of that point;
 /// 3. if another taker is the player closest to the ball and can kick it, face the ball;
 /// 4. otherwise intercept.
 pub fn taker(view: &View<'_>, me: usize, fastest_keeper: usize) -> Command {
@@ -968,6 +1261,51 @@ mod tests {
         assert_eq!(g[0], Vec2::new(-7.0, -8.75));
         assert_eq!(g[12], Vec2::new(0.0, 0.0));
         assert_eq!(g[24], Vec2::new(7.0, 8.75));
+    }
+
+    #[test]
+    fn marking_follows_the_framework_scan() {
+        let at = |x, y| {
+            let mut p = Player::default();
+            p.body.pos = Vec2::new(x, y);
+            p
+        };
+        let keepers = [at(0.0, 0.0), at(10.0, 0.0), at(0.0, 10.0)];
+        let ball = Body {
+            pos: Vec2::new(-3.0, 0.0),
+            ..Body::default()
+        };
+        let half = Vec2::new(12.5, 12.5);
+        // Both lanes from keeper 0 blocked: the keeper with the ball is the most open.
+        let takers = [at(5.0, 0.5), at(0.5, 5.0), at(3.0, 3.0)];
+        let view = View {
+            ball: &ball,
+            keepers: &keepers,
+            takers: &takers,
+            half,
+        };
+        let mark = Mark::new(&view, 0);
+        assert_eq!(mark.keeper, keepers[0].body.pos);
+        // 1 m toward the takers' own goal (+x on the field), then 4 m toward the ball.
+        assert!(mark.point.dist(Vec2::new(-3.0, 0.0)) < 1e-12, "{mark:?}");
+        // Every lane free: ties go to the highest index.
+        let takers = [at(-5.0, -5.0), at(-6.0, -5.0), at(-7.0, -5.0)];
+        let view = View {
+            takers: &takers,
+            ..view
+        };
+        assert_eq!(Mark::new(&view, 0).keeper, keepers[2].body.pos);
+        // Near the point, the taker turns 80° off the keeper toward the ball's side.
+        let m = Mark {
+            keeper: Vec2::new(10.0, 0.0),
+            point: Vec2::new(0.0, 0.0),
+        };
+        let turn = |ball| match m.command(&Player::default(), ball) {
+            Command::Turn(a) => a,
+            c => panic!("{c:?}"),
+        };
+        assert!((turn(Vec2::new(5.0, 5.0)) - 80.0).abs() < 1e-9);
+        assert!((turn(Vec2::new(5.0, -5.0)) + 80.0).abs() < 1e-9);
     }
 
     #[test]
