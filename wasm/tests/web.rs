@@ -167,14 +167,14 @@ fn pool_description() {
 
 /// Printed by the native `golden` test (`keepaway_golden`); the native
 /// `keepaway_teams_play_the_labs_runs` checks the handles against the lab's runs.
-const GOLDEN_KEEPAWAY_3V2: [u32; 12] = [59, 49, 57, 47, 62, 67, 75, 56, 38, 48, 65, 55];
-const GOLDEN_KEEPAWAY_4V3_VA: [u32; 8] = [53, 54, 92, 53, 58, 58, 52, 55];
+const GOLDEN_KEEPAWAY_3V2: [u32; 12] = [41, 60, 62, 55, 33, 75, 46, 38, 40, 50, 68, 44];
+const GOLDEN_KEEPAWAY_4V3_VA: [u32; 8] = [53, 56, 40, 54, 56, 50, 50, 65];
 
 /// The same run under the soccer server's perception (`keepaway_golden("server")`;
 /// the native `keepaway_teams_under_server_perception_play_the_labs_runs` checks the
 /// handles under it against the lab's runs).
-const GOLDEN_KEEPAWAY_SERVER_3V2: [u32; 12] = [64, 44, 84, 91, 75, 42, 38, 40, 44, 52, 36, 63];
-const GOLDEN_KEEPAWAY_SERVER_4V3_VA: [u32; 8] = [44, 81, 68, 42, 35, 31, 37, 32];
+const GOLDEN_KEEPAWAY_SERVER_3V2: [u32; 12] = [66, 45, 26, 43, 28, 30, 45, 47, 39, 31, 45, 32];
+const GOLDEN_KEEPAWAY_SERVER_4V3_VA: [u32; 8] = [49, 60, 45, 38, 56, 32, 43, 45];
 
 #[wasm_bindgen_test]
 fn keepaway_teams_give_the_native_episodes() {
