@@ -99,3 +99,35 @@ fn a_learning_run_capped_by_hours_stops_after_the_episode_that_reaches_them() {
     assert_eq!(longer, record);
     assert!(record.ball_out_share >= 0.0 && record.ball_out_share <= 1.0);
 }
+
+/// The committed calibration records (`docs/keepaway-calibration/`) are what the simulator
+/// gives today: each is rerun from its own task, policy, perception and run length (seed 1)
+/// and compared field by field.
+#[test]
+fn committed_calibration_records_reproduce() {
+    use td_transfer_lab::keepaway::calibration::CalibrationRecord;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/keepaway-calibration");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let want: CalibrationRecord = serde_json::from_str(&text).unwrap();
+        let learning = want.policy == CalibrationPolicy::Learning;
+        let spec = CalibrationSpec {
+            keepers: want.keepers,
+            takers: want.takers,
+            region: want.region,
+            policy: want.policy,
+            perception: want.perception,
+            episodes: (!learning).then_some(want.episodes),
+            hours: learning.then_some(20.0),
+            seed: 1,
+        };
+        assert_eq!(calibrate(&spec).unwrap(), want, "{}", path.display());
+        checked += 1;
+    }
+    assert_eq!(checked, 8, "two perceptions × four policies");
+}
