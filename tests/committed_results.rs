@@ -9,17 +9,21 @@ use td_transfer_lab::keepaway::analysis::analyse;
 use td_transfer_lab::keepaway::records::records_from_str;
 use td_transfer_lab::keepaway::render::write_outputs;
 
+/// Every committed table: the results before the skill fixes of issue 16 (full
+/// perception), and after them with full and with server perception.
+const TABLES: &[(&str, u8)] = &[("", 3), ("", 4), ("", 5), ("", 6), ("server", 6)];
+
 #[test]
 fn committed_records_reproduce_the_committed_tables() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/keepaway-results");
     let out = std::env::temp_dir().join(format!("td-committed-results-{}", std::process::id()));
-    for table in 3..=6 {
-        let dir = root.join(format!("table-{table}"));
+    for &(set, table) in TABLES {
+        let dir = root.join(set).join(format!("table-{table}"));
         let text = std::fs::read_to_string(dir.join("records.jsonl")).expect("committed records");
         let records = records_from_str(&text).expect("records parse");
         assert_eq!(records.table, table);
         let analysis = analyse(&records);
-        let got = out.join(format!("table-{table}"));
+        let got = out.join(set).join(format!("table-{table}"));
         write_outputs(&got, &analysis, &records).expect("outputs written");
         for file in [
             "report.txt",
@@ -31,7 +35,7 @@ fn committed_records_reproduce_the_committed_tables() {
             let have = std::fs::read(got.join(file)).expect("new output");
             assert!(
                 want == have,
-                "table {table}: {file} differs from the committed one"
+                "{set} table {table}: {file} differs from the committed one"
             );
         }
     }
