@@ -46,6 +46,7 @@ const TABLES: &[&str] = &[
     "table-6",
     "table-6-zero-in-source-bounds",
     "table-6-zero-visited",
+    "full-after-fixes/table-3",
     "full-after-fixes/table-6",
     "server/table-6",
 ];
