@@ -48,6 +48,7 @@ const TABLES: &[&str] = &[
     "table-6-zero-visited",
     "full-after-fixes/table-3",
     "full-after-fixes/table-6",
+    "server/table-3",
     "server/table-6",
 ];
 
