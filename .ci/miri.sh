@@ -61,6 +61,12 @@ skip=(
   interception_on_a_path_is_the_direct_scan
   fastest_to_ball_is_the_least_scan
   get_open_matches_the_per_point_reference
+  # core, keepaway/mod.rs: 3 x 4000 cycles of server perception, every player's decision
+  # taken twice per cycle on cloned simulators (natively 13 s unoptimised, four times the
+  # longest scan above; under Miri 40 cycles of it ran for more than 6 minutes). Miri
+  # therefore does not run the world model's see and dead-reckoning code; `cargo test`
+  # runs it natively, here and through C in the ffi tests
+  server_players_decide_from_their_world_models_only
   # ffi: spawns `mkfifo` (Miri runs no processes and does not emulate open flags)
   a_fifo_is_refused_without_blocking
   # ffi: whole learning runs through the C functions, compared with the Rust runs
