@@ -63,9 +63,9 @@ skip=(
   get_open_matches_the_per_point_reference
   # core, keepaway/mod.rs: 3 x 4000 cycles of server perception, every player's decision
   # taken twice per cycle on cloned simulators (natively 13 s unoptimised, four times the
-  # longest scan above; under Miri 40 cycles of it ran for more than 6 minutes). Miri
-  # therefore does not run the world model's see and dead-reckoning code; `cargo test`
-  # runs it natively, here and through C in the ffi tests
+  # longest scan above; under Miri a version cut to 40 cycles per task was still running
+  # after 4 minutes). Miri therefore does not run the world model's see and
+  # dead-reckoning code; `cargo test` runs it natively, here and through C in the ffi tests
   server_players_decide_from_their_world_models_only
   # ffi: spawns `mkfifo` (Miri runs no processes and does not emulate open flags)
   a_fifo_is_refused_without_blocking
