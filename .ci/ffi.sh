@@ -44,7 +44,8 @@ fi
 step "build the ffi crate (release)"
 cargo build -p td-transfer-ffi --release
 lib=${CARGO_TARGET_DIR:-target}/release
-[ -f "$lib/libtd_transfer.a" ] && [ -f "$lib/libtd_transfer.so" ]
+[ -f "$lib/libtd_transfer.a" ]
+[ -f "$lib/libtd_transfer.so" ]
 # The loader looks for the SONAME, libtd_transfer.so.MAJOR: give the build tree its link.
 so_major=$(sed -n '/^\[workspace.package\]/,/^\[/s/^version *= *"\([0-9]*\)\..*"/\1/p' Cargo.toml)
 ln -sfn libtd_transfer.so "$lib/libtd_transfer.so.$so_major"
@@ -81,7 +82,11 @@ run_hosts() {
   local rc=0
   "$@" "$bin/mc_transfer-$suffix" 3 2 1 "$work/source-$suffix.tdtq" zero seen first \
     >/dev/null 2>"$work/bad-reading-$suffix.txt" || rc=$?
-  [ "$rc" = 2 ] && grep -q 'none, in-source-bounds, visited' "$work/bad-reading-$suffix.txt"
+  if ! { [ "$rc" = 2 ] && grep -q 'none, in-source-bounds, visited' "$work/bad-reading-$suffix.txt"; }; then
+    echo "mc_transfer with an unknown reading: status $rc, not 2 with the valid names:" >&2
+    cat "$work/bad-reading-$suffix.txt" >&2
+    return 1
+  fi
   "$@" "$bin/mc_demo-$suffix" "${episodes[@]}" 1
   mkdir -p "$work/keepaway-$suffix"
   "$@" "$bin/keepaway_smdp-$suffix" "${ka_episodes[@]}" 1 "$work/keepaway-$suffix"
@@ -116,7 +121,8 @@ LD_LIBRARY_PATH="$(pkg-config --variable=libdir td_transfer)" "$bin/golden_tiles
 # link; a host records the SONAME.
 pc_libdir=$(pkg-config --variable=libdir td_transfer)
 pc_version=$(pkg-config --modversion td_transfer)
-[ -f "$pc_libdir/libtd_transfer.so.$pc_version" ] && [ ! -L "$pc_libdir/libtd_transfer.so.$pc_version" ]
+[ -f "$pc_libdir/libtd_transfer.so.$pc_version" ]
+[ ! -L "$pc_libdir/libtd_transfer.so.$pc_version" ]
 [ "$(readlink "$pc_libdir/libtd_transfer.so.$so_major")" = "libtd_transfer.so.$pc_version" ]
 [ "$(readlink "$pc_libdir/libtd_transfer.so")" = "libtd_transfer.so.$so_major" ]
 readelf -d "$bin/golden_tiles-pc" | grep -q "(NEEDED).*\[libtd_transfer.so.$so_major\]"

@@ -57,7 +57,8 @@ g++ --version | head -1
 step "build the ffi crate (release)"
 cargo build -p td-transfer-ffi --release
 lib=${CARGO_TARGET_DIR:-target}/release
-[ -f "$lib/libtd_transfer.a" ] && [ -f "$lib/libtd_transfer.so" ]
+[ -f "$lib/libtd_transfer.a" ]
+[ -f "$lib/libtd_transfer.so" ]
 # The loader looks for the SONAME, libtd_transfer.so.MAJOR: give the build tree its link.
 so_major=$(sed -n '/^\[workspace.package\]/,/^\[/s/^version *= *"\([0-9]*\)\..*"/\1/p' Cargo.toml)
 ln -sfn libtd_transfer.so "$lib/libtd_transfer.so.$so_major"
