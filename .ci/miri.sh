@@ -64,8 +64,9 @@ skip=(
   # core, keepaway/mod.rs: 3 x 4000 cycles of server perception, every player's decision
   # taken twice per cycle on cloned simulators (natively 13 s unoptimised, four times the
   # longest scan above; under Miri a version cut to 40 cycles per task was still running
-  # after 4 minutes). Miri therefore does not run the world model's see and
-  # dead-reckoning code; `cargo test` runs it natively, here and through C in the ffi tests
+  # after 4 minutes). Miri runs the world model's sense, see, settle and hear through
+  # after_a_see_every_world_model_has_the_ball_within_the_quantisation instead (40 cycles
+  # of 3v2 under Miri, 83 s of its clock with both cores busy)
   server_players_decide_from_their_world_models_only
   # ffi: spawns `mkfifo` (Miri runs no processes and does not emulate open flags)
   a_fifo_is_refused_without_blocking

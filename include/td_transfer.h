@@ -771,8 +771,9 @@ enum tdt_status tdt_agent_save_file(const struct tdt_agent *agent,
  * Replaces the agent's weights with those of the snapshot in `buf` (either format
  * version; a version-2 snapshot's observation box and visits are not loaded into the
  * agent, `tdt_source_from_bytes` reads them). The agent restarts as a new agent with
- * these weights would (ε back to its initial value, episode count 0); its random number
- * generator and its own visit map and observation box continue.
+ * these weights would (traces cleared, episode count 0), except that ε keeps its current
+ * value (set by `tdt_agent_set_epsilon` or decayed so far; the snapshot holds no ε); its
+ * random number generator and its own visit map and observation box continue.
  *
  * Errors: `TDT_STATUS_NULL_POINTER`; `TDT_STATUS_EPISODE_STATE` (an episode is running);
  * `TDT_STATUS_SNAPSHOT_TRUNCATED`, `_CORRUPT`, `_UNSUPPORTED_VERSION`, `_INVALID`;

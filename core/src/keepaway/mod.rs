@@ -1090,4 +1090,61 @@ mod tests {
             assert!(seeing_changed > 100, "{seeing_changed}");
         }
     }
+
+    /// Under `Server`, right after a see every player that sees the ball within 20 m (where
+    /// the see carries the ball's change information, so no message heard the same cycle
+    /// replaces it) has the ball where the server's quantisation puts it: at the seen
+    /// distance `q` (`exp(rint(10 ln d) / 10)` to 0.1 m, `d` the true one) in a direction
+    /// rounded to whole degrees, so at most `√(q² + d² − 2qd cos 0.5°)` from the ball. It runs the whole server path of `step` (sense, see, settle, hear, the
+    /// commands from the world models) over a few episodes; short enough for Miri, which
+    /// skips the test above.
+    #[test]
+    fn after_a_see_every_world_model_has_the_ball_within_the_quantisation() {
+        let cycles = if cfg!(miri) { 40 } else { 3000 };
+        let config = KeepawayConfig::new(3, 2)
+            .with_policy(KeeperPolicy::HandCoded)
+            .with_perception(Perception::Server);
+        let mut sim = Keepaway::new(config).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        sim.reset(&mut rng);
+        let (mut checked, mut far) = (0, 0);
+        for _ in 0..cycles {
+            if sim.ended().is_some() {
+                sim.reset(&mut rng);
+            }
+            assert!(sim.prepare_cycle(&mut rng).unwrap().is_none());
+            if perception::sees(sim.time) {
+                for o in sim.model_indices() {
+                    let who = Keepaway::who(o);
+                    let me = if who.keeper {
+                        sim.keepers[who.index]
+                    } else {
+                        sim.takers[who.index]
+                    };
+                    let d = sim.ball.pos.dist(me.body.pos);
+                    let q = perception::quantized_distance(d);
+                    if q > 20.0 {
+                        far += 1;
+                        continue;
+                    }
+                    let cos = libm::cos(0.5f64.to_radians());
+                    let bound = libm::sqrt(q * q + d * d - 2.0 * q * d * cos) + 1e-9;
+                    let err = sim.models[o].ball().pos.dist(sim.ball.pos);
+                    assert!(
+                        err <= bound,
+                        "player {o} at time {}: {err} m off at {d} m (bound {bound})",
+                        sim.time
+                    );
+                    assert!(sim.models[o].ball_known(sim.time));
+                    checked += 1;
+                }
+            }
+            sim.run_cycle(&mut rng);
+        }
+        // Two sees in three cycles, five players each, most within 20 m.
+        assert!(
+            checked > cycles * 2 / 3 * 5 * 3 / 4,
+            "{checked}, {far} beyond 20 m"
+        );
+    }
 }
