@@ -50,6 +50,7 @@ const TABLES: &[&str] = &[
     "full-after-fixes/table-6",
     "server/table-3",
     "server/table-4",
+    "server/table-5",
     "server/table-6",
 ];
 
