@@ -833,6 +833,16 @@ impl Keepaway {
         (0..self.config.keepers).chain(MAX_KEEPERS..MAX_KEEPERS + self.config.takers)
     }
 
+    /// The true state of the player `who` (for physics, the referee and the server's own
+    /// tests; never for a world model's decision).
+    fn truth(&self, who: Who) -> &Player {
+        if who.keeper {
+            &self.keepers[who.index]
+        } else {
+            &self.takers[who.index]
+        }
+    }
+
     /// [`Perception::Server`]: every world model's body sense, see (in see cycles) and
     /// hearing for the current cycle, in the documented order of draws.
     fn perceive<R: Rng + ?Sized>(&mut self, rng: &mut R) {
@@ -840,11 +850,7 @@ impl Keepaway {
         let now = self.time;
         for o in self.model_indices() {
             let who = Self::who(o);
-            let truth_me = if who.keeper {
-                self.keepers[who.index]
-            } else {
-                self.takers[who.index]
-            };
+            let truth_me = *self.truth(who);
             self.models[o].sense(who, &truth_me, self.kicks[o], k, t, now);
         }
         if perception::sees(now) {
@@ -937,11 +943,7 @@ impl Keepaway {
         for (o, cmd) in self.model_indices().zip(commands) {
             let who = Self::who(o);
             self.said[o] = self.models[o].say(who, cmd, k, t, now);
-            let me = if who.keeper {
-                &self.keepers[who.index]
-            } else {
-                &self.takers[who.index]
-            };
+            let me = self.truth(who);
             // The server's test in `Player::kick`, as `physics::apply_command` makes it.
             self.kicks[o] = match cmd {
                 Command::Kick(p, d)
@@ -1095,9 +1097,9 @@ mod tests {
     /// the see carries the ball's change information, so no message heard the same cycle
     /// replaces it) has the ball where the server's quantisation puts it: at the seen
     /// distance `q` (`exp(rint(10 ln d) / 10)` to 0.1 m, `d` the true one) in a direction
-    /// rounded to whole degrees, so at most `√(q² + d² − 2qd cos 0.5°)` from the ball. It runs the whole server path of `step` (sense, see, settle, hear, the
-    /// commands from the world models) over a few episodes; short enough for Miri, which
-    /// skips the test above.
+    /// rounded to whole degrees, so at most `√(q² + d² − 2qd cos 0.5°)` from the ball. It
+    /// runs the whole server path of `step` (sense, see, settle, hear, the commands from the
+    /// world models) over a few episodes; short enough for Miri, which skips the test above.
     #[test]
     fn after_a_see_every_world_model_has_the_ball_within_the_quantisation() {
         let cycles = if cfg!(miri) { 40 } else { 3000 };
@@ -1115,13 +1117,7 @@ mod tests {
             assert!(sim.prepare_cycle(&mut rng).unwrap().is_none());
             if perception::sees(sim.time) {
                 for o in sim.model_indices() {
-                    let who = Keepaway::who(o);
-                    let me = if who.keeper {
-                        sim.keepers[who.index]
-                    } else {
-                        sim.takers[who.index]
-                    };
-                    let d = sim.ball.pos.dist(me.body.pos);
+                    let d = sim.ball.pos.dist(sim.truth(Keepaway::who(o)).body.pos);
                     let q = perception::quantized_distance(d);
                     if q > 20.0 {
                         far += 1;
