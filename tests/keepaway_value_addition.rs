@@ -1,6 +1,7 @@
 //! Value-Addition over a per-variable (separable) keepaway source: the default decision,
 //! which computes each distinct (variable, value) source term once, against the naive
-//! loop over every mapping (issue 4, item 9; issue 7, item 2).
+//! loop over every mapping (issue 4, item 9; issue 7, item 2; the static term plan of
+//! issue 14).
 
 use rand_core::SeedableRng;
 use td_transfer::Xoshiro256PlusPlus;
@@ -60,6 +61,7 @@ fn check(target: (usize, usize), source: (usize, usize), criterion: Criterion) {
     let (mut a, mut b) = (vec![0.0; target.0], vec![0.0; target.0]);
     let pairs = pool.len() * frozen[0].num_inputs();
     let mut distinct = 0;
+    let mut per_decision = std::collections::BTreeSet::new();
     let states = positions(target, 300, 7);
     for (i, s) in states.iter().enumerate() {
         let ma = cached.offsets(s, &mut rng, &mut a).unwrap();
@@ -72,7 +74,11 @@ fn check(target: (usize, usize), source: (usize, usize), criterion: Criterion) {
         assert_eq!(ab, bb, "state {i}");
         assert!(cached.distinct_terms() <= pairs);
         distinct += cached.distinct_terms();
+        per_decision.insert(cached.distinct_terms());
     }
+    // The default decision goes by the pool's static term plan: the same quantities at
+    // every state (a per-decision cache would count the distinct values it met).
+    assert_eq!(per_decision.len(), 1, "{per_decision:?}");
     assert_eq!(cached.usage(), naive.usage());
     // The cache must be doing its job: far fewer terms than (mapping, variable) pairs.
     let mean = distinct as f64 / states.len() as f64;

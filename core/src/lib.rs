@@ -43,6 +43,7 @@ pub mod rng;
 pub mod sarsa;
 pub mod snapshot;
 mod term_cache;
+mod term_plan;
 pub mod term_table;
 pub mod tiles;
 pub mod traces;

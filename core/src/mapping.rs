@@ -24,6 +24,43 @@ pub trait StateMapping {
     /// # Errors
     /// [`Error::LengthMismatch`] when a slice does not have the mapping's length.
     fn map_state(&self, target: &[f64], source: &mut [f64]) -> Result<(), Error>;
+
+    /// Which quantity of the target state source variable `v` is, as an id: mappings of
+    /// one type whose ids for the same `v` are equal write the same value of `v` for every
+    /// target state, bit for bit. `None` (the default) promises nothing.
+    ///
+    /// Value-Addition over a separable source uses the ids to compute each distinct
+    /// (variable, quantity) term once per decision from a plan made when the transfer is
+    /// built ([`crate::transfer::Transfer`]), instead of comparing values.
+    fn variable_id(&self, v: usize) -> Option<u32> {
+        let _ = v;
+        None
+    }
+
+    /// Source variable `v` of [`StateMapping::map_state`] alone: the value it writes, bit
+    /// for bit. The default maps the whole state; a mapping with
+    /// [`StateMapping::variable_id`]s should compute the one variable.
+    ///
+    /// # Errors
+    /// As [`StateMapping::map_state`]; [`Error::InvalidParameter`] for `v` not below
+    /// [`StateMapping::source_len`].
+    fn map_variable(&self, target: &[f64], v: usize) -> Result<f64, Error> {
+        let n = self.source_len();
+        if v >= n || n > MAX_INPUTS {
+            return Err(bad_variable());
+        }
+        let mut source = [0.0; MAX_INPUTS];
+        self.map_state(target, &mut source[..n])?;
+        Ok(source[v])
+    }
+}
+
+/// The error of [`StateMapping::map_variable`] for a variable the mapping does not write.
+pub(crate) fn bad_variable() -> Error {
+    Error::InvalidParameter {
+        name: "source variable",
+        expected: "an index below the mapping's source length",
+    }
 }
 
 /// A variable-index state mapping: source variable `j` takes the value of target variable
@@ -91,6 +128,17 @@ impl StateMapping for IndexStateMapping {
             *s = target[i];
         }
         Ok(())
+    }
+
+    /// The target variable it copies.
+    fn variable_id(&self, v: usize) -> Option<u32> {
+        self.sources().nth(v).map(|i| i as u32)
+    }
+
+    fn map_variable(&self, target: &[f64], v: usize) -> Result<f64, Error> {
+        check_len("target state", self.target_len(), target.len())?;
+        let i = self.sources().nth(v).ok_or_else(bad_variable)?;
+        Ok(target[i])
     }
 }
 

@@ -39,6 +39,8 @@ pub(crate) struct TermCache<const E: usize> {
     /// The terms, four values per row.
     terms: [[f64; 4]; E],
     entries: usize,
+    /// Quantities of the last plan decision (0 after [`TermCache::clear`]).
+    planned: usize,
     stride: usize,
 }
 
@@ -46,6 +48,7 @@ impl<const E: usize> core::fmt::Debug for TermCache<E> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("TermCache")
             .field("entries", &self.entries)
+            .field("planned", &self.planned)
             .field("stride", &self.stride)
             .finish_non_exhaustive()
     }
@@ -64,6 +67,7 @@ impl<const E: usize> TermCache<E> {
             vars: [0; E],
             terms: [[0.0; 4]; E],
             entries: 0,
+            planned: 0,
             stride: 1,
         }
     }
@@ -74,6 +78,7 @@ impl<const E: usize> TermCache<E> {
             self.slots.as_flattened_mut().fill(0);
         }
         self.entries = 0;
+        self.planned = 0;
         self.stride = actions.max(1);
     }
 
@@ -144,9 +149,23 @@ impl<const E: usize> TermCache<E> {
         Ok(())
     }
 
-    /// Distinct pairs cached since the last [`TermCache::clear`].
+    /// Distinct pairs cached since the last [`TermCache::clear`], or the quantities of
+    /// the last [`TermCache::plan_rows`].
     pub(crate) fn entries(&self) -> usize {
-        self.entries
+        self.entries + self.planned
+    }
+
+    /// The storage as `quantities` rows of `actions` values, for a decision by the static
+    /// plan ([`crate::term_plan`]), which fills row `k` with quantity `k`'s term; `None`
+    /// when they do not fit the `4E` values. Drops the cached pairs.
+    pub(crate) fn plan_rows(&mut self, quantities: usize, actions: usize) -> Option<&mut [f64]> {
+        let len = quantities.checked_mul(actions)?;
+        if len > Self::VALUES {
+            return None;
+        }
+        self.clear(actions);
+        self.planned = quantities;
+        Some(&mut self.terms.as_flattened_mut()[..len])
     }
 }
 
@@ -229,7 +248,7 @@ mod tests {
                 .unwrap();
         }
         assert_eq!((calls, cache.entries(), acc), (3, 0, [1.5, 1.5]));
-        assert_eq!(core::mem::size_of::<TermCache<0>>(), 16);
+        assert_eq!(core::mem::size_of::<TermCache<0>>(), 24);
         assert!(valid_entries(0) && valid_entries(1024) && !valid_entries(3));
     }
 }

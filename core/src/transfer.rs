@@ -14,12 +14,13 @@ use crate::episode::OffsetSource;
 use crate::error::{Error, check_finite, check_len};
 use crate::mapping::{InterTaskMapping, StateMapping};
 use crate::qfunction::{LinearQ, MAX_INPUTS, QMeta, TileLayout};
-use crate::reading::{Chosen, Reading, Recognition, Scan};
+use crate::reading::{BestStart, Chosen, Reading, Recognition, Scan};
 use crate::recognition::{ObservationBox, VisitMap};
 use crate::rng::uniform_below;
 use crate::sarsa::MAX_ACTIONS;
 pub use crate::term_cache::TERM_CACHE_ENTRIES;
 use crate::term_cache::{TermCache, valid_entries};
+use crate::term_plan::TermPlan;
 use crate::tiles::{HashedTiles, JointTiling, fast};
 use core::marker::PhantomData;
 use rand_core::Rng;
@@ -98,6 +99,58 @@ pub trait SourceQ {
             _ => Err(unable(recognition)),
         }
     }
+}
+
+/// Every mapping's values from its row of quantity indices into `terms` (rows of `N`
+/// values), each summed from 0 in variable order as [`SourceQ::values`] sums them, then
+/// scored and offered to a scan started at `start`.
+fn sum_planned<'a, const M: usize, const N: usize>(
+    start: BestStart,
+    criterion: Criterion,
+    terms: &[f64],
+    rows: impl Iterator<Item = &'a [u16]>,
+) -> (Scan<M>, [f64; MAX_ACTIONS]) {
+    let (terms, _) = terms.as_chunks::<N>();
+    let mut scan = Scan::new(start);
+    let mut best_values = [0.0; MAX_ACTIONS];
+    for (i, row) in rows.enumerate() {
+        let mut values = [0.0; N];
+        for &k in row {
+            let term = &terms[usize::from(k)];
+            for a in 0..N {
+                values[a] += term[a];
+            }
+        }
+        if scan.offer(i, Some(score(criterion, &values))) {
+            best_values[..N].copy_from_slice(&values);
+        }
+    }
+    (scan, best_values)
+}
+
+/// [`sum_planned`] for any number `n` of source actions.
+fn sum_planned_any<'a, const M: usize>(
+    start: BestStart,
+    criterion: Criterion,
+    terms: &[f64],
+    n: usize,
+    rows: impl Iterator<Item = &'a [u16]>,
+) -> (Scan<M>, [f64; MAX_ACTIONS]) {
+    let mut scan = Scan::new(start);
+    let mut best_values = [0.0; MAX_ACTIONS];
+    for (i, row) in rows.enumerate() {
+        let mut values = [0.0; MAX_ACTIONS];
+        for &k in row {
+            let term = &terms[usize::from(k) * n..][..n];
+            for (a, t) in values.iter_mut().zip(term) {
+                *a += t;
+            }
+        }
+        if scan.offer(i, Some(score(criterion, &values[..n]))) {
+            best_values = values;
+        }
+    }
+    (scan, best_values)
 }
 
 /// The error of a recognition the source holds nothing for.
@@ -614,6 +667,7 @@ pub struct Transfer<
     usage: MappingUsage<M, D>,
     target_actions: usize,
     terms: TermCache<E>,
+    plan: TermPlan<E>,
     mapping: PhantomData<fn() -> S>,
 }
 
@@ -701,6 +755,13 @@ where
         {
             return bad("a Q-value reuse mapping inside the pool");
         }
+        // A source that is not separable has no terms to plan.
+        let width = if source.is_separable() {
+            source.num_inputs()
+        } else {
+            0
+        };
+        let plan = TermPlan::new(maps, width);
         Ok(Self {
             method,
             reading: Reading::PAPER,
@@ -709,6 +770,7 @@ where
             pool,
             target_actions,
             terms: TermCache::new(),
+            plan,
             mapping: PhantomData,
         })
     }
@@ -749,7 +811,10 @@ where
             TransferMethod::QValueReuse { mapping } => mapping,
             TransferMethod::RandomMapping => uniform_below(rng, maps.len() as u64) as usize,
             TransferMethod::ValueAddition(criterion) => {
-                let (scan, best_values) = if self.source.is_separable() {
+                let by_plan = self.plan.is_ready() && self.reading.recognition == Recognition::None;
+                let (scan, best_values) = if by_plan {
+                    self.scan_by_plan(criterion, target_state, src_state)?
+                } else if self.source.is_separable() {
                     self.scan_by_terms(criterion, target_state, src_state)?
                 } else {
                     self.scan_cached(criterion, target_state, src_state)?
@@ -907,6 +972,42 @@ where
             }
         }
         Ok((scan, best_values))
+    }
+
+    /// The scan of [`Transfer::scan_by_terms`] by the pool's [`TermPlan`]: each quantity's
+    /// variable and term once, then every mapping's terms summed in variable order. Takes
+    /// the cache when the terms do not fit its storage.
+    fn scan_by_plan(
+        &mut self,
+        criterion: Criterion,
+        target_state: &[f64],
+        src_state: &mut [f64],
+    ) -> Result<(Scan<M>, [f64; MAX_ACTIONS]), Error> {
+        let n = self.source.num_actions();
+        let maps = self.pool.as_ref();
+        let Some(terms) = self.terms.plan_rows(self.plan.len(), n) else {
+            return self.scan_by_terms(criterion, target_state, src_state);
+        };
+        for ((first, v), term) in self.plan.quantities().zip(terms.chunks_exact_mut(n)) {
+            let x = maps[first].state.map_variable(target_state, v)?;
+            if !x.is_finite() {
+                return Err(Error::NonFinite {
+                    what: "mapped source state",
+                });
+            }
+            self.source.variable_term(v, x, term)?;
+        }
+        let terms = &*terms;
+        let (start, rows) = (self.reading.start, self.plan.rows());
+        // The sums with the action count known to the compiler: the same additions.
+        Ok(match n {
+            2 => sum_planned::<M, 2>(start, criterion, terms, rows),
+            3 => sum_planned::<M, 3>(start, criterion, terms, rows),
+            4 => sum_planned::<M, 4>(start, criterion, terms, rows),
+            5 => sum_planned::<M, 5>(start, criterion, terms, rows),
+            6 => sum_planned::<M, 6>(start, criterion, terms, rows),
+            _ => sum_planned_any::<M>(start, criterion, terms, n, rows),
+        })
     }
 
     /// Applies a scan's decision: the kept values of the best mapping, the values of a

@@ -15,10 +15,10 @@
 //! Fachantidis et al., SETN 2014, §4.1 and §5.2; Taylor, Stone & Liu, JMLR 8, 2007.
 
 use super::physics::Vec2;
-use super::state::{check_counts, state_from_sorted, state_len};
+use super::state::{angle_at, check_counts, state_from_sorted, state_len};
 use super::{MAX_KEEPERS, MAX_TAKERS};
 use crate::error::{Error, check_len};
-use crate::mapping::{ActionMapping, InterTaskMapping, StateMapping};
+use crate::mapping::{ActionMapping, InterTaskMapping, StateMapping, bad_variable};
 use crate::transfer::MAX_MAPPINGS;
 
 /// One keepaway state mapping: which target teammates (by distance rank, 1 = closest)
@@ -146,6 +146,105 @@ impl StateMapping for KeepawayMapping {
             &takers[..usize::from(self.source.1)],
             source,
         )
+    }
+
+    /// The target players the variable reads: a teammate's or a taker's distance rank,
+    /// and for the two minima over the kept takers the teammate's rank times 32 plus the
+    /// kept takers' ranks as a bit set.
+    fn variable_id(&self, v: usize) -> Option<u32> {
+        let mate = |i: usize| u32::from(self.teammates[i]);
+        let taker = |j: usize| u32::from(self.takers[j]);
+        Some(match self.variable(v)? {
+            Variable::HolderToCentre => 0,
+            Variable::HolderToMate(i) | Variable::MateToCentre(i) => mate(i),
+            Variable::HolderToTaker(j) | Variable::TakerToCentre(j) => taker(j),
+            Variable::MateToTakers(i) | Variable::AngleToTakers(i) => {
+                mate(i) * 32 + self.takers().fold(0, |set, r| set | 1 << r)
+            }
+        })
+    }
+
+    /// The one variable, by the calls [`state_from_sorted`] makes for it. Fails for a NaN
+    /// position only among those the variable reads.
+    fn map_variable(&self, target: &[f64], v: usize) -> Result<f64, Error> {
+        check_len("target positions", self.target_len(), target.len())?;
+        let kind = self.variable(v).ok_or_else(bad_variable)?;
+        let at = |i: usize| {
+            let p = Vec2::new(target[2 * i], target[2 * i + 1]);
+            if p.x.is_finite() && p.y.is_finite() {
+                Ok(p)
+            } else {
+                Err(Error::NonFinite { what: "position" })
+            }
+        };
+        let kt = usize::from(self.target.0);
+        let takers = &self.takers[..usize::from(self.source.1)];
+        let (k1, c) = (at(0)?, Vec2::default());
+        let mate = |i: usize| at(usize::from(self.teammates[i]));
+        let taker = |j: usize| at(kt + usize::from(self.takers[j]));
+        Ok(match kind {
+            Variable::HolderToCentre => k1.dist(c),
+            Variable::HolderToMate(i) => k1.dist(mate(i)?),
+            Variable::HolderToTaker(j) => k1.dist(taker(j)?),
+            Variable::MateToCentre(i) => mate(i)?.dist(c),
+            Variable::TakerToCentre(j) => taker(j)?.dist(c),
+            Variable::MateToTakers(i) => {
+                let p = mate(i)?;
+                let mut m = f64::INFINITY;
+                for &r in takers {
+                    m = m.min(p.dist(at(kt + usize::from(r))?));
+                }
+                m
+            }
+            Variable::AngleToTakers(i) => {
+                let p = mate(i)?;
+                let mut m = f64::INFINITY;
+                for &r in takers {
+                    m = m.min(angle_at(k1, p, at(kt + usize::from(r))?));
+                }
+                m
+            }
+        })
+    }
+}
+
+/// What source state variable a [`KeepawayMapping`] writes, in the order of
+/// [`state_from_sorted`]; `i` counts kept teammates and `j` kept takers from 0.
+#[derive(Debug, Clone, Copy)]
+enum Variable {
+    HolderToCentre,
+    HolderToMate(usize),
+    HolderToTaker(usize),
+    MateToCentre(usize),
+    TakerToCentre(usize),
+    MateToTakers(usize),
+    AngleToTakers(usize),
+}
+
+/// The [`Variable`] of a group from the index within it.
+type VariableOf = fn(usize) -> Variable;
+
+impl KeepawayMapping {
+    /// Source variable `v`, `None` beyond the source state.
+    fn variable(&self, v: usize) -> Option<Variable> {
+        let (mates, takers) = (usize::from(self.source.0) - 1, usize::from(self.source.1));
+        let groups: [(usize, VariableOf); 7] = [
+            (1, |_| Variable::HolderToCentre),
+            (mates, Variable::HolderToMate),
+            (takers, Variable::HolderToTaker),
+            (mates, Variable::MateToCentre),
+            (takers, Variable::TakerToCentre),
+            (mates, Variable::MateToTakers),
+            (mates, Variable::AngleToTakers),
+        ];
+        let mut rest = v;
+        for (len, kind) in groups {
+            if rest < len {
+                return Some(kind(rest));
+            }
+            rest -= len;
+        }
+        None
     }
 }
 

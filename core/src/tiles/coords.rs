@@ -25,6 +25,7 @@ const QUANT_LIMIT: f64 = 9_007_199_254_740_992.0;
 /// [`Error::NonFinite`] for NaN or infinite input, [`Error::CoordinateOutOfRange`] when
 /// `|floats[i] · num_tilings| ≥ 2^53`, [`Error::LengthMismatch`] when `out` is not as long
 /// as `floats`, [`Error::InvalidParameter`] when `num_tilings` is 0.
+#[inline]
 pub fn quantize(num_tilings: u32, floats: &[f64], out: &mut [i64]) -> Result<(), Error> {
     check_tilings(num_tilings)?;
     crate::error::check_len("quantized output", floats.len(), out.len())?;

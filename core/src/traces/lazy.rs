@@ -93,6 +93,8 @@ pub struct LazyTraces<P, const CAP: usize> {
     trace: [f64; MAX_TRACE_LIFETIME],
     /// `sums[k]`: their pending update `T_s`.
     sums: [f64; MAX_TRACE_LIFETIME],
+    /// No update since the oldest live trace was set, so every live pending sum is +0.0.
+    fresh: bool,
 }
 
 impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> LazyTraces<P, CAP> {
@@ -146,6 +148,7 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> LazyTraces<P, CAP> {
             cursor: 0,
             trace: [0.0; MAX_TRACE_LIFETIME],
             sums: [0.0; MAX_TRACE_LIFETIME],
+            fresh: true,
         })
     }
 
@@ -212,8 +215,10 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
     fn read(&self, weights: &[f64], index: u32) -> f64 {
         let w = weights[index as usize];
         // Without live traces every position is absent: skip the map (a random access
-        // into one `u32` per weight), as at an episode's first decision.
-        if self.alive == 0 {
+        // into one `u32` per weight), as at an episode's first decision. With only fresh
+        // ones the pending sum is +0.0 whether the trace is live or not, and `w + 0.0` is
+        // `w` bit for bit unless `w` is −0.0 (with λ = 0, every read of a decision).
+        if self.alive == 0 || (self.fresh && w.to_bits() != (-0.0f64).to_bits()) {
             return w;
         }
         let slot = self.position.as_ref()[index as usize];
@@ -253,6 +258,7 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
         while self.len > 0 && self.trace[self.ring[self.head].step as usize] < self.min_trace {
             self.pop(weights);
         }
+        self.fresh = self.alive == 0;
     }
 
     #[inline]
@@ -271,6 +277,9 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
     #[inline]
     fn set(&mut self, weights: &mut [f64], index: u32) {
         self.clear(weights, index);
+        if self.alive == 0 {
+            self.fresh = true;
+        }
         if self.len == CAP {
             // Unreachable when CAP ≥ lifetime · tiles per step (checked by `new`); kept so
             // that a misuse degrades to an early expiry rather than a panic.
@@ -303,6 +312,7 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
         // Slots from `lifetime` on are never used.
         self.trace[..self.lifetime].fill(0.0);
         self.sums[..self.lifetime].fill(0.0);
+        self.fresh = true;
     }
 
     fn add_pending(&self, weights: &mut [f64]) {
