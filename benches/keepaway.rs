@@ -2,15 +2,18 @@
 //! - `keepaway/4v3_hand_coded_one_simulated_second`: ten cycles (one simulated second)
 //!   of 4v3 on 25 × 25 m with the hand-coded keepers, episodes restarted as they end;
 //!   simulated seconds per wall second = 1 s / the reported time;
-//! - `keepaway/6v5_from_3v2_value_addition_decision_100_mappings_{naive,cached}`: one
-//!   Value-Addition (mean-Q) decision of a 6v5 keeper from a 3v2 source (trained 300
+//! - `keepaway/6v5_from_3v2_value_addition_decision_100_mappings_{naive,cached,planned}`:
+//!   one Value-Addition (mean-Q) decision of a 6v5 keeper from a 3v2 source (trained 300
 //!   episodes, 32 tilings per variable, 2^18 weights) over all 100 mappings, on positions
 //!   recorded from hand-coded 6v5 play: `Transfer::offsets_naive` (every mapping's 13
-//!   variables × 3 actions × 32 tilings) and the default `Transfer::offsets`, which
-//!   computes each distinct (variable, value) term once (`tests/keepaway_value_addition.rs`
-//!   proves the two equal bit for bit);
-//! - `…_term_table`: the cached decision over the source's `TermTable` (the experiments'
-//!   form; `tests/term_table.rs` proves it equal bit for bit).
+//!   variables × 3 actions × 32 tilings), `Transfer::offsets` over mappings without
+//!   quantity ids, which computes each distinct (variable, value) term once per decision
+//!   (the term cache), and the default `Transfer::offsets`, which maps each of the pool's
+//!   193 quantities once by the static term plan and takes its term from the cache
+//!   (`tests/keepaway_value_addition.rs` and `tests/capacities.rs` prove them equal bit
+//!   for bit);
+//! - `…_term_table_cached`, `…_term_table`: the last two over the source's `TermTable` (the
+//!   experiments' form; `tests/term_table.rs` proves it equal bit for bit).
 //!
 //! Run with `cargo bench --bench keepaway`.
 
@@ -37,47 +40,49 @@ fn simulation(c: &mut Bench) {
     );
 }
 
-fn decision(c: &mut Bench) {
-    let d = Decision6v5::new();
-    let mut va = d.transfer();
+/// Times `decide` on the recorded positions in turn.
+fn bench_decision(
+    c: &mut Bench,
+    d: &Decision6v5,
+    form: &str,
+    mut decide: impl FnMut(&[f64], &mut Xoshiro256PlusPlus, &mut [f64]),
+) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
     let mut out = [0.0; 6];
     let mut i = 0;
-    c.bench_function(
-        "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_naive",
-        |b| {
-            b.iter(|| {
-                i += 1;
-                va.offsets_naive(black_box(&d.positions[i & 1023]), &mut rng, &mut out)
-                    .unwrap();
-                black_box(&out);
-            })
-        },
-    );
-    c.bench_function(
-        "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_cached",
-        |b| {
-            b.iter(|| {
-                i += 1;
-                va.offsets(black_box(&d.positions[i & 1023]), &mut rng, &mut out)
-                    .unwrap();
-                black_box(&out);
-            })
-        },
-    );
+    let name = format!("keepaway/6v5_from_3v2_value_addition_decision_100_mappings_{form}");
+    c.bench_function(&name, |b| {
+        b.iter(|| {
+            i += 1;
+            decide(black_box(&d.positions[i & 1023]), &mut rng, &mut out);
+            black_box(&out);
+        })
+    });
+}
+
+fn decision(c: &mut Bench) {
+    let d = Decision6v5::new();
+    let mut va = d.transfer();
+    bench_decision(c, &d, "naive", |s, r, o| {
+        va.offsets_naive(s, r, o).unwrap();
+    });
+    let mut va = d.transfer_unplanned();
+    bench_decision(c, &d, "cached", |s, r, o| {
+        va.offsets(s, r, o).unwrap();
+    });
+    let mut va = d.transfer();
+    bench_decision(c, &d, "planned", |s, r, o| {
+        va.offsets(s, r, o).unwrap();
+    });
     let table = d.table();
+    let mut va = d.transfer_from_unplanned(&table);
+    bench_decision(c, &d, "term_table_cached", |s, r, o| {
+        va.offsets(s, r, o).unwrap();
+    });
     let mut va = d.transfer_from(&table);
-    c.bench_function(
-        "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_term_table",
-        |b| {
-            b.iter(|| {
-                i += 1;
-                va.offsets(black_box(&d.positions[i & 1023]), &mut rng, &mut out)
-                    .unwrap();
-                black_box(&out);
-            })
-        },
-    );
+    bench_decision(c, &d, "term_table", |s, r, o| {
+        va.offsets(s, r, o).unwrap();
+    });
 }
 
 criterion_group!(benches, simulation, decision);

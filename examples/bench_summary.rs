@@ -292,7 +292,8 @@ fn workloads() -> Vec<Work> {
 
 /// Keepaway: one simulated second of hand-coded 4v3 under each perception (simulated
 /// seconds per wall second = 10^9 / the median; server beside full), and a 6v5
-/// Value-Addition decision from 3v2, naive and cached.
+/// Value-Addition decision from 3v2: naive, by the term cache and by the static term plan,
+/// then the last two over the source's term table (the experiments' form).
 fn keepaway_workloads() -> Vec<Work> {
     let full = "keepaway/4v3_hand_coded_one_simulated_second";
     let mut w: Vec<Work> = Vec::new();
@@ -317,53 +318,63 @@ fn keepaway_workloads() -> Vec<Work> {
     }
     let d: &'static _ = Box::leak(Box::new(keepaway::Decision6v5::new()));
     let table: &'static _ = Box::leak(Box::new(d.table()));
-    for cached in [false, true] {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
-        let mut out = [0.0; 6];
-        let mut i = 0usize;
-        let naive = "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_naive";
-        w.push((
-            if cached {
-                "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_cached"
-            } else {
-                naive
-            },
-            cached.then_some(naive),
-            setup(move || {
-                let mut t = d.transfer();
-                Box::new(move || {
-                    i += 1;
-                    let s = black_box(&d.positions[i & 1023]);
-                    if cached {
-                        t.offsets(s, &mut rng, &mut out)
-                    } else {
-                        t.offsets_naive(s, &mut rng, &mut out)
-                    }
-                    .unwrap();
-                    black_box(&out);
-                })
-            }),
-        ));
-    }
-    {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
-        let mut out = [0.0; 6];
-        let mut i = 0usize;
-        w.push((
-            "keepaway/6v5_from_3v2_value_addition_decision_100_mappings_term_table",
-            Some("keepaway/6v5_from_3v2_value_addition_decision_100_mappings_cached"),
-            setup(move || {
-                let mut t = d.transfer_from(table);
-                Box::new(move || {
-                    i += 1;
-                    t.offsets(black_box(&d.positions[i & 1023]), &mut rng, &mut out)
-                        .unwrap();
-                    black_box(&out);
-                })
-            }),
-        ));
-    }
+    let name = |form: &str| -> &'static str {
+        Box::leak(
+            format!("keepaway/6v5_from_3v2_value_addition_decision_100_mappings_{form}").into(),
+        )
+    };
+    let (naive, cached, planned) = (name("naive"), name("cached"), name("planned"));
+    let (table_cached, table_planned) = (name("term_table_cached"), name("term_table"));
+    w.push(decision(naive, None, d, move || {
+        let mut t = d.transfer();
+        Box::new(move |s, rng, out| t.offsets_naive(s, rng, out).map(drop))
+    }));
+    w.push(decision(cached, Some(naive), d, move || {
+        let mut t = d.transfer_unplanned();
+        Box::new(move |s, rng, out| t.offsets(s, rng, out).map(drop))
+    }));
+    w.push(decision(planned, Some(cached), d, move || {
+        let mut t = d.transfer();
+        Box::new(move |s, rng, out| t.offsets(s, rng, out).map(drop))
+    }));
+    w.push(decision(table_cached, Some(cached), d, move || {
+        let mut t = d.transfer_from_unplanned(table);
+        Box::new(move |s, rng, out| t.offsets(s, rng, out).map(drop))
+    }));
+    w.push(decision(table_planned, Some(table_cached), d, move || {
+        let mut t = d.transfer_from(table);
+        Box::new(move |s, rng, out| t.offsets(s, rng, out).map(drop))
+    }));
     w
+}
+
+/// One Value-Addition decision of a 6v5 keeper.
+type Decide =
+    Box<dyn FnMut(&[f64], &mut Xoshiro256PlusPlus, &mut [f64]) -> Result<(), td_transfer::Error>>;
+
+/// A 6v5 decision workload: `make` builds the transfer and returns its decision, called
+/// on the recorded positions in turn.
+fn decision(
+    name: &'static str,
+    base: Option<&'static str>,
+    d: &'static keepaway::Decision6v5,
+    make: impl FnOnce() -> Decide + 'static,
+) -> Work {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+    let mut out = [0.0; 6];
+    let mut i = 0usize;
+    (
+        name,
+        base,
+        setup(move || {
+            let mut decide = make();
+            Box::new(move || {
+                i += 1;
+                decide(black_box(&d.positions[i & 1023]), &mut rng, &mut out).unwrap();
+                black_box(&out);
+            })
+        }),
+    )
 }
 
 /// Median nanoseconds per call over `batches` batches of `per_batch` calls.

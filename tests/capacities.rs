@@ -84,6 +84,14 @@ fn keepaway_case<const M: usize, const D: usize, const E: usize>(
     let mut desktop = Transfer::new(va, frozen, &pool[..]).unwrap();
     let mut small: KeepawayTransfer<_, _, M, D, E> =
         KeepawayTransfer::with_capacity(va, frozen, &pool[..]).unwrap();
+    assert!(desktop.planned_quantities().is_some());
+    // Each case here has a plan exactly when its pairs fit (its quantities then do too).
+    let pairs = pool.len() * frozen.num_inputs();
+    assert_eq!(
+        small.planned_quantities().is_some(),
+        pairs <= 2 * E,
+        "E = {E}"
+    );
     let len = 2 * (target.0 + target.1);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(17);
     let (mut a, mut b) = (vec![0.0; target.0], vec![0.0; target.0]);

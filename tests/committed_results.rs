@@ -47,6 +47,8 @@ const TABLES: &[&str] = &[
     "table-6-zero-in-source-bounds",
     "table-6-zero-visited",
     "full-after-fixes/table-3",
+    "full-after-fixes/table-4",
+    "full-after-fixes/table-5",
     "full-after-fixes/table-6",
     "server/table-3",
     "server/table-4",

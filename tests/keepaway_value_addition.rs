@@ -61,7 +61,6 @@ fn check(target: (usize, usize), source: (usize, usize), criterion: Criterion) {
     let (mut a, mut b) = (vec![0.0; target.0], vec![0.0; target.0]);
     let pairs = pool.len() * frozen[0].num_inputs();
     let mut distinct = 0;
-    let mut per_decision = std::collections::BTreeSet::new();
     let states = positions(target, 300, 7);
     for (i, s) in states.iter().enumerate() {
         let ma = cached.offsets(s, &mut rng, &mut a).unwrap();
@@ -74,11 +73,18 @@ fn check(target: (usize, usize), source: (usize, usize), criterion: Criterion) {
         assert_eq!(ab, bb, "state {i}");
         assert!(cached.distinct_terms() <= pairs);
         distinct += cached.distinct_terms();
-        per_decision.insert(cached.distinct_terms());
     }
-    // The default decision goes by the pool's static term plan: the same quantities at
-    // every state (a per-decision cache would count the distinct values it met).
-    assert_eq!(per_decision.len(), 1, "{per_decision:?}");
+    // The default decision goes by the pool's static term plan.
+    let quantities = cached
+        .planned_quantities()
+        .expect("keepaway pools have a plan");
+    assert!(
+        quantities < pairs / 2,
+        "{quantities} quantities of {pairs} pairs"
+    );
+    if (target, source) == ((6, 5), (3, 2)) {
+        assert_eq!(quantities, 193);
+    }
     assert_eq!(cached.usage(), naive.usage());
     // The cache must be doing its job: far fewer terms than (mapping, variable) pairs.
     let mean = distinct as f64 / states.len() as f64;

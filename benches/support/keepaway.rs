@@ -1,12 +1,14 @@
 //! The Keepaway workloads shared by `benches/keepaway.rs` and `examples/bench_summary.rs`:
 //! hand-coded 4v3 play one simulated second at a time, and one Value-Addition decision
-//! of a 6v5 keeper from a 3v2 source over all 100 mappings.
+//! of a 6v5 keeper from a 3v2 source over all 100 mappings, by the pool's static term plan
+//! (the default) or, with mappings that name no quantities, by the per-decision term cache.
 
 use rand_core::SeedableRng;
 use td_transfer::Xoshiro256PlusPlus;
+use td_transfer::error::Error;
 use td_transfer::keepaway::mapping::{KeepawayMapping, mapping_pool};
 use td_transfer::keepaway::{Keepaway, KeepawayConfig, KeeperPolicy, Perception, Step};
-use td_transfer::mapping::InterTaskMapping;
+use td_transfer::mapping::{InterTaskMapping, StateMapping};
 use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
 use td_transfer_lab::keepaway::run::{KeeperSource, SourceTable, freeze, term_tables, train};
 
@@ -39,12 +41,34 @@ impl HandCoded4v3 {
     }
 }
 
+/// A keepaway mapping that names no quantities ([`StateMapping::variable_id`] is `None`),
+/// so that Value-Addition over a pool of them has no term plan and takes the term cache:
+/// the algorithm the plan replaced, as a baseline.
+#[derive(Clone, Copy)]
+pub struct Unplanned(pub KeepawayMapping);
+
+impl StateMapping for Unplanned {
+    fn target_len(&self) -> usize {
+        self.0.target_len()
+    }
+
+    fn source_len(&self) -> usize {
+        self.0.source_len()
+    }
+
+    fn map_state(&self, target: &[f64], source: &mut [f64]) -> Result<(), Error> {
+        self.0.map_state(target, source)
+    }
+}
+
 /// A 3v2 source trained for 300 episodes (32 tilings per variable, 2^18 weights) and the
 /// 100 mappings from 6v5, with 1024 target positions (holder first) recorded from
 /// hand-coded 6v5 play.
 pub struct Decision6v5 {
     pub source: KeeperSource,
     pub pool: Vec<InterTaskMapping<KeepawayMapping>>,
+    /// The same pool without quantity ids.
+    pub unplanned: Vec<InterTaskMapping<Unplanned>>,
     pub positions: Vec<Vec<f64>>,
 }
 
@@ -58,6 +82,10 @@ impl Decision6v5 {
             .copied()
             .collect();
         assert_eq!(pool.len(), 100);
+        let unplanned = pool
+            .iter()
+            .map(|m| InterTaskMapping::new(Unplanned(m.state), m.action))
+            .collect();
         let config = KeepawayConfig::new(6, 5).with_policy(KeeperPolicy::HandCoded);
         let mut sim = Keepaway::new(config).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
@@ -75,11 +103,12 @@ impl Decision6v5 {
         Self {
             source,
             pool,
+            unplanned,
             positions,
         }
     }
 
-    /// Value-Addition with the mean criterion over the pool.
+    /// Value-Addition with the mean criterion over the pool, by its term plan.
     pub fn transfer(
         &self,
     ) -> Transfer<&KeeperSource, &[InterTaskMapping<KeepawayMapping>], KeepawayMapping> {
@@ -91,6 +120,18 @@ impl Decision6v5 {
         .unwrap()
     }
 
+    /// Value-Addition with the mean criterion over the pool, by the term cache.
+    pub fn transfer_unplanned(
+        &self,
+    ) -> Transfer<&KeeperSource, &[InterTaskMapping<Unplanned>], Unplanned> {
+        Transfer::new(
+            TransferMethod::ValueAddition(Criterion::MeanQ),
+            &self.source,
+            &self.unplanned[..],
+        )
+        .unwrap()
+    }
+
     /// The source with its terms tabulated, as the experiments read it.
     pub fn table(&self) -> SourceTable<'_> {
         term_tables(std::slice::from_ref(&self.source))
@@ -98,7 +139,7 @@ impl Decision6v5 {
             .swap_remove(0)
     }
 
-    /// Value-Addition with the mean criterion over the pool, from `table`.
+    /// Value-Addition with the mean criterion over the pool, from `table`, by the plan.
     pub fn transfer_from<'a>(
         &'a self,
         table: &'a SourceTable<'a>,
@@ -108,6 +149,20 @@ impl Decision6v5 {
             TransferMethod::ValueAddition(Criterion::MeanQ),
             table,
             &self.pool[..],
+        )
+        .unwrap()
+    }
+
+    /// Value-Addition with the mean criterion over the pool, from `table`, by the term
+    /// cache (the experiments' decision before the plan).
+    pub fn transfer_from_unplanned<'a>(
+        &'a self,
+        table: &'a SourceTable<'a>,
+    ) -> Transfer<&'a SourceTable<'a>, &'a [InterTaskMapping<Unplanned>], Unplanned> {
+        Transfer::new(
+            TransferMethod::ValueAddition(Criterion::MeanQ),
+            table,
+            &self.unplanned[..],
         )
         .unwrap()
     }

@@ -39,7 +39,7 @@ pub(crate) struct TermCache<const E: usize> {
     /// The terms, four values per row.
     terms: [[f64; 4]; E],
     entries: usize,
-    /// Quantities of the last plan decision (0 after [`TermCache::clear`]).
+    /// Rows of the last [`TermCache::plan_rows`] (0 after [`TermCache::clear`]).
     planned: usize,
     stride: usize,
 }
@@ -97,49 +97,14 @@ impl<const E: usize> TermCache<E> {
         compute: impl FnOnce(&mut [f64]) -> Result<(), Error>,
     ) -> Result<(), Error> {
         let n = self.stride;
-        if E == 0 {
-            let term = &mut scratch[..n];
-            compute(term)?;
-            for (a, t) in acc.iter_mut().zip(term.iter()) {
-                *a += t;
-            }
-            return Ok(());
-        }
-        let bits = x.to_bits();
-        let slots = self.slots.as_flattened_mut();
-        let mut slot = slot_of(var, bits, Self::SLOTS);
-        let found = loop {
-            match slots[slot] {
-                0 => break None,
-                e => {
-                    let e = usize::from(e - 1);
-                    if self.keys[e] == bits && usize::from(self.vars[e]) == var {
-                        break Some(e);
-                    }
-                }
-            }
-            slot = (slot + 1) & (Self::SLOTS - 1);
-        };
-        let terms = self.terms.as_flattened_mut();
-        let term = match found {
-            Some(e) => &terms[e * n..(e + 1) * n],
-            None if self.entries < E
-                && (self.entries + 1) * n <= Self::VALUES
-                && var <= usize::from(u8::MAX) =>
-            {
-                let e = self.entries;
-                let term = &mut terms[e * n..(e + 1) * n];
-                compute(term)?;
-                self.entries += 1;
-                self.keys[e] = bits;
-                self.vars[e] = var as u8;
-                // `e < E ≤ MAX_TERM_CACHE_ENTRIES < u16::MAX`.
-                slots[slot] = (e + 1) as u16;
-                &*term
-            }
+        let mut compute = Some(compute);
+        let term = match self.entry(var, x, |t| compute.take().map_or(Ok(()), |f| f(t)))? {
+            Some(e) => &self.terms.as_flattened()[e * n..(e + 1) * n],
             None => {
                 let term = &mut scratch[..n];
-                compute(term)?;
+                if let Some(f) = compute {
+                    f(term)?;
+                }
                 &*term
             }
         };
@@ -149,22 +114,71 @@ impl<const E: usize> TermCache<E> {
         Ok(())
     }
 
-    /// Distinct pairs cached since the last [`TermCache::clear`], or the quantities of
-    /// the last [`TermCache::plan_rows`].
+    /// The entry of `(var, x)`, its term computed with `compute` if it is new; `None`
+    /// (and `compute` not called) when the cache is full, so the caller computes it.
+    ///
+    /// # Errors
+    /// Those of `compute`.
+    pub(crate) fn entry(
+        &mut self,
+        var: usize,
+        x: f64,
+        compute: impl FnOnce(&mut [f64]) -> Result<(), Error>,
+    ) -> Result<Option<usize>, Error> {
+        if E == 0 {
+            return Ok(None);
+        }
+        let n = self.stride;
+        let bits = x.to_bits();
+        let slots = self.slots.as_flattened_mut();
+        let mut slot = slot_of(var, bits, Self::SLOTS);
+        loop {
+            match slots[slot] {
+                0 => break,
+                e => {
+                    let e = usize::from(e - 1);
+                    if self.keys[e] == bits && usize::from(self.vars[e]) == var {
+                        return Ok(Some(e));
+                    }
+                }
+            }
+            slot = (slot + 1) & (Self::SLOTS - 1);
+        }
+        let e = self.entries;
+        if e >= E || (e + 1) * n > Self::VALUES || var > usize::from(u8::MAX) {
+            return Ok(None);
+        }
+        compute(&mut self.terms.as_flattened_mut()[e * n..(e + 1) * n])?;
+        self.entries += 1;
+        self.keys[e] = bits;
+        self.vars[e] = var as u8;
+        // `e < E ≤ MAX_TERM_CACHE_ENTRIES < u16::MAX`.
+        slots[slot] = (e + 1) as u16;
+        Ok(Some(e))
+    }
+
+    /// The terms of the cached entries in order, [`TermCache::clear`]'s `actions` values
+    /// each.
+    pub(crate) fn terms(&self) -> &[f64] {
+        &self.terms.as_flattened()[..self.entries * self.stride]
+    }
+
+    /// Distinct pairs cached since the last [`TermCache::clear`], or the rows of the last
+    /// [`TermCache::plan_rows`].
     pub(crate) fn entries(&self) -> usize {
         self.entries + self.planned
     }
 
-    /// The storage as `quantities` rows of `actions` values, for a decision by the static
-    /// plan ([`crate::term_plan`]), which fills row `k` with quantity `k`'s term; `None`
-    /// when they do not fit the `4E` values. Drops the cached pairs.
-    pub(crate) fn plan_rows(&mut self, quantities: usize, actions: usize) -> Option<&mut [f64]> {
-        let len = quantities.checked_mul(actions)?;
+    /// The storage as `rows` rows of `actions` values, for a decision by the static plan
+    /// ([`crate::term_plan`]) over a tabulated source, which fills row `k` with quantity
+    /// `k`'s term; `None` when they do not fit the `4E` values. Drops the cached pairs.
+    pub(crate) fn plan_rows(&mut self, rows: usize, actions: usize) -> Option<&mut [f64]> {
+        let len = rows.checked_mul(actions)?;
         if len > Self::VALUES {
             return None;
         }
         self.clear(actions);
-        self.planned = quantities;
+        self.planned = rows;
         Some(&mut self.terms.as_flattened_mut()[..len])
     }
 }

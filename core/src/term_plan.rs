@@ -5,13 +5,18 @@
 //! variable) pairs read only 193 quantities of the target state (the holder's distance
 //! to the centre is one of them, shared by all 100). The plan lists those quantities
 //! once, with the first mapping that reads each, and for every pair the quantity it
-//! reads, so a decision computes 193 variables and their terms and then sums each
+//! reads. A decision computes the 193 variables and their terms, and then sums each
 //! mapping's terms by index, in variable order, as the naive loop does: the values are
-//! the naive loop's bit for bit, and no value is hashed or compared.
+//! the naive loop's bit for bit. A term is read from a tabulated source
+//! ([`crate::transfer::SourceQ::tabulated_terms`]); from any other it is looked up by
+//! its value in the per-decision [`crate::term_cache`], since quantities of one variable
+//! often have equal values (the minima over two taker sets with the same nearest taker)
+//! and a frozen source hashes 32 tiles per action for each term: 193 probes of the cache
+//! instead of 1300.
 //!
-//! The plan lives beside the per-decision [`crate::term_cache`] and shares its capacity
-//! `E`: at most `E` quantities and `2E` pairs (`6E` bytes). A pool that does not fit, or
-//! whose mappings give no ids, has no plan and takes the cache.
+//! The plan shares the cache's capacity `E`: at most `E` quantities and `2E` pairs
+//! (`6E` bytes). A pool that does not fit, or whose mappings give no ids, has no plan and
+//! takes the cache alone.
 
 use crate::mapping::{InterTaskMapping, StateMapping};
 

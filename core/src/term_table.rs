@@ -149,6 +149,10 @@ where
         true
     }
 
+    fn tabulated_terms(&self) -> bool {
+        true
+    }
+
     fn variable_term(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
         if variable >= self.num_inputs() {
             return Err(Error::InvalidParameter {

@@ -78,6 +78,15 @@ pub trait SourceQ {
         })
     }
 
+    /// Whether [`SourceQ::variable_term`] is a table read ([`crate::term_table`]),
+    /// cheaper than looking a computed term up by its value: Value-Addition's static term
+    /// plan ([`Transfer::planned_quantities`]) then reads every quantity's term instead of
+    /// sharing the terms of equal values through its per-decision cache. Only speed
+    /// depends on it, never a value. `false` unless overridden.
+    fn tabulated_terms(&self) -> bool {
+        false
+    }
+
     /// Whether the source can answer [`SourceQ::recognizes`] for `recognition`:
     /// [`Recognition::None`] always, the others when it holds what they need. `false`
     /// for all but `None` unless overridden.
@@ -101,22 +110,43 @@ pub trait SourceQ {
     }
 }
 
-/// Every mapping's values from its row of quantity indices into `terms` (rows of `N`
-/// values), each summed from 0 in variable order as [`SourceQ::values`] sums them, then
-/// scored and offered to a scan started at `start`.
-fn sum_planned<'a, const M: usize, const N: usize>(
+/// Every mapping's values from its row of quantity indices (quantity `k`'s term is row
+/// `row(k)` of `terms`, rows of `n` values), each summed from 0 in variable order as
+/// [`SourceQ::values`] sums them, then scored and offered to a scan started at `start`.
+fn sum_planned<'a, const M: usize>(
+    start: BestStart,
+    criterion: Criterion,
+    terms: &[f64],
+    n: usize,
+    rows: impl Iterator<Item = &'a [u16]>,
+    row: impl Fn(u16) -> usize,
+) -> (Scan<M>, [f64; MAX_ACTIONS]) {
+    // With the action count known to the compiler: the same additions.
+    match n {
+        2 => sum_planned_n::<M, 2>(start, criterion, terms, rows, row),
+        3 => sum_planned_n::<M, 3>(start, criterion, terms, rows, row),
+        4 => sum_planned_n::<M, 4>(start, criterion, terms, rows, row),
+        5 => sum_planned_n::<M, 5>(start, criterion, terms, rows, row),
+        6 => sum_planned_n::<M, 6>(start, criterion, terms, rows, row),
+        _ => sum_planned_any::<M>(start, criterion, terms, n, rows, row),
+    }
+}
+
+/// [`sum_planned`] for `N` source actions.
+fn sum_planned_n<'a, const M: usize, const N: usize>(
     start: BestStart,
     criterion: Criterion,
     terms: &[f64],
     rows: impl Iterator<Item = &'a [u16]>,
+    row: impl Fn(u16) -> usize,
 ) -> (Scan<M>, [f64; MAX_ACTIONS]) {
     let (terms, _) = terms.as_chunks::<N>();
     let mut scan = Scan::new(start);
     let mut best_values = [0.0; MAX_ACTIONS];
-    for (i, row) in rows.enumerate() {
+    for (i, quantities) in rows.enumerate() {
         let mut values = [0.0; N];
-        for &k in row {
-            let term = &terms[usize::from(k)];
+        for &k in quantities {
+            let term = &terms[row(k)];
             for a in 0..N {
                 values[a] += term[a];
             }
@@ -135,13 +165,14 @@ fn sum_planned_any<'a, const M: usize>(
     terms: &[f64],
     n: usize,
     rows: impl Iterator<Item = &'a [u16]>,
+    row: impl Fn(u16) -> usize,
 ) -> (Scan<M>, [f64; MAX_ACTIONS]) {
     let mut scan = Scan::new(start);
     let mut best_values = [0.0; MAX_ACTIONS];
-    for (i, row) in rows.enumerate() {
+    for (i, quantities) in rows.enumerate() {
         let mut values = [0.0; MAX_ACTIONS];
-        for &k in row {
-            let term = &terms[usize::from(k) * n..][..n];
+        for &k in quantities {
+            let term = &terms[row(k) * n..][..n];
             for (a, t) in values.iter_mut().zip(term) {
                 *a += t;
             }
@@ -151,6 +182,19 @@ fn sum_planned_any<'a, const M: usize>(
         }
     }
     (scan, best_values)
+}
+
+/// Source variable `v` of `mapping` at `target`, which must be finite, as
+/// [`Transfer::scan_by_terms`] checks the whole mapped state.
+fn planned_variable<S: StateMapping>(mapping: &S, target: &[f64], v: usize) -> Result<f64, Error> {
+    let x = mapping.map_variable(target, v)?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(Error::NonFinite {
+            what: "mapped source state",
+        })
+    }
 }
 
 /// The error of a recognition the source holds nothing for.
@@ -179,6 +223,9 @@ impl<T: SourceQ + ?Sized> SourceQ for &T {
     }
     fn variable_term(&self, variable: usize, x: f64, out: &mut [f64]) -> Result<(), Error> {
         (**self).variable_term(variable, x, out)
+    }
+    fn tabulated_terms(&self) -> bool {
+        (**self).tabulated_terms()
     }
     fn can_recognize(&self, recognition: Recognition) -> bool {
         (**self).can_recognize(recognition)
@@ -811,8 +858,7 @@ where
             TransferMethod::QValueReuse { mapping } => mapping,
             TransferMethod::RandomMapping => uniform_below(rng, maps.len() as u64) as usize,
             TransferMethod::ValueAddition(criterion) => {
-                let by_plan = self.plan.is_ready() && self.reading.recognition == Recognition::None;
-                let (scan, best_values) = if by_plan {
+                let (scan, best_values) = if self.planned_quantities().is_some() {
                     self.scan_by_plan(criterion, target_state, src_state)?
                 } else if self.source.is_separable() {
                     self.scan_by_terms(criterion, target_state, src_state)?
@@ -975,8 +1021,10 @@ where
     }
 
     /// The scan of [`Transfer::scan_by_terms`] by the pool's [`TermPlan`]: each quantity's
-    /// variable and term once, then every mapping's terms summed in variable order. Takes
-    /// the cache when the terms do not fit its storage.
+    /// variable once and its term (read from a tabulated source, else from the cache,
+    /// where quantities of one variable with equal values share one: the minima over two
+    /// taker sets with the same nearest taker), then every mapping's terms summed in
+    /// variable order. Takes [`Transfer::scan_by_terms`] when the terms do not fit.
     fn scan_by_plan(
         &mut self,
         criterion: Criterion,
@@ -985,29 +1033,40 @@ where
     ) -> Result<(Scan<M>, [f64; MAX_ACTIONS]), Error> {
         let n = self.source.num_actions();
         let maps = self.pool.as_ref();
-        let Some(terms) = self.terms.plan_rows(self.plan.len(), n) else {
-            return self.scan_by_terms(criterion, target_state, src_state);
-        };
-        for ((first, v), term) in self.plan.quantities().zip(terms.chunks_exact_mut(n)) {
-            let x = maps[first].state.map_variable(target_state, v)?;
-            if !x.is_finite() {
-                return Err(Error::NonFinite {
-                    what: "mapped source state",
-                });
+        let source = &self.source;
+        let (start, rows) = (self.reading.start, || self.plan.rows());
+        if source.tabulated_terms() {
+            if let Some(terms) = self.terms.plan_rows(self.plan.len(), n) {
+                for ((first, v), term) in self.plan.quantities().zip(terms.chunks_exact_mut(n)) {
+                    let x = planned_variable(&maps[first].state, target_state, v)?;
+                    source.variable_term(v, x, term)?;
+                }
+                // Quantity `k`'s term is row `k`.
+                return Ok(sum_planned(start, criterion, terms, n, rows(), usize::from));
             }
-            self.source.variable_term(v, x, term)?;
+        } else {
+            // The cache entry of each quantity's term.
+            let mut entry = [0u16; E];
+            self.terms.clear(n);
+            let mut fits = true;
+            for ((first, v), e) in self.plan.quantities().zip(&mut entry) {
+                let x = planned_variable(&maps[first].state, target_state, v)?;
+                match self.terms.entry(v, x, |t| source.variable_term(v, x, t))? {
+                    // `k < E ≤ MAX_TERM_CACHE_ENTRIES < u16::MAX`.
+                    Some(k) => *e = k as u16,
+                    None => {
+                        fits = false;
+                        break;
+                    }
+                }
+            }
+            if fits {
+                let terms = self.terms.terms();
+                let row = |k: u16| usize::from(entry[usize::from(k)]);
+                return Ok(sum_planned(start, criterion, terms, n, rows(), row));
+            }
         }
-        let terms = &*terms;
-        let (start, rows) = (self.reading.start, self.plan.rows());
-        // The sums with the action count known to the compiler: the same additions.
-        Ok(match n {
-            2 => sum_planned::<M, 2>(start, criterion, terms, rows),
-            3 => sum_planned::<M, 3>(start, criterion, terms, rows),
-            4 => sum_planned::<M, 4>(start, criterion, terms, rows),
-            5 => sum_planned::<M, 5>(start, criterion, terms, rows),
-            6 => sum_planned::<M, 6>(start, criterion, terms, rows),
-            _ => sum_planned_any::<M>(start, criterion, terms, n, rows),
-        })
+        self.scan_by_terms(criterion, target_state, src_state)
     }
 
     /// Applies a scan's decision: the kept values of the best mapping, the values of a
@@ -1050,6 +1109,16 @@ where
     /// the mappings share.
     pub fn distinct_terms(&self) -> usize {
         self.terms.entries()
+    }
+
+    /// The quantities of the target state that the pool's static term plan maps once per
+    /// decision ([`crate::mapping::StateMapping::variable_id`]; 193 for Keepaway 6v5 from
+    /// 3v2), or `None` when Value-Addition takes the per-decision term cache alone (a
+    /// source that is not separable, mappings without ids, a pool beyond the capacity `E`,
+    /// or a recognition other than [`Recognition::None`]).
+    pub fn planned_quantities(&self) -> Option<usize> {
+        let planned = self.plan.is_ready() && self.reading.recognition == Recognition::None;
+        planned.then(|| self.plan.len())
     }
 
     fn apply(
