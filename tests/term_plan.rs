@@ -7,7 +7,9 @@ use rand_core::SeedableRng;
 use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::error::Error;
 use td_transfer::keepaway::mapping::mapping_pool;
-use td_transfer::mapping::{ClampedStateMapping, IndexStateMapping, StateMapping};
+use td_transfer::mapping::{
+    ClampedStateMapping, IndexStateMapping, InterTaskMapping, StateMapping,
+};
 use td_transfer::rng::uniform_f64;
 
 /// Every keepaway pool the experiments and the library build: target (K, T) from source.
@@ -39,6 +41,23 @@ fn states(len: usize, count: usize, seed: u64) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The pool's distinct (variable, id) quantities in first-read order.
+fn quantities<S: StateMapping>(pool: &[InterTaskMapping<S>]) -> Vec<(usize, u32)> {
+    let mut out = Vec::new();
+    for m in pool {
+        for v in 0..m.state.source_len() {
+            let id = m
+                .state
+                .variable_id(v)
+                .expect("keepaway mappings name every variable");
+            if !out.contains(&(v, id)) {
+                out.push((v, id));
+            }
+        }
+    }
+    out
+}
+
 fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
@@ -68,17 +87,8 @@ fn equal_ids_give_equal_values_and_the_pools_share_most() {
         let pool = mapping_pool(target, source).unwrap();
         let len = 2 * (target.0 + target.1);
         let width = pool[0].state.source_len();
-        let mut quantities = Vec::new();
+        let quantities = quantities(&pool);
         for m in &pool {
-            for v in 0..width {
-                let id = m
-                    .state
-                    .variable_id(v)
-                    .expect("keepaway mappings name every variable");
-                if !quantities.contains(&(v, id)) {
-                    quantities.push((v, id));
-                }
-            }
             assert_eq!(m.state.variable_id(width), None);
         }
         // The plan is worth having only if the pairs share quantities.
@@ -100,15 +110,7 @@ fn equal_ids_give_equal_values_and_the_pools_share_most() {
 fn six_v_five_from_three_v_two_reads_193_quantities() {
     // Measured once and written down: a change to the ids that loses sharing shows here.
     let pool = mapping_pool((6, 5), (3, 2)).unwrap();
-    let mut quantities = Vec::new();
-    for m in &pool {
-        for v in 0..m.state.source_len() {
-            let q = (v, m.state.variable_id(v).unwrap());
-            if !quantities.contains(&q) {
-                quantities.push(q);
-            }
-        }
-    }
+    let quantities = quantities(&pool);
     assert_eq!((pool.len(), quantities.len()), (100, 193));
 }
 

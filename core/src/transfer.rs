@@ -188,13 +188,8 @@ fn sum_planned_any<'a, const M: usize>(
 /// [`Transfer::scan_by_terms`] checks the whole mapped state.
 fn planned_variable<S: StateMapping>(mapping: &S, target: &[f64], v: usize) -> Result<f64, Error> {
     let x = mapping.map_variable(target, v)?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(Error::NonFinite {
-            what: "mapped source state",
-        })
-    }
+    check_finite("mapped source state", core::slice::from_ref(&x))?;
+    Ok(x)
 }
 
 /// The error of a recognition the source holds nothing for.
