@@ -2,6 +2,9 @@
 //! - `tiles/joint_4d_14_tilings_2^20`: the 14 active tiles of an MC3D state (4 floats plus
 //!   the action as an int) hashed into 2^20 entries; `…_5_actions_…`: the 70 tiles of all
 //!   five actions (what a learner step computes);
+//! - `tiles/mc3d_trajectory_5_actions_2^20`: the same over consecutive states of an MC3D
+//!   episode under random actions; `…_memo`: through a `TileMemo`, which finishes only the
+//!   tilings whose coordinates moved (what `JointFeatures` does);
 //! - `tiles/per_variable_1d_32_tilings_19_vars_2^20`: Keepaway's 1-D tilings, 32 per
 //!   variable, over 19 variables (4v3's state);
 //! - `sarsa/mc3d_step_2^{16,20}`: one full MC3D step of the default Sarsa(λ) (lazy traces)
@@ -27,14 +30,14 @@ use td_transfer::Xoshiro256PlusPlus;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mountain_car::{MountainCar3D, mapping_pool};
 use td_transfer::rng::uniform_f64;
-use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling};
-use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer, TileMemo};
+use td_transfer::transfer::{Criterion, MountainCarTransfer, TransferMethod};
 use td_transfer_lab::mountain_car::experiment::source_table;
 
 #[path = "support/mc3d.rs"]
 #[allow(dead_code, unreachable_pub, missing_docs)]
 mod mc3d;
-use mc3d::{Mc3dLoop, mc3d_states, source};
+use mc3d::{Mc3dLoop, mc3d_states, mc3d_trajectory, source};
 use td_transfer::traces::{Eager, Lazy, Traces};
 
 fn tile_coding(c: &mut Bench) {
@@ -63,6 +66,29 @@ fn tile_coding(c: &mut Bench) {
             i += 1;
             tiling
                 .action_tiles(&mut indexer, black_box(s), 5, &mut all)
+                .unwrap();
+            black_box(&all);
+        })
+    });
+    let walk: Vec<[f64; 4]> = mc3d_trajectory(4096, 2)
+        .into_iter()
+        .map(MountainCar3D::tile_inputs)
+        .collect();
+    c.bench_function("tiles/mc3d_trajectory_5_actions_2^20", |b| {
+        b.iter(|| {
+            let s = black_box(&walk[i & 4095]);
+            i += 1;
+            indexer.joint_action_tiles(14, s, 5, &mut all).unwrap();
+            black_box(&all);
+        })
+    });
+    let mut memo = TileMemo::new();
+    c.bench_function("tiles/mc3d_trajectory_5_actions_2^20_memo", |b| {
+        b.iter(|| {
+            let s = black_box(&walk[i & 4095]);
+            i += 1;
+            indexer
+                .joint_action_tiles_memo(14, s, 5, &mut memo, &mut all)
                 .unwrap();
             black_box(&all);
         })
@@ -105,7 +131,7 @@ fn sarsa_step(c: &mut Bench) {
     }
     let src = source();
     let pool = mapping_pool();
-    let va = Transfer::new(
+    let va = MountainCarTransfer::with_capacity(
         TransferMethod::ValueAddition(Criterion::MeanQ),
         &src,
         &pool[..],
@@ -116,7 +142,7 @@ fn sarsa_step(c: &mut Bench) {
         b.iter(|| l.step())
     });
     let table = source_table(&src).unwrap();
-    let va = Transfer::new(
+    let va = MountainCarTransfer::with_capacity(
         TransferMethod::ValueAddition(Criterion::MeanQ),
         &table,
         &pool[..],
@@ -131,7 +157,7 @@ fn sarsa_step(c: &mut Bench) {
 fn value_addition_decision(c: &mut Bench) {
     let src = source();
     let pool = mapping_pool();
-    let mut va = Transfer::new(
+    let mut va = MountainCarTransfer::with_capacity(
         TransferMethod::ValueAddition(Criterion::MeanQ),
         &src,
         &pool[..],
@@ -158,7 +184,7 @@ fn value_addition_decision(c: &mut Bench) {
         })
     });
     let table = source_table(&src).unwrap();
-    let mut va = Transfer::new(
+    let mut va = MountainCarTransfer::with_capacity(
         TransferMethod::ValueAddition(Criterion::MeanQ),
         &table,
         &pool[..],

@@ -26,8 +26,8 @@ use td_transfer::keepaway::Perception;
 use td_transfer::mountain_car::MountainCar3D;
 use td_transfer::reading::Reading;
 use td_transfer::rng::uniform_f64;
-use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer};
-use td_transfer::transfer::{Criterion, Transfer, TransferMethod};
+use td_transfer::tiles::{HashedTiles, JointTiling, PerVariableTiling, TileIndexer, TileMemo};
+use td_transfer::transfer::{Criterion, MountainCarTransfer, TransferMethod};
 use td_transfer_lab::keepaway::experiment::{Method, RunOptions, target_run, train_source};
 use td_transfer_lab::mountain_car::experiment::{Settings, run_trial, source_table};
 use td_transfer_lab::trials::{default_threads, run_parallel};
@@ -139,6 +139,39 @@ fn workloads() -> Vec<Work> {
             }),
         ));
     }
+    let walk: Vec<[f64; 4]> = mc3d::mc3d_trajectory(4096, 2)
+        .into_iter()
+        .map(MountainCar3D::tile_inputs)
+        .collect();
+    for memo in [false, true] {
+        let walk = walk.clone();
+        let mut out = [0u32; 70];
+        let mut i = 0usize;
+        let mut ix = HashedTiles::new(20).unwrap();
+        let mut tile_memo = TileMemo::new();
+        let name = if memo {
+            "tiles/mc3d_trajectory_5_actions_2^20_memo"
+        } else {
+            "tiles/mc3d_trajectory_5_actions_2^20"
+        };
+        w.push((
+            name,
+            memo.then_some("tiles/mc3d_trajectory_5_actions_2^20"),
+            setup(move || {
+                Box::new(move || {
+                    let s = black_box(&walk[i & 4095]);
+                    i += 1;
+                    if memo {
+                        ix.joint_action_tiles_memo(14, s, 5, &mut tile_memo, &mut out)
+                    } else {
+                        ix.joint_action_tiles(14, s, 5, &mut out)
+                    }
+                    .unwrap();
+                    black_box(&out);
+                })
+            }),
+        ));
+    }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
     let kv: Vec<[f64; 19]> = (0..1024)
         .map(|_| core::array::from_fn(|_| 40.0 * uniform_f64(&mut rng)))
@@ -205,7 +238,7 @@ fn workloads() -> Vec<Work> {
     let src: &'static _ = Box::leak(Box::new(mc3d::source()));
     let pool: &'static _ = Box::leak(Box::new(td_transfer::mountain_car::mapping_pool()));
     let va = move || {
-        Transfer::new(
+        MountainCarTransfer::with_capacity(
             TransferMethod::ValueAddition(Criterion::MeanQ),
             src,
             &pool[..],
@@ -244,7 +277,7 @@ fn workloads() -> Vec<Work> {
     // The source tabulated over the pool's reach, as `mc_transfer` runs it.
     let table: &'static _ = Box::leak(Box::new(source_table(src).unwrap()));
     let va_table = move || {
-        Transfer::new(
+        MountainCarTransfer::with_capacity(
             TransferMethod::ValueAddition(Criterion::MeanQ),
             table,
             &pool[..],

@@ -12,6 +12,7 @@ use td_transfer::transfer::{
     FrozenQ, KeepawayTransfer, MappingUsage, MountainCarTransfer, Transfer,
 };
 use td_transfer::{SarsaConfig, SarsaLambda, Xoshiro256PlusPlus};
+use td_transfer_lab::mountain_car::experiment::SourceTable;
 
 type Src<'a> = &'a FrozenQ<&'a [f64]>;
 type McPool<'a> = &'a [InterTaskMapping<IndexStateMapping>; 7];
@@ -25,12 +26,15 @@ fn measured() -> Vec<(&'static str, usize)> {
             size_of::<Transfer<Src<'_>, McPool<'_>, IndexStateMapping>>(),
         ),
         (
-            "Transfer<&FrozenQ<Vec<f64>>, &[InterTaskMapping<IndexStateMapping>], IndexStateMapping> (the lab's)",
+            "Transfer<&SourceTable, &[InterTaskMapping<IndexStateMapping>], IndexStateMapping, 7, 4, 0> (the lab's)",
             size_of::<
                 Transfer<
-                    &FrozenQ<Vec<f64>>,
+                    &SourceTable<'_>,
                     &[InterTaskMapping<IndexStateMapping>],
                     IndexStateMapping,
+                    7,
+                    4,
+                    0,
                 >,
             >(),
         ),

@@ -6,6 +6,7 @@
 use rand_core::SeedableRng;
 use td_transfer::Error;
 use td_transfer::Xoshiro256PlusPlus;
+use td_transfer::mapping::{IndexStateMapping, InterTaskMapping};
 use td_transfer::mountain_car::{
     MAX_POSITION, MAX_SPEED, MIN_POSITION, MountainCar2D, mapping_pool,
 };
@@ -71,6 +72,7 @@ fn values_equal_the_frozen_source_bit_for_bit() {
         let n = f64::from(num_tilings);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed + 10);
         let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+        let mut inside = 0;
         for _ in 0..50_000 {
             let state = [
                 coordinate(&mut rng, MIN_POSITION, MAX_POSITION, w[0], n),
@@ -79,7 +81,17 @@ fn values_equal_the_frozen_source_bit_for_bit() {
             let want = source.values(&state, &mut a);
             assert_eq!(table.values(&state, &mut b), want, "{state:?}");
             assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{state:?}");
+            // The cell Value-Addition compares mappings by names the same values.
+            assert_eq!(source.cell(&state), Ok(None));
+            if let Some(cell) = table.cell(&state).unwrap() {
+                let row = table.cell_values(cell).unwrap();
+                assert_eq!(row.len(), 3);
+                assert!(row.iter().zip(&a).all(|(r, v)| r.to_bits() == v.to_bits()));
+                inside += 1;
+            }
         }
+        // Both sides of the box's edges are drawn.
+        assert!((10_000..45_000).contains(&inside), "{inside} inside");
     }
 }
 
@@ -135,7 +147,21 @@ fn errors_are_the_sources_and_the_tables_own() {
             source.values(state, &mut out.clone())
         );
         assert!(table.values(state, &mut out).is_err());
+        assert_eq!(table.cell(state).err(), table.values(state, &mut out).err());
+        assert_eq!(
+            source.cell(state).err(),
+            table.values(state, &mut out).err()
+        );
     }
+    assert_eq!(
+        table.cell(&[1e300, 0.0]).err(),
+        Some(Error::CoordinateOutOfRange)
+    );
+    // Only the cells `cell` names have values.
+    assert_eq!(source.cell_values(0), None);
+    assert!(table.cell_values(0).is_some());
+    assert_eq!(table.cell_values(120 * 113), None);
+    assert_eq!(table.cell_values(usize::MAX), None);
     assert!(matches!(
         table.values(&[0.0, 0.0], &mut [0.0; 2]),
         Err(Error::LengthMismatch { .. })
@@ -198,7 +224,13 @@ fn decisions_equal_the_untabulated_ones() {
     let len =
         ValueTable::<Vec<f64>, Vec<f64>, Vec<u8>>::storage_len(source.meta(), &bounds).unwrap();
     assert_eq!(len, 120 * 1441 * 3);
-    let table = source_table(&source).unwrap();
+    let reach = source_table(&source).unwrap();
+    // MC2D's own box: mappings that feed a position into the velocity leave it, so that
+    // one decision mixes cells read from the table with values computed by the source.
+    let own = MountainCar2D::observation_box();
+    let own_len =
+        ValueTable::<Vec<f64>, Vec<f64>, Vec<u8>>::storage_len(source.meta(), &own).unwrap();
+    let own = ValueTable::new(&source, &own, vec![0.0; own_len]).unwrap();
     let pool = mapping_pool();
     let visited = Reading {
         start: BestStart::Zero,
@@ -218,34 +250,52 @@ fn decisions_equal_the_untabulated_ones() {
         (TransferMethod::QValueReuse { mapping: 0 }, Reading::PAPER),
         (TransferMethod::RandomMapping, Reading::PAPER),
     ] {
-        let mut plain = Transfer::new(method, &source, &pool[..])
-            .unwrap()
-            .with_reading(reading)
-            .unwrap();
-        let mut tabled = Transfer::new(method, &table, &pool[..])
-            .unwrap()
-            .with_reading(reading)
-            .unwrap();
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
-        let (mut ra, mut rb) = (
-            Xoshiro256PlusPlus::seed_from_u64(9),
-            Xoshiro256PlusPlus::seed_from_u64(9),
-        );
-        let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
-        for _ in 0..5_000 {
-            let p = |rng: &mut Xoshiro256PlusPlus| {
-                MIN_POSITION + (MAX_POSITION - MIN_POSITION) * uniform_f64(rng)
-            };
-            let v = |rng: &mut Xoshiro256PlusPlus| MAX_SPEED * (2.0 * uniform_f64(rng) - 1.0);
-            let state = [p(&mut rng), p(&mut rng), v(&mut rng), v(&mut rng)];
-            let chosen = plain.offsets(&state, &mut ra, &mut a).unwrap();
-            assert_eq!(tabled.offsets(&state, &mut rb, &mut b).unwrap(), chosen);
-            assert_eq!(
-                a.map(f64::to_bits),
-                b.map(f64::to_bits),
-                "{method:?} {state:?}"
-            );
+        for table in [&reach, &own] {
+            decide_alike(method, reading, &source, table, &pool);
         }
-        assert_eq!(plain.usage(), tabled.usage(), "{method:?}");
     }
+}
+
+/// 5,000 decisions of `method` over random MC3D states (a quarter of them scaled beyond
+/// the task's bounds, so that mapped states leave the table) from `source` and from
+/// `table`: the same offsets bit for bit and the same usage.
+fn decide_alike(
+    method: TransferMethod,
+    reading: Reading,
+    source: &FrozenQ<Vec<f64>, Vec<u8>>,
+    table: &ValueTable<'_, Vec<f64>, Vec<f64>, Vec<u8>>,
+    pool: &[InterTaskMapping<IndexStateMapping>],
+) {
+    let mut plain = Transfer::new(method, source, pool)
+        .unwrap()
+        .with_reading(reading)
+        .unwrap();
+    let mut tabled = Transfer::new(method, table, pool)
+        .unwrap()
+        .with_reading(reading)
+        .unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+    let (mut ra, mut rb) = (
+        Xoshiro256PlusPlus::seed_from_u64(9),
+        Xoshiro256PlusPlus::seed_from_u64(9),
+    );
+    let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
+    for _ in 0..5_000 {
+        let p = |rng: &mut Xoshiro256PlusPlus| {
+            MIN_POSITION + (MAX_POSITION - MIN_POSITION) * uniform_f64(rng)
+        };
+        let v = |rng: &mut Xoshiro256PlusPlus| MAX_SPEED * (2.0 * uniform_f64(rng) - 1.0);
+        let mut state = [p(&mut rng), p(&mut rng), v(&mut rng), v(&mut rng)];
+        if uniform_below(&mut rng, 4) == 0 {
+            state = state.map(|x| 3.0 * x);
+        }
+        let chosen = plain.offsets(&state, &mut ra, &mut a).unwrap();
+        assert_eq!(tabled.offsets(&state, &mut rb, &mut b).unwrap(), chosen);
+        assert_eq!(
+            a.map(f64::to_bits),
+            b.map(f64::to_bits),
+            "{method:?} {state:?}"
+        );
+    }
+    assert_eq!(plain.usage(), tabled.usage(), "{method:?}");
 }

@@ -4,9 +4,9 @@
 
 use rand_core::SeedableRng;
 use td_transfer::episode::{Episodes, OffsetSource, Stepper};
-use td_transfer::mountain_car::MountainCar3D;
+use td_transfer::mountain_car::{MountainCar3D, PAPER_MAX_STEPS};
 use td_transfer::qfunction::{JointFeatures, QMeta};
-use td_transfer::rng::uniform_f64;
+use td_transfer::rng::{uniform_below, uniform_f64};
 use td_transfer::tiles::HashedTiles;
 use td_transfer::traces::TraceStrategy;
 use td_transfer::transfer::FrozenQ;
@@ -83,6 +83,25 @@ pub fn mc3d_states(n: usize, seed: u64) -> Vec<[f64; 4]> {
             let p = |r: &mut Xoshiro256PlusPlus| -1.2 + 1.8 * uniform_f64(r);
             let v = |r: &mut Xoshiro256PlusPlus| -0.07 + 0.14 * uniform_f64(r);
             [p(&mut rng), p(&mut rng), v(&mut rng), v(&mut rng)]
+        })
+        .collect()
+}
+
+/// `n` consecutive MC3D states (unscaled) under uniformly random actions from the start
+/// state, starting again when an episode ends: the locality a learner's tile coder sees
+/// from one step to the next.
+pub fn mc3d_trajectory(n: usize, seed: u64) -> Vec<[f64; 4]> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut env = MountainCar3D::new(PAPER_MAX_STEPS).unwrap();
+    env.reset();
+    (0..n)
+        .map(|_| {
+            let t = env.step(uniform_below(&mut rng, 5) as usize).unwrap();
+            if t.terminated || t.truncated {
+                env.reset()
+            } else {
+                t.observation
+            }
         })
         .collect()
 }

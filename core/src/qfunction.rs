@@ -9,7 +9,7 @@
 use crate::episode::Features;
 use crate::error::{Error, check_finite, check_len};
 use crate::sarsa::MAX_ACTIONS;
-use crate::tiles::{HashedTiles, JointTiling, TileIndexer};
+use crate::tiles::{HashedTiles, JointTiling, TileIndexer, TileMemo};
 
 /// A linear action-value function over binary tile features: `Q(s, a)` is the sum of the
 /// weights of the tiles active for `(s, a)`.
@@ -253,10 +253,15 @@ impl QMeta {
 /// The tile coder of a joint tiling over scaled state variables: variable `i` enters as
 /// `x_i / widths[i]`, and the tiles of action `a` are those of the ints `[a]` over
 /// `indexer` (the layout of [`TileLayout::Joint`]).
+///
+/// It remembers the previous state's tiles ([`TileMemo`]), so that over
+/// [`HashedTiles`] the tilings whose coordinates did not move are not hashed again; the
+/// tiles are the same as without it.
 #[derive(Debug, Clone)]
 pub struct JointFeatures<I> {
     tiling: JointTiling,
     indexer: I,
+    memo: TileMemo,
     num_actions: usize,
     num_inputs: usize,
     widths: [f64; MAX_INPUTS],
@@ -294,6 +299,7 @@ impl<I: TileIndexer> JointFeatures<I> {
         Ok(Self {
             tiling: JointTiling::new(num_tilings)?,
             indexer,
+            memo: TileMemo::new(),
             num_actions,
             num_inputs: widths.len(),
             widths: w,
@@ -342,10 +348,11 @@ impl<I: TileIndexer> Features<[f64]> for JointFeatures<I> {
         for ((s, v), w) in scaled.iter_mut().zip(x).zip(&self.widths) {
             *s = v / w;
         }
-        self.tiling.action_tiles(
-            &mut self.indexer,
+        self.indexer.joint_action_tiles_memo(
+            self.tiling.num_tilings(),
             &scaled[..self.num_inputs],
             self.num_actions,
+            &mut self.memo,
             out,
         )
     }

@@ -555,21 +555,8 @@ where
     /// and sets its own to 1.
     fn commit(&mut self, obs: Observation<'_>, action: usize, q: f64) {
         let n = self.config.tiles_per_action;
-        let weights = self.q.weights_mut();
-        // Without live traces there is nothing to clear (with λ = 0 the update has just
-        // expired the last decision's): skip the other actions' tiles.
-        if self.traces.live() > 0 {
-            for (b, tiles) in obs.features.chunks_exact(n).enumerate() {
-                if b != action {
-                    for &t in tiles {
-                        self.traces.clear(weights, t);
-                    }
-                }
-            }
-        }
-        for &t in &obs.features[action * n..(action + 1) * n] {
-            self.traces.set(weights, t);
-        }
+        self.traces
+            .commit(self.q.weights_mut(), obs.features, n, action);
         self.phase = Phase::Acting { action, q };
     }
 }

@@ -87,6 +87,34 @@ pub trait SourceQ {
         false
     }
 
+    /// Whether the values are a table of cells ([`crate::value_table::ValueTable`]):
+    /// [`SourceQ::cell`] names the cell of a state and [`SourceQ::cell_values`] reads
+    /// its values, which are [`SourceQ::values`] of every state in it bit for bit.
+    /// Value-Addition then compares mappings by cell and reads each distinct cell once.
+    /// Only speed depends on it, never a value. `false` unless overridden.
+    fn tabulated_cells(&self) -> bool {
+        false
+    }
+
+    /// The table cell of `state` (see [`SourceQ::tabulated_cells`]), or `None` when the
+    /// state is outside the table or the source has none (the default): its values are
+    /// then [`SourceQ::values`]'s to compute.
+    ///
+    /// # Errors
+    /// As [`SourceQ::values`].
+    fn cell(&self, state: &[f64]) -> Result<Option<usize>, Error> {
+        check_len("source state", self.num_inputs(), state.len())?;
+        check_finite("source state", state)?;
+        Ok(None)
+    }
+
+    /// The values, one per source action, of a cell that [`SourceQ::cell`] gave, or
+    /// `None` for any other `cell` (always, unless overridden).
+    fn cell_values(&self, cell: usize) -> Option<&[f64]> {
+        let _ = cell;
+        None
+    }
+
     /// Whether the source can answer [`SourceQ::recognizes`] for `recognition`:
     /// [`Recognition::None`] always, the others when it holds what they need. `false`
     /// for all but `None` unless overridden.
@@ -221,6 +249,15 @@ impl<T: SourceQ + ?Sized> SourceQ for &T {
     }
     fn tabulated_terms(&self) -> bool {
         (**self).tabulated_terms()
+    }
+    fn tabulated_cells(&self) -> bool {
+        (**self).tabulated_cells()
+    }
+    fn cell(&self, state: &[f64]) -> Result<Option<usize>, Error> {
+        (**self).cell(state)
+    }
+    fn cell_values(&self, cell: usize) -> Option<&[f64]> {
+        (**self).cell_values(cell)
     }
     fn can_recognize(&self, recognition: Recognition) -> bool {
         (**self).can_recognize(recognition)
@@ -855,6 +892,10 @@ where
             TransferMethod::ValueAddition(criterion) => {
                 let (scan, best_values) = if self.planned_quantities().is_some() {
                     self.scan_by_plan(criterion, target_state, src_state)?
+                } else if self.source.tabulated_cells()
+                    && self.reading.recognition == Recognition::None
+                {
+                    self.scan_by_cells(criterion, target_state, src_state)?
                 } else if self.source.is_separable() {
                     self.scan_by_terms(criterion, target_state, src_state)?
                 } else {
@@ -976,6 +1017,64 @@ where
             }
         }
         Ok((scan, values[best_k]))
+    }
+
+    /// The scan of [`Transfer::scan_cached`] for a source whose values are a table of
+    /// cells without recognition: mapped states are compared by cell, and each distinct
+    /// cell's values are scored once, read in place. A state outside the table has its
+    /// values computed ([`SourceQ::values`]). Pools of more than
+    /// [`VALUE_ADDITION_CACHE`] mappings take the naive loop.
+    fn scan_by_cells(
+        &self,
+        criterion: Criterion,
+        target_state: &[f64],
+        src_state: &mut [f64],
+    ) -> Result<(Scan<M>, [f64; MAX_ACTIONS]), Error> {
+        let maps = self.pool.as_ref();
+        if maps.len() > VALUE_ADDITION_CACHE {
+            return self.scan_naive(criterion, target_state, src_state);
+        }
+        let n_src = self.source.num_actions();
+        let mut scan = Scan::new(self.reading.start);
+        let mut cells = [0usize; VALUE_ADDITION_CACHE];
+        let mut scores = [0.0f64; VALUE_ADDITION_CACHE];
+        let mut distinct = 0usize;
+        let mut best_cell = None;
+        let mut best_values = [0.0; MAX_ACTIONS];
+        for (i, m) in maps.iter().enumerate() {
+            m.state.map_state(target_state, src_state)?;
+            let Some(cell) = self.source.cell(src_state)? else {
+                let mut values = [0.0; MAX_ACTIONS];
+                self.source.values(src_state, &mut values[..n_src])?;
+                if scan.offer(i, Some(score(criterion, &values[..n_src]))) {
+                    (best_cell, best_values) = (None, values);
+                }
+                continue;
+            };
+            let k = match cells[..distinct].iter().position(|&c| c == cell) {
+                Some(k) => k,
+                None => {
+                    let values = self
+                        .source
+                        .cell_values(cell)
+                        .ok_or(Error::InvalidParameter {
+                            name: "source cell",
+                            expected: "a cell that the source's cell() gave",
+                        })?;
+                    // `distinct < maps.len() ≤ VALUE_ADDITION_CACHE`.
+                    (cells[distinct], scores[distinct]) = (cell, score(criterion, values));
+                    distinct += 1;
+                    distinct - 1
+                }
+            };
+            if scan.offer(i, Some(scores[k])) {
+                best_cell = Some(cell);
+            }
+        }
+        if let Some(values) = best_cell.and_then(|c| self.source.cell_values(c)) {
+            best_values[..n_src].copy_from_slice(values);
+        }
+        Ok((scan, best_values))
     }
 
     /// The scan of [`Transfer::scan_naive`] for a separable source: every mapping's

@@ -12,6 +12,10 @@
 //! quantisation and one read instead of `n` hash chains and `n` scattered weight reads
 //! per action.
 //!
+//! The table is also what Value-Addition compares mappings by: two mapped states in one
+//! cell have the same values, so [`SourceQ::cell`] names the cell and each distinct cell of
+//! a decision is scored once, in place ([`SourceQ::cell_values`]).
+//!
 //! Every tabulated value is computed by the code [`FrozenQ`] runs (the same tiles, summed
 //! in tiling order), and a state outside the table is looked up by [`FrozenQ`] itself,
 //! so a [`ValueTable`] gives the values of its source bit for bit (`tests/value_table.rs`
@@ -21,6 +25,7 @@ use crate::error::{Error, check_finite, check_len};
 use crate::qfunction::{MAX_INPUTS, QMeta, TileLayout};
 use crate::reading::Recognition;
 use crate::recognition::ObservationBox;
+use crate::tiles::coords::quantize_one;
 use crate::tiles::fast;
 use crate::tiles::quantize;
 use crate::transfer::{FrozenQ, JOINT_SOURCE_TILES, SourceQ};
@@ -169,27 +174,41 @@ where
     /// The source's values: read from the table for a state whose cell is in it, from
     /// the source otherwise.
     fn values(&self, state: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        let meta = self.source.meta();
-        let d = self.num_inputs();
-        check_len("source state", d, state.len())?;
         check_len("source values", self.num_actions(), out.len())?;
-        check_finite("source state", state)?;
-        let mut scaled = [0.0; MAX_INPUTS];
-        for ((s, x), w) in scaled.iter_mut().zip(state).zip(&meta.tile_widths) {
-            *s = x / w;
+        match self.cell(state)?.and_then(|c| self.cell_values(c)) {
+            Some(values) => out.copy_from_slice(values),
+            None => self.source.values(state, out)?,
         }
-        let mut q = [0i64; MAX_INPUTS];
-        quantize(meta.num_tilings, &scaled[..d], &mut q[..d])?;
+        Ok(())
+    }
+
+    fn tabulated_cells(&self) -> bool {
+        true
+    }
+
+    /// The cell's index in row-major order of `q − low`, `None` outside the table.
+    fn cell(&self, state: &[f64]) -> Result<Option<usize>, Error> {
+        let meta = self.source.meta();
+        check_len("source state", self.num_inputs(), state.len())?;
+        check_finite("source state", state)?;
+        let n = f64::from(meta.num_tilings);
         let mut cell = 0usize;
-        for ((&qi, &low), &extent) in q[..d].iter().zip(&self.low).zip(&self.extent) {
-            match usize::try_from(qi - low) {
-                Ok(r) if r < extent => cell = cell * extent + r,
-                _ => return self.source.values(state, out),
+        let mut inside = true;
+        for (i, &x) in state.iter().enumerate() {
+            // Scaled and quantised in input order as `FrozenQ::values` does, so that a
+            // state it refuses is refused here with the same error.
+            let q = quantize_one(n, x / meta.tile_widths[i])?;
+            match usize::try_from(q - self.low[i]) {
+                Ok(r) if r < self.extent[i] => cell = cell * self.extent[i] + r,
+                _ => inside = false,
             }
         }
-        let start = cell * out.len();
-        out.copy_from_slice(&self.values.as_ref()[start..start + out.len()]);
-        Ok(())
+        Ok(inside.then_some(cell))
+    }
+
+    fn cell_values(&self, cell: usize) -> Option<&[f64]> {
+        let n = self.num_actions();
+        self.values.as_ref().get(cell.checked_mul(n)?..)?.get(..n)
     }
 
     fn can_recognize(&self, recognition: Recognition) -> bool {

@@ -14,6 +14,7 @@
 
 use crate::mountain_car::records::RecordSettings;
 use crate::mountain_car::run::{LearningRun, Memory, learn_recording, learn_with};
+use rayon::prelude::*;
 use td_transfer::Error;
 use td_transfer::episode::NoTransfer;
 use td_transfer::mapping::{InterTaskMapping, StateMapping};
@@ -257,7 +258,10 @@ fn run_with_pool<S: StateMapping>(
     seed: u64,
     pool: &[InterTaskMapping<S>],
 ) -> Result<(Vec<u32>, Usage), Error> {
-    let mut transfer = Transfer::new(method, source, pool)?.with_reading(reading)?;
+    // Capacities of the paper's pool (7 mappings of a 4-variable state; a joint source has
+    // no terms to cache), so that a decision's scan is sized for 7 mappings, not 128.
+    let mut transfer = Transfer::<_, _, S, POOL_SIZE, 4, 0>::with_capacity(method, source, pool)?
+        .with_reading(reading)?;
     let (_, result) = learn_with::<MountainCar3D, _>(target, seed, &mut transfer)?;
     let u = transfer.usage();
     let mut usage = Usage::empty();
@@ -293,8 +297,12 @@ pub fn run_trial(settings: &Settings, base_seed: u64, trial: usize) -> Result<Tr
     let t = crate::trials::trial_seed(base_seed, trial);
     let (source, source_steps) = train_source(&settings.source, derive_seed(t, 0))?;
     let source = source_table(&source)?;
+    // The agents are independent given the source: as tasks of the caller's thread pool
+    // (`crate::trials::run_parallel`), a thread that finished its trials takes the agents
+    // of another instead of idling (15 trials on 2 threads would otherwise take 8 trial
+    // lengths). Collected in `AGENTS` order, so no number depends on it.
     let agents = AGENTS
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(k, &method)| {
             let seed = derive_seed(t, k as u64 + 1);

@@ -31,22 +31,31 @@ pub fn quantize(num_tilings: u32, floats: &[f64], out: &mut [i64]) -> Result<(),
     crate::error::check_len("quantized output", floats.len(), out.len())?;
     let n = f64::from(num_tilings);
     for (q, &x) in out.iter_mut().zip(floats) {
-        if !x.is_finite() {
-            return Err(Error::NonFinite {
-                what: "tile-coding input",
-            });
-        }
-        // ⌊s⌋ is in [−2^53, 2^53) exactly when s is, and there the truncating cast is
-        // exact, so one compare corrects it to the floor (the same value as
-        // `libm::floor`, without the call).
-        let scaled = x * n;
-        if !(-QUANT_LIMIT..QUANT_LIMIT).contains(&scaled) {
-            return Err(Error::CoordinateOutOfRange);
-        }
-        let t = scaled as i64;
-        *q = if (t as f64) > scaled { t - 1 } else { t };
+        *q = quantize_one(n, x)?;
     }
     Ok(())
+}
+
+/// `⌊x · n⌋` for a number of tilings `n ≥ 1` (as `f64`): one input of [`quantize`].
+///
+/// # Errors
+/// As [`quantize`] for that input.
+#[inline]
+pub(crate) fn quantize_one(n: f64, x: f64) -> Result<i64, Error> {
+    if !x.is_finite() {
+        return Err(Error::NonFinite {
+            what: "tile-coding input",
+        });
+    }
+    // ⌊s⌋ is in [−2^53, 2^53) exactly when s is, and there the truncating cast is exact,
+    // so one compare corrects it to the floor (the same value as `libm::floor`, without
+    // the call).
+    let scaled = x * n;
+    if !(-QUANT_LIMIT..QUANT_LIMIT).contains(&scaled) {
+        return Err(Error::CoordinateOutOfRange);
+    }
+    let t = scaled as i64;
+    Ok(if (t as f64) > scaled { t - 1 } else { t })
 }
 
 /// Writes the coordinate vector of tiling `tiling` into `out` and returns its length

@@ -83,7 +83,7 @@ fn floor_div_rem(q: i64, n: i64, inv: f64) -> (i64, i64) {
 
 /// Validates the inputs shared by every call and quantises the floats into `q`.
 #[inline]
-fn prepare(
+pub(crate) fn prepare(
     num_tilings: u32,
     floats: &[f64],
     extra_ints: usize,
@@ -178,7 +178,7 @@ fn for_each_prefix_dyn(num_tilings: u32, q: &[i64], seed: u64, mut finish: impl 
 /// Dispatches on the dimension `d` to an unrolled loop for the paper's 1-, 2- and 4-D
 /// tilings.
 #[inline(always)]
-fn for_each_prefix(
+pub(crate) fn for_each_prefix(
     num_tilings: u32,
     q: &[i64; MAX_COORDINATES],
     d: usize,

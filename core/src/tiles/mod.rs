@@ -12,10 +12,11 @@
 //!   articulation controller (CMAC)", 1975.
 
 mod collision;
-mod coords;
+pub(crate) mod coords;
 pub(crate) mod fast;
 mod hash;
 mod iht;
+mod memo;
 mod table;
 
 pub use collision::{CollisionPolicy, CollisionTable};
@@ -25,6 +26,7 @@ pub use hash::{
     python_mod_index, python_tuple_hash, table_index,
 };
 pub use iht::IndexHashTable;
+pub use memo::{MEMO_TILES, MEMO_TILINGS, TileMemo};
 pub use table::TabulatedTiles;
 
 use crate::error::Error;
@@ -85,6 +87,27 @@ pub trait TileIndexer {
         })
     }
 
+    /// [`TileIndexer::joint_action_tiles`], free to reuse what the previous call through
+    /// the same `memo` computed: the same indices whatever `memo` holds.
+    ///
+    /// The provided method ignores `memo`; [`HashedTiles`] finishes only the tilings
+    /// whose hash state changed since the previous call ([`TileMemo`]), which is most of
+    /// the work saved when consecutive states are close.
+    ///
+    /// # Errors
+    /// As [`TileIndexer::joint_action_tiles`]; an error leaves `memo` as it was.
+    fn joint_action_tiles_memo(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        memo: &mut TileMemo,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        let _ = memo;
+        self.joint_action_tiles(num_tilings, floats, num_actions, out)
+    }
+
     /// The tiles of a [`PerVariableTiling`] of `floats` with the single int `a` for every
     /// action `a` in `0..num_actions`, written action-major: action `a`'s
     /// `num_tilings · floats.len()` tiles (variable-major) start at
@@ -140,6 +163,16 @@ impl<T: TileIndexer + ?Sized> TileIndexer for &mut T {
         out: &mut [u32],
     ) -> Result<(), Error> {
         (**self).joint_action_tiles(num_tilings, floats, num_actions, out)
+    }
+    fn joint_action_tiles_memo(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        memo: &mut TileMemo,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        (**self).joint_action_tiles_memo(num_tilings, floats, num_actions, memo, out)
     }
     fn per_variable_action_tiles(
         &mut self,
@@ -255,6 +288,19 @@ impl TileIndexer for HashedTiles {
         out: &mut [u32],
     ) -> Result<(), Error> {
         fast::joint_action_tiles(self.bits, num_tilings, floats, num_actions, out)
+    }
+
+    /// The same indices; only the tilings whose hash state differs from `memo`'s are
+    /// finished for every action.
+    fn joint_action_tiles_memo(
+        &mut self,
+        num_tilings: u32,
+        floats: &[f64],
+        num_actions: usize,
+        memo: &mut TileMemo,
+        out: &mut [u32],
+    ) -> Result<(), Error> {
+        memo::joint_action_tiles_memo(self.bits, num_tilings, floats, num_actions, memo, out)
     }
 
     fn per_variable_action_tiles(

@@ -171,7 +171,33 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> LazyTraces<P, CAP> {
         self.alive -= 1;
     }
 
+    /// Appends a live entry for `index` (whose trace must be dead) in the current step's
+    /// slot.
+    #[inline]
+    fn push(&mut self, weights: &mut [f64], index: u32) {
+        if self.alive == 0 {
+            self.fresh = true;
+        }
+        if self.len == CAP {
+            // Unreachable when CAP ≥ lifetime · tiles per step (checked by `new`); kept so
+            // that a misuse degrades to an early expiry rather than a panic.
+            self.pop(weights);
+        }
+        let mut slot = self.head + self.len;
+        if slot >= CAP {
+            slot -= CAP;
+        }
+        self.ring[slot] = Entry {
+            index,
+            step: self.cursor as u32,
+        };
+        self.len += 1;
+        self.alive += 1;
+        self.position.as_mut()[index as usize] = slot as u32;
+    }
+
     /// Drops the entry at the head, applying its update if it is live.
+    #[inline]
     fn pop(&mut self, weights: &mut [f64]) {
         if self.ring[self.head].index != ABSENT {
             self.retire(weights, self.head);
@@ -277,30 +303,34 @@ impl<P: AsRef<[u32]> + AsMut<[u32]>, const CAP: usize> Update for LazyTraces<P, 
     #[inline]
     fn set(&mut self, weights: &mut [f64], index: u32) {
         self.clear(weights, index);
-        if self.alive == 0 {
-            self.fresh = true;
-        }
-        if self.len == CAP {
-            // Unreachable when CAP ≥ lifetime · tiles per step (checked by `new`); kept so
-            // that a misuse degrades to an early expiry rather than a panic.
-            self.pop(weights);
-        }
-        let mut slot = self.head + self.len;
-        if slot >= CAP {
-            slot -= CAP;
-        }
         // This step's slot starts afresh (its previous step expired at the last update, at
-        // the latest); setting it again within the step changes nothing, as no update came
-        // between.
+        // the latest, so no live entry reads it); setting it again within the step
+        // changes nothing, as no update came between.
         self.trace[self.cursor] = 1.0;
         self.sums[self.cursor] = 0.0;
-        self.ring[slot] = Entry {
-            index,
-            step: self.cursor as u32,
-        };
-        self.len += 1;
-        self.alive += 1;
-        self.position.as_mut()[index as usize] = slot as u32;
+        self.push(weights, index);
+    }
+
+    fn commit(&mut self, weights: &mut [f64], features: &[u32], n: usize, action: usize) {
+        // Without live traces there is nothing to clear (with λ = 0 the update has just
+        // expired the last decision's): skip the other actions' tiles.
+        if self.alive > 0 {
+            for (b, tiles) in features.chunks_exact(n).enumerate() {
+                if b != action {
+                    for &t in tiles {
+                        self.clear(weights, t);
+                    }
+                }
+            }
+        }
+        // `set` for every tile of `action`, with the step's slot started once: no live
+        // entry reads it before its first set (see `set`).
+        self.trace[self.cursor] = 1.0;
+        self.sums[self.cursor] = 0.0;
+        for &t in &features[action * n..(action + 1) * n] {
+            self.clear(weights, t);
+            self.push(weights, t);
+        }
     }
 
     fn clear_all(&mut self, weights: &mut [f64]) {

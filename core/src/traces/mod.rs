@@ -135,6 +135,22 @@ pub(crate) mod sealed {
         /// Sets the trace of `index` to 1 (replacing, not accumulating).
         fn set(&mut self, weights: &mut [f64], index: u32);
 
+        /// A decision's trace changes: clears the traces of every action's tiles but
+        /// `action`'s, in feature order, then sets `action`'s (`features` holds `n` tiles
+        /// per action, action-major).
+        fn commit(&mut self, weights: &mut [f64], features: &[u32], n: usize, action: usize) {
+            for (b, tiles) in features.chunks_exact(n).enumerate() {
+                if b != action {
+                    for &t in tiles {
+                        self.clear(weights, t);
+                    }
+                }
+            }
+            for &t in &features[action * n..(action + 1) * n] {
+                self.set(weights, t);
+            }
+        }
+
         /// Applies every pending update and drops every trace.
         fn clear_all(&mut self, weights: &mut [f64]);
 
