@@ -1037,9 +1037,11 @@ where
         let n_src = self.source.num_actions();
         let mut scan = Scan::new(self.reading.start);
         let mut cells = [0usize; VALUE_ADDITION_CACHE];
+        let mut rows: [&[f64]; VALUE_ADDITION_CACHE] = [&[]; VALUE_ADDITION_CACHE];
         let mut scores = [0.0f64; VALUE_ADDITION_CACHE];
         let mut distinct = 0usize;
-        let mut best_cell = None;
+        // The kept values: a distinct cell's row, or computed for a state outside.
+        let mut best_row = None;
         let mut best_values = [0.0; MAX_ACTIONS];
         for (i, m) in maps.iter().enumerate() {
             m.state.map_state(target_state, src_state)?;
@@ -1047,7 +1049,7 @@ where
                 let mut values = [0.0; MAX_ACTIONS];
                 self.source.values(src_state, &mut values[..n_src])?;
                 if scan.offer(i, Some(score(criterion, &values[..n_src]))) {
-                    (best_cell, best_values) = (None, values);
+                    (best_row, best_values) = (None, values);
                 }
                 continue;
             };
@@ -1062,17 +1064,18 @@ where
                             expected: "a cell that the source's cell() gave",
                         })?;
                     // `distinct < maps.len() ≤ VALUE_ADDITION_CACHE`.
-                    (cells[distinct], scores[distinct]) = (cell, score(criterion, values));
+                    (cells[distinct], rows[distinct]) = (cell, values);
+                    scores[distinct] = score(criterion, values);
                     distinct += 1;
                     distinct - 1
                 }
             };
             if scan.offer(i, Some(scores[k])) {
-                best_cell = Some(cell);
+                best_row = Some(rows[k]);
             }
         }
-        if let Some(values) = best_cell.and_then(|c| self.source.cell_values(c)) {
-            best_values[..n_src].copy_from_slice(values);
+        if let Some(row) = best_row {
+            best_values[..n_src].copy_from_slice(row);
         }
         Ok((scan, best_values))
     }

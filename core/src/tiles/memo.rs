@@ -7,9 +7,9 @@
 //! call's, every action's index of tiling `t` equals the previous one too, and it is
 //! copied instead of finished again. This is exact whatever `p_t` is (two different
 //! prefixes with one hash state give one index by definition), and it pays off because a
-//! learner's consecutive states are close: in the paper's Mountain Car 3D runs about 68 %
-//! of the 14 tilings keep their coordinates from one step to the next
-//! (`benches/RESULTS.md`, "The tiles of consecutive states").
+//! learner's consecutive states are close: over a 300-episode Mountain Car 3D learning run
+//! with the paper's settings, 68 % of the 14 tilings kept their index from one step to the
+//! next (`benches/RESULTS.md`, "Mountain Car after the tile memo and the cell scan").
 
 use super::fast::{for_each_prefix, prepare};
 use super::hash::{HASH_SEED, fmix64, mix};
@@ -23,7 +23,7 @@ pub const MEMO_TILINGS: usize = 32;
 pub const MEMO_TILES: usize = 128;
 
 /// The per-tiling hash states and indices of the last
-/// [`super::TileIndexer::joint_action_tiles_memo`] call (1.1 KiB, inline).
+/// [`super::TileIndexer::joint_action_tiles_memo`] call (792 bytes inline on x86_64).
 ///
 /// A shape with more than [`MEMO_TILINGS`] tilings or [`MEMO_TILES`] indices is computed
 /// in full every call. Any call with another shape (table size, tilings or actions)
